@@ -1,0 +1,67 @@
+"""The `explorer` command line: a thin shell over the core.
+
+Each command group lives in its own module with a `register(subparsers)` function that adds its
+sub-commands; a sub-command's handler takes the parsed arguments and returns an exit code. Errors the
+user can cause (a bad scene file, a wrong argument) are `UserError`s: printed as one clear line, exit 2,
+never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+
+from explorer.errors import UserError
+
+COMMAND_MODULES = (
+    "explorer.cli.scene_cmds",
+    "explorer.cli.scan_cmd",
+    "explorer.cli.map_cmds",
+    "explorer.cli.plan_cmds",
+    "explorer.cli.reason_cmds",
+    "explorer.cli.run_cmds",
+    "explorer.cli.serve_cmd",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="explorer", description="Mine Explorer: autonomous drone exploration of confined spaces."
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:  # that command group is not built yet
+                continue
+            raise
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s"
+    )
+    if not getattr(args, "handler", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.handler(args) or 0)
+    except UserError as exc:
+        print(f"explorer: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("explorer: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
