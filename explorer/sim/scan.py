@@ -11,12 +11,15 @@ import numpy as np
 class HazardObservation:
     """A hazard the sensors perceived: `kind` "vision" (fog/dust/smoke/dirt seen by the ToF camera) or
     "gas" (a flammable-gas reading); `value` the perceived value; `position` (3,) float64, metres,
-    world frame: where it was perceived (mean entry point of the rays that met it); `rays` how many."""
+    world frame: where it was perceived (mean entry point of the rays that met it); `rays` how many;
+    `points` the individual entry points, so the drone can keep a no-fly zone of what it sensed."""
 
     kind: str
     value: str
     position: np.ndarray
     rays: int = 1
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
+    """(k, 3) float32: where individual rays entered the hazard (all of them, or a sample)."""
 
 
 @dataclass(frozen=True)
