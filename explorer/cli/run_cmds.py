@@ -1,0 +1,106 @@
+"""`explorer run` (one mission, a progress line, a Table-I row) and `explorer bench` (Problems 1-5 with
+every strategy: table.md, results.csv, Figure 7/8-like plots)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from explorer.errors import UserError
+from explorer.mission import STRATEGIES, Mission, MissionConfig
+from explorer.mission.events import EndEvent, StatusEvent
+from explorer.mission.metrics import Metrics, table_header, table_row
+from explorer.export import write_record
+from explorer.scene import load_scene
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    run = subparsers.add_parser("run", help="fly one exploration mission headless")
+    run.add_argument("scene", help="bundled scene name or path to a scene folder / scene.yaml")
+    run.add_argument("--mission", dest="preset", help="a mission preset of the scene (e.g. problem-2)")
+    run.add_argument("--strategy", default="semantic", choices=STRATEGIES)
+    run.add_argument("--budget", type=float, help="flight-time budget in seconds (overrides the preset)")
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--planner", default="RRTConnect", help="OMPL geometric planner name")
+    run.add_argument("--think-time", type=float, help="fixed think time per decision (deterministic)")
+    run.add_argument("--json", dest="json_path", help="write the metrics as JSON to this file")
+    run.add_argument("--record", dest="record_dir", help="write map, graph, trajectory and events here")
+    run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.set_defaults(handler=run_command)
+
+    bench = subparsers.add_parser("bench", help="Problems 1-5 with every strategy: Table I, Figures 7-8")
+    bench.add_argument("--out", default="out/bench", help="output folder")
+    bench.add_argument("--seeds", type=int, default=1, help="seeds per problem and strategy")
+    bench.add_argument("--jobs", type=int, default=1, help="missions in parallel")
+    bench.add_argument("--strategies", default=",".join(STRATEGIES), help="comma-separated subset")
+    bench.add_argument("--problems", default="", help="comma-separated subset, e.g. problem-1,problem-5")
+    bench.set_defaults(handler=bench_command)
+
+
+def resolve_budget(scene: Any, preset: str | None, budget: float | None) -> tuple[str | None, float | None]:
+    """The budget a mission flies with: `--budget` wins over the preset's; an unknown preset is an error."""
+    preset_budget = None
+    if preset is not None:
+        if preset not in scene.missions:
+            known = ", ".join(sorted(scene.missions)) or "none"
+            raise UserError(f"--mission: scene {scene.name!r} has no preset {preset!r}; presets: {known}")
+        preset_budget = scene.missions[preset].budget_s
+    return preset, budget if budget is not None else preset_budget
+
+
+def run_command(args: argparse.Namespace) -> int:
+    scene = load_scene(args.scene)
+    preset, budget = resolve_budget(scene, args.preset, args.budget)
+    config = MissionConfig(strategy=args.strategy, budget_s=budget, seed=args.seed, planner=args.planner,
+                           think_time_s=args.think_time)
+    mission = Mission(scene, config, preset=preset)
+    events: list[dict[str, Any]] = []
+    last_print = 0.0
+    for event in mission.run():
+        if args.record_dir:
+            events.append(event.to_dict())
+        if args.quiet:
+            continue
+        now = time.monotonic()
+        if isinstance(event, StatusEvent | EndEvent) or now - last_print > 0.5:
+            last_print = now
+            s = mission.state
+            line = (f"\r[{s.phase:>10}] t={s.time_s:6.0f}s battery={s.battery_remaining_s:5.0f}s "
+                    f"free={s.free_volume_m3:6.0f}m3 coverage={s.coverage:4.2f} region={s.current_region or '-':<6}")
+            print(line, end="", file=sys.stderr, flush=True)
+    if not args.quiet:
+        print(file=sys.stderr)
+    metrics = mission.metrics()
+    print(table_header("Mission"))
+    print(table_row(metrics, f"{scene.name}/{preset or 'custom'}/{args.strategy}"))
+    print(f"end: {metrics.end_reason}; coverage {metrics.coverage:.3f}; returned home: {metrics.returned_home}; "
+          f"entered hazard: {metrics.entered_hazard}; {metrics.speedup_vs_real_time:.0f}x real time")
+    if args.json_path:
+        Path(args.json_path).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json_path).write_text(json.dumps(metrics.to_dict(), indent=2))
+    if args.record_dir:
+        write_record(Path(args.record_dir), mission, events)
+    return 0 if metrics.returned_home else 1
+
+
+def bench_command(args: argparse.Namespace) -> int:
+    from explorer.mission.bench import BenchSpec, run_bench
+    from explorer.mission.bench_report import write_bench_outputs
+
+    strategies = [s for s in args.strategies.split(",") if s]
+    for s in strategies:
+        if s not in STRATEGIES:
+            raise UserError(f"--strategies: unknown strategy {s!r}; expected some of {', '.join(STRATEGIES)}")
+    problems = [p for p in args.problems.split(",") if p]
+    spec = BenchSpec(strategies=tuple(strategies), seeds=args.seeds, problems=tuple(problems))
+    results: list[Metrics] = run_bench(spec, jobs=args.jobs, progress=lambda m: print(
+        f"{m.scene}/{m.preset}/{m.strategy}/seed{m.seed}: coverage {m.coverage:.2f}, "
+        f"{m.exploration_time_s:.0f}s, home={m.returned_home}", file=sys.stderr, flush=True))
+    out = Path(args.out)
+    write_bench_outputs(out, results)
+    print(f"wrote {out / 'table.md'}, {out / 'results.csv'} and plots in {out}")
+    return 0

@@ -1,0 +1,36 @@
+"""Writes a mission's record to a folder: the one place the core writes files (the CLI's `--record`
+and the server's downloads call it). Contents: `map.ply` (occupied voxels), `graph.json`,
+`graph.graphml`, `graph.lp` (the fact base), `trajectory.csv` (t, x, y, z), `events.jsonl`,
+`metrics.json`."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+
+def write_record(folder: Path, mission: Any, events: Iterable[dict[str, Any]] = ()) -> list[Path]:
+    """Write everything a finished (or stopped) mission has; returns the files written."""
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    mission.map.export_ply(folder / "map.ply")
+    written.append(folder / "map.ply")
+    graph = mission.graph
+    (folder / "graph.json").write_text(json.dumps(graph.to_json(), indent=1))
+    (folder / "graph.graphml").write_text(graph.to_graphml())
+    (folder / "graph.lp").write_text(graph.to_facts())
+    written += [folder / "graph.json", folder / "graph.graphml", folder / "graph.lp"]
+    with (folder / "trajectory.csv").open("w") as f:
+        f.write("t_s,x_m,y_m,z_m\n")
+        for t, x, y, z in mission.trajectory:
+            f.write(f"{t:.3f},{x:.3f},{y:.3f},{z:.3f}\n")
+    written.append(folder / "trajectory.csv")
+    with (folder / "events.jsonl").open("w") as f:
+        for event in events:
+            f.write(json.dumps(event) + "\n")
+    written.append(folder / "events.jsonl")
+    (folder / "metrics.json").write_text(json.dumps(mission.metrics().to_dict(), indent=2))
+    written.append(folder / "metrics.json")
+    return written

@@ -1,0 +1,67 @@
+"""The benchmark of the paper's Table I and Figures 7-8: Problems 1-5 flown with every strategy on the
+same scenes, seeds, sensor and planner. Missions run in worker processes (`jobs`), each one whole."""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+from explorer.mission.config import STRATEGIES, MissionConfig
+from explorer.mission.metrics import Metrics
+
+PROBLEMS: tuple[tuple[str, str], ...] = (
+    ("mine", "problem-1"),
+    ("mine", "problem-2"),
+    ("mine", "problem-3"),
+    ("mine", "problem-4"),
+    ("mine-loops", "problem-5"),
+)
+
+
+@dataclass(frozen=True)
+class BenchSpec:
+    strategies: tuple[str, ...] = STRATEGIES
+    seeds: int = 1
+    problems: tuple[str, ...] = ()  # empty = all of PROBLEMS
+
+    def missions(self) -> list[tuple[str, str, str, int]]:
+        chosen = [p for p in PROBLEMS if not self.problems or p[1] in self.problems]
+        return [(scene, preset, strategy, seed) for scene, preset in chosen for strategy in self.strategies
+                for seed in range(self.seeds)]
+
+
+def fly_one(job: tuple[str, str, str, int]) -> Metrics:
+    """One whole mission; the worker's entry point."""
+    from explorer.mission.mission import Mission
+    from explorer.scene import load_scene
+
+    scene_name, preset, strategy, seed = job
+    scene = load_scene(scene_name)
+    budget = scene.missions[preset].budget_s if preset in scene.missions else None
+    mission = Mission(scene, MissionConfig(strategy=strategy, budget_s=budget, seed=seed), preset=preset)
+    for _ in mission.run():
+        pass
+    return mission.metrics()
+
+
+def run_bench(spec: BenchSpec, jobs: int = 1, progress: Callable[[Metrics], None] | None = None) -> list[Metrics]:
+    todo = spec.missions()
+    results: list[Metrics] = []
+    outcomes: Iterable[Metrics]
+    if jobs > 1:
+        ctx = multiprocessing.get_context("spawn")
+        with ctx.Pool(jobs) as pool:
+            outcomes = pool.imap(fly_one, todo)
+            for m in outcomes:
+                results.append(m)
+                if progress:
+                    progress(m)
+    else:
+        for job in todo:
+            m = fly_one(job)
+            results.append(m)
+            if progress:
+                progress(m)
+    return results
+

@@ -1,0 +1,126 @@
+"""Writes a benchmark's results: `table.md` (Table I, one block per strategy, and the strategies side by
+side), `results.csv`, and PNG plots like the paper's Figures 7 (time per problem) and 8 (volume per
+problem), plus coverage curves."""
+
+from __future__ import annotations
+
+import csv
+import statistics
+from collections import defaultdict
+from pathlib import Path
+
+from explorer.mission.metrics import Metrics, table_header, table_row
+
+CSV_FIELDS = ("scene", "preset", "strategy", "seed", "frontier_time_s", "reasoning_time_s", "planning_time_s",
+              "execution_time_s", "regions_explored", "regions_infeasible", "regions_discovered",
+              "volume_free_m3", "volume_occupied_m3", "volume_total_m3", "exploration_time_s", "coverage",
+              "t90_s", "path_length_m", "planner_calls", "returned_home", "battery_left_s", "entered_hazard",
+              "regions_explored_twice", "end_reason", "wall_time_s")
+
+
+def _median_metrics(group: list[Metrics]) -> Metrics:
+    """A Metrics whose numeric fields are the medians over the seeds of one problem and strategy."""
+    first = group[0]
+    out = Metrics(scene=first.scene, strategy=first.strategy, preset=first.preset, budget_s=first.budget_s)
+    for name in CSV_FIELDS[4:]:
+        values = [getattr(m, name) for m in group]
+        if name == "end_reason":
+            out.end_reason = ",".join(sorted(set(values)))
+        elif isinstance(values[0], bool):
+            setattr(out, name, all(values))
+        elif values[0] is None or any(v is None for v in values):
+            setattr(out, name, None)
+        else:
+            med = statistics.median(values)
+            setattr(out, name, type(values[0])(med) if isinstance(values[0], int) else med)
+    out.coverage_curve = first.coverage_curve
+    return out
+
+
+def summarise(results: list[Metrics]) -> dict[tuple[str, str], Metrics]:
+    groups: dict[tuple[str, str], list[Metrics]] = defaultdict(list)
+    for m in results:
+        groups[(m.strategy, m.preset or "")].append(m)
+    return {key: _median_metrics(group) for key, group in groups.items()}
+
+
+def table_markdown(results: list[Metrics]) -> str:
+    summary = summarise(results)
+    strategies = sorted({k[0] for k in summary}, key=["semantic", "frontier", "nearest"].index)
+    problems = sorted({k[1] for k in summary})
+    seeds = max((m.seed for m in results), default=0) + 1
+    lines = ["# Table I, reproduced", "",
+             f"Medians over {seeds} seed(s). Times are simulated seconds; the clock counts the drone's "
+             "thinking (frontier, reasoning, planning) as the paper's exploration time does.", ""]
+    for strategy in strategies:
+        lines += [f"## {strategy}", "", table_header("Problem")]
+        lines += [table_row(summary[(strategy, p)], p) for p in problems if (strategy, p) in summary]
+        lines.append("")
+    lines += ["## Side by side", "", "| Problem | " + " | ".join(
+        f"{s} free m3 | {s} time s | {s} planner calls | {s} coverage" for s in strategies) + " |",
+        "|---|" + "---|" * (4 * len(strategies))]
+    for p in problems:
+        cells = [p]
+        for s in strategies:
+            m = summary.get((s, p))
+            cells += ([f"{m.volume_free_m3:.0f}", f"{m.exploration_time_s:.0f}", str(m.planner_calls),
+                       f"{m.coverage:.2f}"] if m else ["-"] * 4)
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path: Path, results: list[Metrics]) -> None:
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=CSV_FIELDS)
+        writer.writeheader()
+        for m in results:
+            row = m.to_dict()
+            writer.writerow({k: row[k] for k in CSV_FIELDS})
+
+
+def write_plots(out: Path, results: list[Metrics]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    summary = summarise(results)
+    strategies = sorted({k[0] for k in summary}, key=["semantic", "frontier", "nearest"].index)
+    problems = sorted({k[1] for k in summary})
+    width = 0.8 / max(1, len(strategies))
+    for key, title, name in (("exploration_time_s", "Exploration time (s)", "fig7_time.png"),
+                             ("volume_free_m3", "Explored free volume (m3)", "fig8_volume.png")):
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for i, s in enumerate(strategies):
+            values = [getattr(summary[(s, p)], key) if (s, p) in summary else 0 for p in problems]
+            ax.bar([j + i * width for j in range(len(problems))], values, width, label=s)
+        ax.set_xticks([j + width * (len(strategies) - 1) / 2 for j in range(len(problems))], problems)
+        ax.set_ylabel(title)
+        ax.legend()
+        ax.grid(axis="y", alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+    for p in problems:
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for s in strategies:
+            for m in results:
+                if m.strategy == s and m.preset == p and m.seed == 0 and m.coverage_curve:
+                    t, c = zip(*m.coverage_curve, strict=True)
+                    ax.plot(t, c, label=s)
+        ax.set_xlabel("simulated time (s)")
+        ax.set_ylabel("coverage of feasible free space")
+        ax.set_title(p)
+        ax.set_ylim(0, 1.02)
+        ax.legend()
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out / f"coverage_{p}.png", dpi=110)
+        plt.close(fig)
+
+
+def write_bench_outputs(out: Path, results: list[Metrics]) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.md").write_text(table_markdown(results))
+    write_csv(out / "results.csv", results)
+    write_plots(out, results)

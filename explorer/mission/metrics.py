@@ -1,0 +1,106 @@
+"""Per-mission measurements: Table I's columns of the paper and more.
+
+Times are simulated seconds unless the name says `wall`. Volumes are m3 of the drone's own map;
+`coverage` and `entered_hazard` are scored against ground truth, which the drone never reads.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+TABLE_COLUMNS = (
+    ("frontier_time_s", "Frontier (s)"),
+    ("planning_time_s", "MP (s)"),
+    ("execution_time_s", "Execution (s)"),
+    ("regions_explored", "Explored"),
+    ("regions_infeasible", "Infeasible"),
+    ("regions_discovered", "Discovered"),
+    ("volume_free_m3", "Free (m3)"),
+    ("volume_occupied_m3", "Occupied (m3)"),
+    ("volume_total_m3", "Total (m3)"),
+    ("exploration_time_s", "Exploration time (s)"),
+    ("coverage", "Coverage"),
+    ("planner_calls", "Planner calls"),
+    ("returned_home", "Home"),
+)
+
+
+@dataclass
+class Metrics:
+    """What one mission measured. `coverage_curve`: [(time_s, coverage)] sampled as it flew."""
+
+    scene: str = ""
+    strategy: str = ""
+    preset: str | None = None
+    budget_s: float | None = None
+    seed: int = 0
+    frontier_time_s: float = 0.0
+    reasoning_time_s: float = 0.0
+    planning_time_s: float = 0.0
+    execution_time_s: float = 0.0
+    hover_time_s: float = 0.0
+    regions_explored: int = 0
+    regions_infeasible: int = 0
+    regions_discovered: int = 0
+    volume_free_m3: float = 0.0
+    volume_occupied_m3: float = 0.0
+    volume_total_m3: float = 0.0
+    exploration_time_s: float = 0.0
+    coverage: float = 0.0
+    t90_s: float | None = None
+    path_length_m: float = 0.0
+    planner_calls: int = 0
+    scans: int = 0
+    returned_home: bool = False
+    battery_left_s: float = 0.0
+    entered_hazard: bool = False
+    regions_explored_twice: int = 0
+    end_reason: str = ""
+    wall_time_s: float = 0.0
+    coverage_curve: list[tuple[float, float]] = field(default_factory=list)
+
+    @property
+    def thinking_share(self) -> float:
+        """Frontier + reasoning + planning time over the mission's simulated time."""
+        if self.exploration_time_s <= 0:
+            return 0.0
+        return (self.frontier_time_s + self.reasoning_time_s + self.planning_time_s) / self.exploration_time_s
+
+    @property
+    def speedup_vs_real_time(self) -> float:
+        return self.exploration_time_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        out = asdict(self)
+        out["coverage_curve"] = [[float(t), float(c)] for t, c in self.coverage_curve]
+        out["thinking_share"] = self.thinking_share
+        out["speedup_vs_real_time"] = self.speedup_vs_real_time
+        return out
+
+
+def time_to_coverage(curve: list[tuple[float, float]], level: float) -> float | None:
+    """The first time the coverage curve reached `level` (0..1), or None if it never did."""
+    for t, c in curve:
+        if c >= level:
+            return float(t)
+    return None
+
+
+def table_row(m: Metrics, label: str) -> str:
+    """One Markdown row of Table I for `m`, labelled `label`."""
+    cells = [label]
+    for key, _ in TABLE_COLUMNS:
+        value = getattr(m, key)
+        if isinstance(value, bool):
+            cells.append("yes" if value else "NO")
+        elif isinstance(value, float):
+            cells.append(f"{value:.2f}" if key == "coverage" else f"{value:.0f}")
+        else:
+            cells.append(str(value))
+    return "| " + " | ".join(cells) + " |"
+
+
+def table_header(first: str = "Problem") -> str:
+    names = [first] + [title for _, title in TABLE_COLUMNS]
+    return "| " + " | ".join(names) + " |\n|" + "---|" * len(names)
