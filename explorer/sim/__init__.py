@@ -1,0 +1,27 @@
+"""The simulated world the drone lives in: its body (`Drone`), its 360 degree time-of-flight camera
+and gas detector (`ToFSensor`), how hazards degrade them (`hazards`), and what a snapshot gives
+(`Scan`, `HazardObservation`)."""
+
+from explorer.sim.drone import Drone
+from explorer.sim.hazards import (
+    BACKSCATTER_MAX_DEPTH_M,
+    BACKSCATTER_MIN_RANGE_M,
+    DEFAULT_GAS_RANGE_M,
+    MEDIA,
+    Medium,
+)
+from explorer.sim.scan import HazardObservation, Scan
+from explorer.sim.sensor import ToFSensor, ray_directions
+
+__all__ = [
+    "BACKSCATTER_MAX_DEPTH_M",
+    "BACKSCATTER_MIN_RANGE_M",
+    "DEFAULT_GAS_RANGE_M",
+    "MEDIA",
+    "Drone",
+    "HazardObservation",
+    "Medium",
+    "Scan",
+    "ToFSensor",
+    "ray_directions",
+]

@@ -1,0 +1,174 @@
+"""The simulated 360 degree time-of-flight camera (the paper's Dragonfly) and its gas detector.
+
+One `ToFSensor` per scene: the wall mesh goes into an open3d `RaycastingScene` once, and the ray
+direction table is built once from the `SensorSpec`, so a scan is one `cast_rays` call plus vectorised
+numpy (about 32,000 rays in a few milliseconds). Hazard degradation lives in `explorer.sim.hazards`.
+
+What the drone gets is a `Scan` (see `explorer.sim.scan`): only what the rays really met. A hazard
+behind a wall is never reported, and a hazard value is known only once a ray reached its box.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+
+from explorer.log import get_logger
+from explorer.scene.model import Scene, SensorSpec
+from explorer.sim.hazards import (
+    DEFAULT_GAS_RANGE_M,
+    apply_vision,
+    box_distance,
+    gas_hazards,
+    gas_observations,
+    vision_hazards,
+    vision_observations,
+)
+from explorer.sim.scan import Scan
+
+log = get_logger(__name__)
+
+_MIN_DIR_COMPONENT = 1e-12
+
+
+def ray_directions(spec: SensorSpec) -> np.ndarray:
+    """(n, 3) float32 unit vectors, sensor frame = world frame axes (the drone does not rotate its
+    camera): azimuths every `h_res_deg` over `h_fov_deg` (a full circle without a duplicate at 360,
+    else centred on +x, both ends included), elevations every `v_res_deg` over `v_fov_deg` centred on
+    the horizontal, both ends included (so the horizontal ray is always there).
+    Default spec: 360 x 91 = 32,760 rays. Row-major: elevation outer, azimuth inner."""
+    if spec.h_res_deg <= 0 or spec.v_res_deg <= 0 or spec.h_fov_deg <= 0 or spec.v_fov_deg < 0:
+        raise ValueError(f"sensor field of view and resolution must be positive, got {spec}")
+    if spec.h_fov_deg >= 360.0:
+        n_h = max(1, int(round(360.0 / spec.h_res_deg)))
+        azimuth = np.arange(n_h) * (360.0 / n_h)
+    else:
+        n_h = max(1, int(round(spec.h_fov_deg / spec.h_res_deg)))
+        azimuth = np.linspace(-spec.h_fov_deg / 2, spec.h_fov_deg / 2, n_h + 1)
+    half_v = min(spec.v_fov_deg, 180.0) / 2
+    n_v = int(round(2 * half_v / spec.v_res_deg))
+    elevation = np.linspace(-half_v, half_v, n_v + 1) if n_v > 0 else np.zeros(1)
+    az, el = np.meshgrid(np.radians(azimuth), np.radians(elevation))
+    dirs = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1).reshape(-1, 3)
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    return dirs.astype(np.float32)
+
+
+class ToFSensor:
+    """Ray-cast ToF camera over a scene's wall mesh, with range noise, obscurant degradation and a
+    remote gas detector.
+
+    scene:       the walls (`vertices`, `faces`) and `hazards`; `scene.sensor` is the default spec.
+    spec:        field of view, resolution, range and noise; None = `scene.sensor`.
+    seed:        noise seed; scan k of a sensor draws from `default_rng((seed, k))`, so the same seed and
+                 the same sequence of scans give the same scans.
+    gas_range_m: how far (metres) the gas detector's beams read.
+
+    Not thread-safe: scans share one ray buffer.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        spec: SensorSpec | None = None,
+        seed: int = 0,
+        gas_range_m: float = DEFAULT_GAS_RANGE_M,
+    ) -> None:
+        self.spec = spec if spec is not None else scene.sensor
+        if self.spec.range_m <= 0 or self.spec.noise_std_m < 0:
+            raise ValueError(f"sensor range must be > 0 and noise >= 0, got {self.spec}")
+        if gas_range_m < 0:
+            raise ValueError(f"gas_range_m must be >= 0, got {gas_range_m}")
+        self.seed = int(seed)
+        self.gas_range_m = float(gas_range_m)
+        self.scans_taken = 0
+        self._raycaster = o3d.t.geometry.RaycastingScene()
+        vertices = np.ascontiguousarray(scene.vertices, dtype=np.float32)
+        faces = np.ascontiguousarray(scene.faces, dtype=np.uint32)
+        if len(faces):
+            self._raycaster.add_triangles(o3d.core.Tensor(vertices), o3d.core.Tensor(faces))
+        self._vision_boxes = vision_hazards(scene.hazards)
+        self._gas_boxes = gas_hazards(scene.hazards)
+        self.directions = ray_directions(self.spec)
+        d = self.directions
+        safe = np.where(np.abs(d) < _MIN_DIR_COMPONENT, np.copysign(_MIN_DIR_COMPONENT, d), d)
+        self._inv_dirs = np.ascontiguousarray((1.0 / safe).T, dtype=np.float32)  # (3, n)
+        self._rays = np.zeros((len(d), 6), dtype=np.float32)
+        self._rays[:, 3:] = d
+        self._rays_tensor = o3d.core.Tensor.from_numpy(self._rays)  # shares memory with self._rays
+        log.debug("ToF sensor: %d rays, range %.1f m, %d triangles", len(d), self.spec.range_m, len(faces))
+
+    @property
+    def n_rays(self) -> int:
+        """Rays cast per scan (before dropped rays are removed)."""
+        return int(self.directions.shape[0])
+
+    @property
+    def period_s(self) -> float:
+        """Seconds between two frames at the spec's rate."""
+        return 1.0 / self.spec.rate_hz if self.spec.rate_hz > 0 else 0.0
+
+    def distances(self, origin: np.ndarray) -> np.ndarray:
+        """(n,) float32: noiseless distance to the first wall along every ray, inf where none.
+        Geometry only, no hazards: for tests and tools, not for the drone's decisions."""
+        return self._cast(np.asarray(origin, dtype=np.float64)).copy()
+
+    def _cast(self, origin: np.ndarray) -> np.ndarray:
+        """(n,) float32 wall distances from `origin` (inf = none); one `cast_rays` over the shared buffer."""
+        self._rays[:, :3] = origin.astype(np.float32)
+        return self._raycaster.cast_rays(self._rays_tensor)["t_hit"].numpy()
+
+    def scan(self, origin: np.ndarray, time_s: float = 0.0) -> Scan:
+        """One snapshot from `origin` (3,) metres, world frame, at simulated time `time_s`."""
+        origin = np.asarray(origin, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(origin)):
+            raise ValueError(f"scan origin must be finite, got {origin}")
+        rng = np.random.default_rng((self.seed, self.scans_taken))
+        self.scans_taken += 1
+        range_m = np.float32(self.spec.range_m)
+        t_hit = self._cast(origin)
+        hit = t_hit <= range_m
+        t_surface = np.where(hit, t_hit, range_m)
+        t = t_surface
+        if self.spec.noise_std_m > 0:
+            noise = rng.standard_normal(t.shape[0], dtype=np.float32) * np.float32(self.spec.noise_std_m)
+            t = np.clip(t_surface + np.where(hit, noise, np.float32(0.0)), 0.0, range_m)
+
+        vision_boxes = self._near(self._vision_boxes, origin, self.spec.range_m)
+        vision_obs: tuple = ()
+        vision = "clear"
+        keep = None
+        if vision_boxes:
+            effect = apply_vision(origin, self._inv_dirs, t_surface, vision_boxes, rng)
+            cut = effect.t_end < t_surface
+            t = np.where(cut, effect.t_end, t)
+            hit = (hit & ~cut) | effect.spurious
+            keep = ~effect.dropped
+            vision_obs, vision = vision_observations(origin, self.directions, vision_boxes, effect)
+
+        gas_obs: tuple = ()
+        gas = "notFlammable"
+        gas_boxes = self._near(self._gas_boxes, origin, self.gas_range_m)
+        if gas_boxes:
+            gas_obs, gas = gas_observations(
+                origin, self.directions, self._inv_dirs, t_surface, gas_boxes, self.gas_range_m
+            )
+
+        dirs = self.directions
+        if keep is not None:
+            dirs, t, hit = dirs[keep], t[keep], hit[keep]
+        endpoints = origin.astype(np.float32) + dirs * t[:, None]
+        return Scan(
+            origin=origin,
+            endpoints=endpoints,
+            hit=hit,
+            time_s=float(time_s),
+            vision=vision,
+            gas=gas,
+            observations=vision_obs + gas_obs,
+        )
+
+    @staticmethod
+    def _near(hazards: tuple, origin: np.ndarray, reach_m: float) -> tuple:
+        """The hazards whose box is closer than `reach_m` to `origin`: the others cannot be met."""
+        return tuple(h for h in hazards if box_distance(origin, h.box.min, h.box.max) < reach_m)

@@ -1,0 +1,192 @@
+"""The ToF sensor against analytic answers: ranges in a closed box, max range, hazard degradation, gas
+readings, occlusion of hazards by walls, determinism per seed."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import trimesh
+
+from explorer.scene.model import Box, Hazard, Scene, SensorSpec
+from explorer.sim import MEDIA, ToFSensor, ray_directions
+
+NOISE = 0.01
+
+
+def box_scene(extents, centre, hazards=(), extra: trimesh.Trimesh | None = None) -> Scene:
+    """A closed box room (walls facing inwards do not matter to ray casting) plus optional extra walls."""
+    mesh = trimesh.creation.box(extents=extents)
+    mesh.apply_translation(centre)
+    if extra is not None:
+        mesh = trimesh.util.concatenate([mesh, extra])
+    lo = np.asarray(centre, float) - np.asarray(extents, float) / 2
+    hi = np.asarray(centre, float) + np.asarray(extents, float) / 2
+    return Scene(
+        name="box", description="", vertices=np.asarray(mesh.vertices, float), faces=np.asarray(mesh.faces),
+        start=np.asarray(centre, float), bounds_min=lo, bounds_max=hi, hazards=tuple(hazards),
+    )
+
+
+def analytic_box_distance(origin, dirs, lo, hi) -> np.ndarray:
+    """Distance from an inside point along each unit ray to the walls of the box [lo, hi]."""
+    d = dirs.astype(np.float64)
+    with np.errstate(divide="ignore"):
+        t = np.where(d > 0, (hi - origin) / d, np.where(d < 0, (lo - origin) / d, np.inf))
+    return t.min(axis=1)
+
+
+def tunnel(hazards=(), extra=None) -> Scene:
+    """A 40 m x 4 m x 3 m tunnel along x, from x=-20 to 20."""
+    return box_scene([40.0, 4.0, 3.0], [0.0, 0.0, 1.5], hazards, extra)
+
+
+def fog_box(x0=3.0, x1=12.0, value="fog") -> Hazard:
+    return Hazard(value, Box(np.array([x0, -2.0, 0.0]), np.array([x1, 2.0, 3.0])), vision=value)
+
+
+def test_default_direction_table():
+    dirs = ray_directions(SensorSpec())
+    assert dirs.shape == (360 * 91, 3) and dirs.dtype == np.float32
+    np.testing.assert_allclose(np.linalg.norm(dirs, axis=1), 1.0, atol=1e-6)
+    elevation = np.degrees(np.arcsin(dirs[:, 2]))
+    assert elevation.min() == pytest.approx(-45.0, abs=1e-3)
+    assert elevation.max() == pytest.approx(45.0, abs=1e-3)
+    assert np.any(np.all(np.isclose(dirs, [1.0, 0.0, 0.0], atol=1e-6), axis=1))  # the horizontal ray
+
+
+def test_ranges_match_analytic_distances_in_a_box():
+    lo, hi = np.array([-4.0, -3.0, 0.0]), np.array([4.0, 3.0, 4.0])
+    scene = box_scene([8.0, 6.0, 4.0], [0.0, 0.0, 2.0])
+    spec = SensorSpec(v_fov_deg=180.0, noise_std_m=NOISE)
+    origin = np.array([1.0, -0.5, 1.2])
+    scan = ToFSensor(scene, spec, seed=3).scan(origin)
+    assert scan.hit.all() and len(scan.hit) == len(ray_directions(spec))
+    expected = analytic_box_distance(origin, ray_directions(spec), lo, hi)
+    error = scan.ranges_m - expected
+    assert np.abs(error).max() < 6 * NOISE
+    assert abs(error.std() - NOISE) < 0.1 * NOISE  # the noise is the spec's
+    up = scan.endpoints[np.argmax(ray_directions(spec)[:, 2])]
+    assert up[2] == pytest.approx(4.0, abs=6 * NOISE)
+    np.testing.assert_allclose(up[:2], origin[:2], atol=1e-4)
+    assert scan.vision == "clear" and scan.gas == "notFlammable" and scan.observations == ()
+
+
+def test_noiseless_ranges_are_exact():
+    scene = box_scene([8.0, 6.0, 4.0], [0.0, 0.0, 2.0])
+    spec = SensorSpec(noise_std_m=0.0, h_res_deg=2.0, v_res_deg=2.0)
+    origin = np.array([-2.0, 1.0, 2.5])
+    scan = ToFSensor(scene, spec).scan(origin)
+    lo, hi = np.array([-4.0, -3.0, 0.0]), np.array([4.0, 3.0, 4.0])
+    expected = analytic_box_distance(origin, ray_directions(spec), lo, hi)
+    np.testing.assert_allclose(scan.ranges_m, expected, atol=1e-4)
+
+
+def test_no_return_beyond_range():
+    spec = SensorSpec(range_m=10.0)
+    scan = ToFSensor(tunnel(), spec).scan(np.array([0.0, 0.0, 1.5]))
+    ranges = scan.ranges_m
+    assert (~scan.hit).sum() > 100  # along the tunnel nothing comes back within 10 m
+    np.testing.assert_allclose(ranges[~scan.hit], 10.0, atol=1e-4)
+    assert ranges[scan.hit].max() <= 10.0 + 1e-4
+    along = np.abs(ray_directions(spec)[:, 0]) > 0.999
+    assert not scan.hit[along].any()
+
+
+def test_deterministic_per_seed():
+    scene = tunnel()
+    origin = np.array([1.0, 0.5, 1.0])
+    a, b = ToFSensor(scene, seed=7), ToFSensor(scene, seed=7)
+    first_a, first_b = a.scan(origin), b.scan(origin)
+    np.testing.assert_array_equal(first_a.endpoints, first_b.endpoints)
+    np.testing.assert_array_equal(a.scan(origin).endpoints, b.scan(origin).endpoints)
+    assert not np.array_equal(first_a.endpoints, a.scan(origin).endpoints)  # fresh noise each scan
+    other = ToFSensor(scene, seed=8).scan(origin)
+    assert not np.array_equal(first_a.endpoints, other.endpoints)
+
+
+def test_fog_shortens_range_drops_rays_and_is_reported():
+    origin = np.array([0.0, 0.0, 1.5])
+    spec = SensorSpec(noise_std_m=0.0)
+    clear = ToFSensor(tunnel(), spec).scan(origin)
+    sensor = ToFSensor(tunnel([fog_box()]), spec, seed=1)
+    foggy = sensor.scan(origin)
+    pen = MEDIA["fog"].penetration_m
+    assert len(foggy.hit) < len(clear.hit)  # dropped rays are not in the arrays
+    assert (foggy.ranges_m > 3.0 + pen + 1e-3).sum() < (clear.ranges_m > 3.0 + pen + 1e-3).sum()
+    assert foggy.endpoints[:, 0].max() <= 3.0 + pen + 1e-3  # nothing gets further than the penetration
+    assert foggy.vision == "fog"
+    (obs,) = foggy.observations
+    assert obs.kind == "vision" and obs.value == "fog" and obs.rays > 100
+    assert obs.position[0] == pytest.approx(3.0, abs=1e-3)  # the mean entry point lies on the fog's face
+    assert obs.points.shape[1] == 3 and 0 < len(obs.points) <= obs.rays
+    # backscatter: returns inside the fog that are not on a wall
+    pts = foggy.points
+    inside = (pts[:, 0] > 3.01) & (np.abs(pts[:, 1]) < 1.95) & (pts[:, 2] > 0.05) & (pts[:, 2] < 2.95)
+    assert inside.sum() > 0.02 * obs.rays
+    # rays that never reach the fog are untouched
+    behind = ray_directions(spec)[:, 0] < 0
+    n_behind = behind.sum()
+    np.testing.assert_allclose(np.sort(foggy.ranges_m[foggy.endpoints[:, 0] < 0]),
+                               np.sort(clear.ranges_m[behind & (clear.endpoints[:, 0] < 0)]), atol=1e-4)
+    assert n_behind > 0
+
+
+@pytest.mark.parametrize("value", ["dust", "smoke", "dirt"])
+def test_each_obscurant_is_reported_with_its_value(value):
+    scan = ToFSensor(tunnel([fog_box(value=value)])).scan(np.array([0.0, 0.0, 1.5]))
+    assert scan.vision == value and scan.observations[0].value == value
+
+
+def test_inside_fog_everything_is_short():
+    scene = tunnel([fog_box(-20.0, 20.0)])
+    scan = ToFSensor(scene, SensorSpec(noise_std_m=0.0)).scan(np.array([0.0, 0.0, 1.5]))
+    assert scan.vision == "fog"
+    assert scan.ranges_m.max() <= MEDIA["fog"].penetration_m + 1e-4
+    assert scan.observations[0].position == pytest.approx([0.0, 0.0, 1.5], abs=1e-6)
+
+
+def test_a_wall_hides_a_hazard_behind_it():
+    wall = trimesh.creation.box(extents=[0.1, 4.0, 3.0])
+    wall.apply_translation([2.0, 0.0, 1.5])
+    gas = Hazard("gas", Box(np.array([2.5, -2.0, 0.0]), np.array([4.0, 2.0, 3.0])), gas="flammable")
+    scene = tunnel([fog_box(), gas], extra=wall)
+    scan = ToFSensor(scene).scan(np.array([0.0, 0.0, 1.5]))
+    assert scan.observations == () and scan.vision == "clear" and scan.gas == "notFlammable"
+    assert len(scan.hit) == len(ray_directions(scene.sensor))  # nothing dropped either
+
+
+def test_gas_is_read_only_within_gas_range():
+    gas = Hazard("gas", Box(np.array([3.0, -2.0, 0.0]), np.array([6.0, 2.0, 3.0])), gas="flammable")
+    sensor = ToFSensor(tunnel([gas]), gas_range_m=4.0)
+    near = sensor.scan(np.array([0.0, 0.0, 1.5]))
+    assert near.gas == "flammable" and near.vision == "clear"
+    (obs,) = near.observations
+    assert obs.kind == "gas" and obs.value == "flammable" and obs.position[0] == pytest.approx(3.0, abs=1e-3)
+    # only the rays whose entry point is within 4 m read it
+    assert np.linalg.norm(obs.points - np.float32([0.0, 0.0, 1.5]), axis=1).max() < 4.0
+    far = sensor.scan(np.array([-1.5, 0.0, 1.5]))  # 4.5 m from the gas
+    assert far.gas == "notFlammable" and far.observations == ()
+
+
+def test_hazards_do_not_occlude_walls_for_clear_rays():
+    gas = Hazard("gas", Box(np.array([3.0, -2.0, 0.0]), np.array([6.0, 2.0, 3.0])), gas="flammable")
+    clear_box = Hazard("air", Box(np.array([-6.0, -2.0, 0.0]), np.array([-3.0, 2.0, 3.0])), vision="clear")
+    spec = SensorSpec(noise_std_m=0.0)
+    origin = np.array([0.0, 0.0, 1.5])
+    with_hazards = ToFSensor(tunnel([gas, clear_box]), spec).scan(origin)
+    plain = ToFSensor(tunnel(), spec).scan(origin)
+    np.testing.assert_array_equal(with_hazards.endpoints, plain.endpoints)
+    np.testing.assert_array_equal(with_hazards.hit, plain.hit)
+    assert all(o.kind == "gas" for o in with_hazards.observations)
+
+
+def test_custom_spec_and_bad_spec():
+    spec = SensorSpec(h_fov_deg=90.0, v_fov_deg=0.0, h_res_deg=1.0)
+    dirs = ray_directions(spec)
+    assert dirs.shape == (91, 3) and np.allclose(dirs[:, 2], 0.0)
+    with pytest.raises(ValueError):
+        ray_directions(dataclasses.replace(spec, h_res_deg=0.0))
+    with pytest.raises(ValueError):
+        ToFSensor(tunnel(), SensorSpec(range_m=0.0))
