@@ -1,0 +1,97 @@
+"""The FastAPI app factory: REST API under /api, the browser console (web/) as static files, and
+error handlers that turn every failure into JSON `{"detail": "..."}` naming the field (no traceback
+ever reaches a user)."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from pathlib import Path
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
+
+from explorer.errors import UnknownNameError, UserError
+from explorer.log import get_logger
+
+from . import routes_missions, routes_scenes, routes_stream, routes_system
+from .deps import Console
+from .records import Records
+from .runner import MissionFactory, MissionRunner, real_mission
+from .scene_catalog import SceneCatalog
+from .settings import Settings
+
+log = get_logger(__name__)
+
+WEB_DIR = Path(__file__).resolve().parent.parent / "web"
+
+
+def _field_errors(exc: RequestValidationError) -> str:
+    parts = []
+    for err in exc.errors():
+        loc = [str(p) for p in err.get("loc", ()) if p not in ("body", "query", "path")]
+        msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
+        parts.append(f"{'.'.join(loc) or 'request'}: {msg}")
+    return "; ".join(parts)
+
+
+def _install_error_handlers(app: FastAPI) -> None:
+    @app.exception_handler(RequestValidationError)
+    async def _validation(_: Request, exc: RequestValidationError) -> JSONResponse:
+        return JSONResponse({"detail": _field_errors(exc)}, status_code=422)
+
+    @app.exception_handler(UnknownNameError)
+    async def _unknown(_: Request, exc: UnknownNameError) -> JSONResponse:
+        return JSONResponse({"detail": f"{exc.what}: {exc}"}, status_code=404)
+
+    @app.exception_handler(UserError)
+    async def _user(_: Request, exc: UserError) -> JSONResponse:
+        return JSONResponse({"detail": str(exc)}, status_code=getattr(exc, "status", 422))
+
+    @app.exception_handler(Exception)
+    async def _internal(request: Request, exc: Exception) -> JSONResponse:
+        log.exception("internal error on %s %s", request.method, request.url.path)
+        detail = f"internal error ({type(exc).__name__}); the server log has the details"
+        return JSONResponse({"detail": detail}, status_code=500)
+
+
+def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mission,
+               scene3d: Any | None = None, warm_scene: bool = False) -> FastAPI:
+    """Build the app. `mission_factory(scene, config)` makes the mission (tests may pass their own);
+    `scene3d` is the viser scene (server.scene3d.Scene3D) or None; `warm_scene` computes the default
+    scene's ground truth and preview in the background so the first page load is quick."""
+    settings.ensure_dirs()
+    records = Records(settings.records_path)
+    catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes)
+    runner = MissionRunner(records, settings.missions_dir, mission_factory,
+                           sinks=[scene3d] if scene3d is not None else [])
+    console = Console(settings=settings, records=records, catalog=catalog, runner=runner, scene3d=scene3d)
+
+    @asynccontextmanager
+    async def lifespan(_: FastAPI) -> AsyncIterator[None]:
+        if warm_scene:
+            threading.Thread(target=_warm, args=(catalog, settings.default_scene), daemon=True).start()
+        yield
+        runner.shutdown()
+
+    app = FastAPI(title="Mine Explorer console", version="0.1.0", lifespan=lifespan,
+                  description="Start, watch and inspect autonomous drone missions in mine scenes.")
+    app.state.console = console
+    _install_error_handlers(app)
+    for module in (routes_system, routes_scenes, routes_missions, routes_stream):
+        app.include_router(module.router)
+    if WEB_DIR.is_dir():
+        app.mount("/", StaticFiles(directory=WEB_DIR, html=True), name="web")
+    return app
+
+
+def _warm(catalog: SceneCatalog, name: str) -> None:
+    try:
+        catalog.ground_truth(name)
+        catalog.preview_png(name)
+    except Exception:
+        log.warning("could not prepare scene %s in advance", name, exc_info=True)

@@ -1,0 +1,49 @@
+"""The console's parts as one object on the app, and the `Annotated` dependency aliases the routers
+use to reach them (and to check the token on mutating endpoints)."""
+
+from __future__ import annotations
+
+import secrets
+from dataclasses import dataclass
+from typing import Annotated, Any
+
+from fastapi import Depends, HTTPException, Request
+
+from .records import Records
+from .runner import MissionRunner
+from .scene_catalog import SceneCatalog
+from .settings import Settings
+
+
+@dataclass
+class Console:
+    settings: Settings
+    records: Records
+    catalog: SceneCatalog
+    runner: MissionRunner
+    scene3d: Any | None = None  # server.scene3d.Scene3D when the 3D view runs
+
+
+def get_console(request: Request) -> Console:
+    return request.app.state.console
+
+
+ConsoleDep = Annotated[Console, Depends(get_console)]
+
+
+def require_token(request: Request, console: ConsoleDep) -> None:
+    """Mutating endpoints: when the server is reachable off loopback the token must come with the
+    request, as `Authorization: Bearer <token>` or `X-Explorer-Token: <token>`."""
+    expected = console.settings.token
+    if expected is None:
+        return
+    given = request.headers.get("x-explorer-token")
+    auth = request.headers.get("authorization", "")
+    if given is None and auth.lower().startswith("bearer "):
+        given = auth[7:].strip()
+    if not given or not secrets.compare_digest(given.encode(), expected.encode()):
+        raise HTTPException(401, "token: this server requires the token printed when it started "
+                                 "(send it as 'Authorization: Bearer <token>')")
+
+
+TokenDep = Annotated[None, Depends(require_token)]

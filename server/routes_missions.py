@@ -1,0 +1,174 @@
+"""/api/missions: start one, list them, follow the flying one, abort/recall, and the results
+(semantic graph, map, report, downloads). Live values come from the runner's snapshot, finished
+ones from the records."""
+
+from __future__ import annotations
+
+import time
+import uuid
+from typing import Any
+
+from fastapi import APIRouter, HTTPException
+from fastapi.responses import FileResponse
+
+from explorer.errors import SceneError, UnknownNameError, UserError
+from explorer.mission.config import STRATEGIES, MissionConfig
+
+from . import conversions, schemas
+from .deps import Console, ConsoleDep, TokenDep
+from .records import MissionRecord
+from .runner import LiveMission, MissionBusy, MissionRequest
+
+router = APIRouter(prefix="/api/missions", tags=["missions"])
+
+DOWNLOADS = {
+    "map.ply": "application/octet-stream", "graph.graphml": "application/xml",
+    "graph.json": "application/json", "graph.lp": "text/plain", "trajectory.csv": "text/csv",
+    "events.jsonl": "application/x-ndjson", "metrics.json": "application/json",
+}
+
+
+def _record(console: Console, mission_id: str) -> MissionRecord:
+    record = console.records.get(mission_id)
+    if record is None:
+        raise HTTPException(404, f"mission: unknown mission {mission_id!r}")
+    return record
+
+
+def _summary(record: MissionRecord, live: LiveMission | None) -> dict[str, Any]:
+    out = {k: getattr(record, k) for k in schemas.MissionSummary.model_fields}
+    if live is not None:
+        out.update(state=live.lifecycle if live.done.is_set() else "running", end_reason=live.end_reason,
+                   error=live.error, metrics=live.metrics)
+    return out
+
+
+def _detail(console: Console, record: MissionRecord) -> schemas.MissionDetail:
+    live = console.runner.live(record.id)
+    base = _summary(record, live)
+    if live is not None:
+        status, decision = live.status, live.last_decision
+        curve, count = live.coverage_curve, len(live.events)
+    else:
+        status, decision, curve, count = (record.status, record.last_decision, record.coverage_curve,
+                                          record.event_count)
+    folder = console.settings.missions_dir / record.id
+    downloads = {name: f"/api/missions/{record.id}/{name}" for name in DOWNLOADS if (folder / name).is_file()}
+    if base["state"] != "running" and (folder / "map.ply").is_file():
+        downloads["report"] = f"/api/missions/{record.id}/report"
+    return schemas.MissionDetail(**base, status=status, last_decision=decision, coverage_curve=list(curve),
+                                 event_count=count, downloads=downloads if base["state"] != "running" else {})
+
+
+def _config(console: Console, body: schemas.MissionCreate) -> tuple[Any, MissionConfig]:
+    try:
+        scene = console.catalog.load(body.scene)
+    except UnknownNameError as exc:
+        raise HTTPException(422, f"scene: {exc}") from None
+    except SceneError as exc:
+        raise HTTPException(422, f"scene: {exc}") from None
+    if body.strategy not in STRATEGIES:
+        raise HTTPException(422, f"strategy: unknown strategy {body.strategy!r}; expected one of: "
+                                 f"{', '.join(STRATEGIES)}")
+    budget_s = body.budget_s
+    if body.preset is not None:
+        preset = scene.missions.get(body.preset)
+        if preset is None:
+            known = ", ".join(sorted(scene.missions)) or "none"
+            raise HTTPException(422, f"preset: scene {body.scene!r} has no preset {body.preset!r}; "
+                                     f"expected one of: {known}")
+        budget_s = preset.budget_s
+    try:
+        return scene, MissionConfig(strategy=body.strategy, budget_s=budget_s, seed=body.seed)
+    except UserError as exc:
+        raise HTTPException(422, str(exc)) from None
+
+
+@router.post("", response_model=schemas.MissionCreated, status_code=201)
+def start_mission(body: schemas.MissionCreate, console: ConsoleDep, _: TokenDep) -> schemas.MissionCreated:
+    current = console.runner.current
+    if console.runner.busy() and current is not None:
+        raise HTTPException(409, f"mission {current.id} is still flying: only one mission runs at a time; "
+                                 "abort or recall it, or wait for it to end")
+    scene, config = _config(console, body)
+    mission_id = time.strftime("%Y%m%d-%H%M%S") + "-" + uuid.uuid4().hex[:4]
+    try:
+        console.runner.start(MissionRequest(mission_id=mission_id, scene_name=body.scene, scene=scene,
+                                            config=config, preset=body.preset, speed=body.speed or None))
+    except MissionBusy as exc:
+        raise HTTPException(409, f"{exc}: only one mission runs at a time") from None
+    return schemas.MissionCreated(id=mission_id, state="running",
+                                  events_url=f"/api/missions/{mission_id}/events")
+
+
+@router.get("", response_model=list[schemas.MissionSummary])
+def list_missions(console: ConsoleDep, limit: int = 50) -> list[schemas.MissionSummary]:
+    limit = max(1, min(limit, 500))
+    records = console.records.list(limit)
+    return [schemas.MissionSummary(**_summary(r, console.runner.live(r.id))) for r in records]
+
+
+@router.get("/{mission_id}", response_model=schemas.MissionDetail)
+def mission_detail(mission_id: str, console: ConsoleDep) -> schemas.MissionDetail:
+    return _detail(console, _record(console, mission_id))
+
+
+def _control(console: Console, mission_id: str, action: str) -> schemas.ControlOut:
+    record = _record(console, mission_id)
+    accepted = (console.runner.abort if action == "abort" else console.runner.recall)(mission_id)
+    live = console.runner.live(mission_id)
+    state = "running" if accepted else _summary(record, live)["state"]
+    if accepted:
+        message = "abort requested: the drone stops now" if action == "abort" else \
+            "recall requested: the drone flies home now"
+    else:
+        message = f"mission {mission_id} is not flying ({state}); nothing to {action}"
+    return schemas.ControlOut(id=mission_id, action=action, accepted=accepted, state=state, message=message)
+
+
+@router.post("/{mission_id}/abort", response_model=schemas.ControlOut)
+def abort_mission(mission_id: str, console: ConsoleDep, _: TokenDep) -> schemas.ControlOut:
+    return _control(console, mission_id, "abort")
+
+
+@router.post("/{mission_id}/recall", response_model=schemas.ControlOut)
+def recall_mission(mission_id: str, console: ConsoleDep, _: TokenDep) -> schemas.ControlOut:
+    return _control(console, mission_id, "recall")
+
+
+@router.get("/{mission_id}/graph", response_model=schemas.GraphOut)
+def mission_graph(mission_id: str, console: ConsoleDep) -> schemas.GraphOut:
+    record = _record(console, mission_id)
+    live = console.runner.live(mission_id)
+    view = live.graph_view if live is not None else record.graph_view
+    if view is None:
+        view = {"nodes": [], "edges": [], "robot_region": None, "decision": None, "time_s": 0.0}
+    return schemas.GraphOut(mission_id=mission_id, **view)
+
+
+@router.get("/{mission_id}/report", response_model=schemas.ReportOut)
+def mission_report(mission_id: str, console: ConsoleDep) -> schemas.ReportOut:
+    record = _record(console, mission_id)
+    live = console.runner.live(mission_id)
+    summary = _summary(record, live)
+    curve = live.coverage_curve if live is not None else record.coverage_curve
+    metrics = summary["metrics"] or {}
+    return schemas.ReportOut(mission_id=mission_id, scene=record.scene, strategy=record.strategy,
+                             state=summary["state"], end_reason=summary["end_reason"],
+                             table_row=conversions.table_row(metrics), metrics=metrics,
+                             coverage_curve=list(curve))
+
+
+@router.get("/{mission_id}/{filename}", response_class=FileResponse)
+def mission_file(mission_id: str, filename: str, console: ConsoleDep) -> FileResponse:
+    record = _record(console, mission_id)
+    if filename not in DOWNLOADS:
+        known = ", ".join(DOWNLOADS)
+        raise HTTPException(404, f"file: no {filename!r} for a mission; expected one of: {known}")
+    if console.runner.busy() and console.runner.live(mission_id) is not None:
+        raise HTTPException(409, f"{filename}: written when mission {mission_id} ends")
+    path = console.settings.missions_dir / record.id / filename
+    if not path.is_file():
+        why = f" ({record.error})" if record.error else ""
+        raise HTTPException(404, f"{filename}: not available for mission {mission_id}{why}")
+    return FileResponse(path, media_type=DOWNLOADS[filename], filename=f"{mission_id}-{filename}")

@@ -1,0 +1,87 @@
+"""/api/scenes: the bundled and uploaded scenes, their details and previews, and uploads."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, HTTPException, Request, UploadFile
+from fastapi.responses import FileResponse
+
+from explorer.errors import SceneError
+from explorer.log import get_logger
+
+from . import conversions, schemas
+from .deps import ConsoleDep, TokenDep
+from .scene_catalog import UploadError
+
+log = get_logger(__name__)
+router = APIRouter(prefix="/api/scenes", tags=["scenes"])
+
+
+def _load_or_fail(console: ConsoleDep, name: str):  # noqa: ANN202
+    try:
+        return console.catalog.load(name)
+    except SceneError as exc:
+        raise HTTPException(422, f"scene {name}: {exc}") from None
+
+
+@router.get("", response_model=list[schemas.SceneSummary])
+def list_scenes(console: ConsoleDep) -> list[schemas.SceneSummary]:
+    out = []
+    for name, origin in console.catalog.names():
+        try:
+            out.append(conversions.scene_summary(name, origin, console.catalog.load(name)))
+        except SceneError as exc:
+            log.warning("scene %s does not load: %s", name, exc)
+    return out
+
+
+@router.get("/{name}", response_model=schemas.SceneDetail)
+def scene_detail(name: str, console: ConsoleDep) -> schemas.SceneDetail:
+    origin = console.catalog.origin(name)
+    scene = _load_or_fail(console, name)
+    try:
+        volumes = console.catalog.ground_truth(name)
+    except Exception:
+        log.exception("ground truth of %s failed", name)
+        volumes = None
+    return conversions.scene_detail(name, origin, scene, volumes)
+
+
+@router.get("/{name}/preview.png", response_class=FileResponse,
+            responses={200: {"content": {"image/png": {}}}})
+def scene_preview(name: str, console: ConsoleDep) -> FileResponse:
+    console.catalog.origin(name)
+    _load_or_fail(console, name)
+    path = console.catalog.preview_png(name)
+    return FileResponse(path, media_type="image/png", headers={"Cache-Control": "max-age=300"})
+
+
+@router.post("", response_model=schemas.SceneSummary, status_code=201)
+async def upload_scene(request: Request, console: ConsoleDep, _: TokenDep) -> schemas.SceneSummary:
+    """Multipart form with field `files`: one scene yaml plus the mesh files it names. The scene is
+    validated with the core loader before it is stored in the data dir."""
+    limit = console.settings.max_upload_bytes
+    declared = request.headers.get("content-length")
+    if declared and declared.isdigit() and int(declared) > limit + 64 * 1024:
+        raise HTTPException(413, f"files: the upload is {declared} bytes, more than the limit of "
+                                 f"{limit} bytes")
+    form = await request.form(max_files=32)
+    uploads = [f for f in form.getlist("files") if isinstance(f, UploadFile)]
+    files: list[tuple[str, bytes]] = []
+    total = 0
+    for upload in uploads:
+        data = await upload.read(limit + 1 - total)
+        total += len(data)
+        if total > limit:
+            raise HTTPException(413, f"files: the upload is more than the limit of {limit} bytes")
+        files.append((upload.filename or "", data))
+    try:
+        name = await _in_thread(console.catalog.upload, files)
+    except UploadError as exc:
+        raise HTTPException(exc.status, str(exc)) from None
+    return conversions.scene_summary(name, "uploaded", console.catalog.load(name))
+
+
+async def _in_thread(fn, *args):  # noqa: ANN001, ANN202
+    from starlette.concurrency import run_in_threadpool
+
+    return await run_in_threadpool(fn, *args)

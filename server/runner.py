@@ -1,0 +1,336 @@
+"""The mission runner: one thread that flies one mission at a time.
+
+It pulls events from `Mission.run()`, paces them to the speed factor on the events' simulated
+`time_s` (1 = real time; None = as fast as possible), records them (event log, SQLite), and fans them
+out to the REST state (a `LiveMission` snapshot the routes read without touching the core), the live
+stream (the snapshot's event list) and the viser scene. Abort and recall are handed to the mission
+between two events. The thread yields the GIL between events so the API stays responsive, and the
+heavy conversions (graph view, metrics) run here, throttled, never on the request path.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+from explorer.log import get_logger
+from explorer.mission.config import MissionConfig
+from explorer.mission.events import DecisionEvent, EndEvent, Event, MoveEvent, StatusEvent
+from explorer.scene.model import Scene
+
+from . import conversions
+from .records import MissionRecord, Records
+
+log = get_logger(__name__)
+
+STATUS_PERIOD_S = 0.1      # wall seconds between MissionState snapshots
+GRAPH_PERIOD_S = 0.25      # ... between graph views (only when regions or decisions changed)
+METRICS_PERIOD_S = 1.0     # ... between metrics snapshots
+RECORD_PERIOD_S = 3.0      # ... between SQLite updates of a running mission
+ABORT_GRACE_S = 5.0        # an aborted mission that has not ended after this is cut off
+MAX_BEHIND_S = 0.5         # when the mission falls this far behind the pace, the pace is re-anchored
+
+
+class EventSink(Protocol):
+    """Something else that follows the mission (the viser scene)."""
+
+    def begin(self, scene: Scene) -> None: ...
+    def on_event(self, event: Event, mission: Any) -> None: ...
+    def end(self, mission: Any) -> None: ...
+
+
+MissionFactory = Callable[[Scene, MissionConfig], Any]
+
+
+def real_mission(scene: Scene, config: MissionConfig) -> Any:
+    from explorer.mission import Mission
+
+    return Mission(scene, config)
+
+
+class MissionBusy(Exception):
+    def __init__(self, mission_id: str) -> None:
+        super().__init__(f"mission {mission_id} is still flying; abort or recall it, or wait for it to end")
+        self.mission_id = mission_id
+
+
+@dataclass
+class MissionRequest:
+    mission_id: str
+    scene_name: str
+    scene: Scene
+    config: MissionConfig
+    preset: str | None
+    speed: float | None
+
+
+@dataclass
+class LiveMission:
+    """What the routes read about the flying mission: snapshots taken by the runner thread."""
+
+    request: MissionRequest
+    lifecycle: str = "running"
+    events: list[dict[str, Any]] = field(default_factory=list)
+    status: dict[str, Any] | None = None
+    last_decision: dict[str, Any] | None = None
+    graph_view: dict[str, Any] | None = None
+    metrics: dict[str, Any] = field(default_factory=dict)
+    coverage_curve: list[list[float]] = field(default_factory=list)
+    end_reason: str | None = None
+    error: str | None = None
+    abort_requested: bool = False
+    recall_requested: bool = False
+    done: threading.Event = field(default_factory=threading.Event)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    @property
+    def id(self) -> str:
+        return self.request.mission_id
+
+    def events_since(self, seq: int) -> list[dict[str, Any]]:
+        with self.lock:
+            return self.events[seq:]
+
+
+class Pacer:
+    """Holds events back until wall time catches up with simulated time / speed."""
+
+    def __init__(self, speed: float | None) -> None:
+        self.speed = speed if speed else None
+        self._anchor: tuple[float, float] | None = None  # (wall, sim)
+
+    def wait(self, sim_time_s: float, should_stop: Callable[[], bool]) -> None:
+        if self.speed is None:
+            return
+        now = time.monotonic()
+        if self._anchor is None:
+            self._anchor = (now, sim_time_s)
+            return
+        wall0, sim0 = self._anchor
+        target = wall0 + (sim_time_s - sim0) / self.speed
+        if now - target > MAX_BEHIND_S:
+            self._anchor = (now - (sim_time_s - sim0) / self.speed, sim0)
+            return
+        while not should_stop():
+            remaining = target - time.monotonic()
+            if remaining <= 0:
+                break
+            time.sleep(min(remaining, 0.05))
+
+
+class MissionRunner:
+    """Runs missions one at a time in a background thread."""
+
+    def __init__(self, records: Records, missions_dir: Path, factory: MissionFactory = real_mission,
+                 sinks: list[EventSink] | None = None) -> None:
+        self.records = records
+        self.missions_dir = Path(missions_dir)
+        self.factory = factory
+        self.sinks = list(sinks or [])
+        self._lock = threading.Lock()
+        self._current: LiveMission | None = None
+        self._thread: threading.Thread | None = None
+
+    # -- control (called from request threads) ------------------------------------------------------
+
+    @property
+    def current(self) -> LiveMission | None:
+        return self._current
+
+    def busy(self) -> bool:
+        live = self._current
+        return live is not None and not live.done.is_set()
+
+    def live(self, mission_id: str) -> LiveMission | None:
+        live = self._current
+        return live if live is not None and live.id == mission_id else None
+
+    def start(self, request: MissionRequest) -> LiveMission:
+        with self._lock:
+            if self.busy():
+                raise MissionBusy(self._current.id)  # type: ignore[union-attr]
+            folder = self.missions_dir / request.mission_id
+            folder.mkdir(parents=True, exist_ok=True)
+            cfg = request.config
+            self.records.create(MissionRecord(
+                id=request.mission_id, scene=request.scene_name, strategy=cfg.strategy, preset=request.preset,
+                budget_s=cfg.budget_s, speed=request.speed, seed=cfg.seed, state="running",
+                event_log=str(folder / "events.jsonl")))
+            live = LiveMission(request=request)
+            self._current = live
+            self._thread = threading.Thread(target=self._run, args=(live,), name=f"mission-{live.id}",
+                                            daemon=True)
+            self._thread.start()
+            return live
+
+    def abort(self, mission_id: str) -> bool:
+        """Ask the flying mission to stop now. False when that mission is not flying (idempotent)."""
+        live = self.live(mission_id)
+        if live is None or live.done.is_set():
+            return False
+        live.abort_requested = True
+        return True
+
+    def recall(self, mission_id: str) -> bool:
+        """Ask the flying mission to come home now. False when it is not flying (idempotent)."""
+        live = self.live(mission_id)
+        if live is None or live.done.is_set():
+            return False
+        live.recall_requested = True
+        return True
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        """Block until the current mission ended (tests, shutdown). True when it did."""
+        live = self._current
+        return True if live is None else live.done.wait(timeout_s)
+
+    def shutdown(self, timeout_s: float = 10.0) -> None:
+        live = self._current
+        if live is not None and not live.done.is_set():
+            live.abort_requested = True
+            live.done.wait(timeout_s)
+
+    # -- the thread ---------------------------------------------------------------------------------
+
+    def _run(self, live: LiveMission) -> None:
+        folder = self.missions_dir / live.id
+        mission: Any = None
+        try:
+            with (folder / "events.jsonl").open("w") as event_log:
+                mission = self.factory(live.request.scene, live.request.config)
+                for sink in self.sinks:
+                    _safely(sink.begin, live.request.scene)
+                self._fly(live, mission, event_log)
+        except Exception as exc:
+            log.exception("mission %s failed", live.id)
+            live.lifecycle, live.error = "failed", f"{type(exc).__name__}: {exc}"
+            live.end_reason = live.end_reason or "failed"
+        finally:
+            self._finish(live, mission, folder)
+
+    def _fly(self, live: LiveMission, mission: Any, event_log: Any) -> None:
+        pacer = Pacer(live.request.speed)
+        clocks = _Clocks()
+        forwarded_abort = forwarded_recall = False
+        abort_at: float | None = None
+        for event in mission.run():
+            pacer.wait(float(event.time_s), lambda: live.abort_requested)
+            self._handle(live, mission, event, clocks)
+            event_log.write(json.dumps(live.events[-1]) + "\n")
+            if isinstance(event, EndEvent):
+                break
+            if live.abort_requested and not forwarded_abort:
+                mission.request_abort()
+                forwarded_abort, abort_at = True, time.monotonic()
+            if live.recall_requested and not forwarded_recall:
+                mission.request_recall()
+                forwarded_recall = True
+            if abort_at is not None and time.monotonic() - abort_at > ABORT_GRACE_S:
+                log.warning("mission %s did not stop %.0f s after abort: cut off", live.id, ABORT_GRACE_S)
+                live.end_reason = "aborted"
+                break
+            time.sleep(0)  # let request threads run
+        if live.end_reason is None:
+            live.lifecycle, live.error = "failed", "the mission ended without an end event"
+            live.end_reason = "failed"
+
+    def _handle(self, live: LiveMission, mission: Any, event: Event, clocks: _Clocks) -> None:
+        item = conversions.event_to_stream(event)
+        with live.lock:
+            item["seq"] = len(live.events)
+            live.events.append(item)
+        if isinstance(event, StatusEvent):
+            clocks.message = event.message or event.phase
+        elif isinstance(event, MoveEvent):
+            clocks.path_length_m = float(event.path_length_m)
+        elif isinstance(event, DecisionEvent):
+            live.last_decision = conversions.decision_to_dict(event)
+            clocks.graph_dirty = True
+        elif event.kind == "region":
+            clocks.graph_dirty = True
+        elif isinstance(event, EndEvent):
+            live.end_reason = event.reason
+            live.lifecycle = {"aborted": "aborted", "failed": "failed"}.get(event.reason, "finished")
+            live.metrics = conversions.finite_json(dict(event.metrics))
+        now = time.monotonic()
+        final = isinstance(event, EndEvent)
+        milestone = final or isinstance(event, StatusEvent | DecisionEvent)
+        if milestone or now - clocks.status_at >= STATUS_PERIOD_S:
+            clocks.status_at = now
+            live.status = conversions.state_to_status(mission.state, clocks.message, clocks.path_length_m)
+            coverage = live.status.get("coverage")
+            if coverage is not None and (not live.coverage_curve or live.coverage_curve[-1][1] != coverage):
+                live.coverage_curve.append([live.status["time_s"], coverage])
+        if clocks.graph_dirty and (final or now - clocks.graph_at >= GRAPH_PERIOD_S):
+            clocks.graph_at, clocks.graph_dirty = now, False
+            live.graph_view = conversions.graph_view(mission.graph, live.last_decision, float(event.time_s))
+        if not final and now - clocks.metrics_at >= METRICS_PERIOD_S:
+            clocks.metrics_at = now
+            live.metrics = conversions.finite_json(mission.metrics().to_dict())
+        if now - clocks.record_at >= RECORD_PERIOD_S:
+            clocks.record_at = now
+            self.records.update(live.id, status=live.status, metrics=live.metrics,
+                                last_decision=live.last_decision, event_count=len(live.events))
+        for sink in self.sinks:
+            _safely(sink.on_event, event, mission)
+
+    def _finish(self, live: LiveMission, mission: Any, folder: Path) -> None:
+        graph_json = None
+        if mission is not None:
+            graph_json = self._final_snapshots(live, mission, folder)
+        self.records.update(
+            live.id, state=live.lifecycle, end_reason=live.end_reason, error=live.error, ended_at=time.time(),
+            metrics=live.metrics, status=live.status, last_decision=live.last_decision, graph=graph_json,
+            graph_view=live.graph_view, coverage_curve=live.coverage_curve, event_count=len(live.events))
+        if mission is not None:
+            for sink in self.sinks:
+                _safely(sink.end, mission)
+        live.done.set()
+        log.info("mission %s %s (%s)", live.id, live.lifecycle, live.end_reason)
+
+    def _final_snapshots(self, live: LiveMission, mission: Any, folder: Path) -> dict | None:
+        graph_json = None
+        try:
+            live.metrics = conversions.finite_json(mission.metrics().to_dict())
+            curve = [[float(t), float(c)] for t, c in mission.coverage_curve]
+            if curve:
+                live.coverage_curve = curve
+            live.status = conversions.state_to_status(mission.state, live.status["message"] if live.status
+                                                      else "", live.metrics.get("path_length_m"))
+            live.graph_view = conversions.graph_view(mission.graph, live.last_decision, live.status["time_s"])
+            graph_json = mission.graph.to_json()
+        except Exception as exc:
+            log.exception("mission %s: final snapshot failed", live.id)
+            live.error = live.error or f"final snapshot failed: {type(exc).__name__}: {exc}"
+        try:
+            from explorer.export import write_record
+
+            write_record(folder, mission, live.events_since(0))
+        except Exception as exc:
+            log.exception("mission %s: writing the record failed", live.id)
+            live.error = live.error or f"writing the mission record failed: {type(exc).__name__}: {exc}"
+        return graph_json
+
+
+@dataclass
+class _Clocks:
+    status_at: float = 0.0
+    graph_at: float = 0.0
+    metrics_at: float = 0.0
+    record_at: float = field(default_factory=time.monotonic)
+    graph_dirty: bool = False
+    message: str = ""
+    path_length_m: float | None = None
+
+
+def _safely(fn: Callable[..., None], *args: Any) -> None:
+    """A display sink must never stop a mission."""
+    try:
+        fn(*args)
+    except Exception:
+        log.exception("scene sink %s failed", getattr(fn, "__qualname__", fn))

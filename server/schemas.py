@@ -1,0 +1,191 @@
+"""The API's request and response bodies (pydantic). Units are in the field names; positions are
+[x, y, z] in metres, world frame, z up. The core's dataclasses become these in `conversions` only."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+MissionLifecycle = Literal["running", "finished", "aborted", "failed", "interrupted"]
+RegionState = Literal["current", "explored", "unexplored", "infeasible"]
+Vector3 = list[float]
+
+TABLE_I_COLUMNS = (
+    "frontier_time_s", "planning_time_s", "execution_time_s", "regions_explored", "regions_infeasible",
+    "volume_free_m3", "volume_occupied_m3", "volume_total_m3", "exploration_time_s",
+)
+
+
+class ErrorOut(BaseModel):
+    detail: str
+
+
+class Health(BaseModel):
+    status: Literal["ok"] = "ok"
+    version: str
+    mission_running: bool
+    current_mission: str | None
+    viser_url: str | None
+    token_required: bool
+    default_scene: str
+
+
+class PresetOut(BaseModel):
+    name: str
+    budget_s: float | None
+
+
+class HazardOut(BaseModel):
+    name: str
+    min: Vector3
+    max: Vector3
+    gas: str | None
+    vision: str | None
+
+
+class SceneSummary(BaseModel):
+    name: str
+    description: str
+    origin: Literal["bundled", "uploaded"]
+    presets: list[PresetOut]
+
+
+class SceneDetail(SceneSummary):
+    bounds_min: Vector3
+    bounds_max: Vector3
+    start: Vector3
+    hazards: list[HazardOut]
+    mesh_triangles: int
+    robot: dict[str, float]
+    sensor: dict[str, float]
+    reachable_free_volume_m3: float | None
+    feasible_free_volume_m3: float | None
+    ground_truth_resolution_m: float | None
+
+
+class MissionCreate(BaseModel):
+    """A mission request. Give a scene `preset` or a `budget_s` (or neither: battery only).
+    `speed`: simulated seconds per wall second (1 = real time); null or 0 = as fast as possible."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    scene: str = Field(min_length=1, max_length=64)
+    strategy: str = "semantic"
+    preset: str | None = None
+    budget_s: float | None = Field(None, gt=0, le=86400)
+    speed: float | None = Field(None, ge=0, le=10000)
+    seed: int = Field(0, ge=0, le=2**31 - 1)
+
+    @model_validator(mode="after")
+    def _preset_or_budget(self) -> MissionCreate:
+        if self.preset is not None and self.budget_s is not None:
+            raise ValueError("give either preset or budget_s, not both")
+        return self
+
+
+class MissionCreated(BaseModel):
+    id: str
+    state: MissionLifecycle
+    events_url: str
+
+
+class ControlOut(BaseModel):
+    """The answer to abort / recall: `accepted` is False when the mission was not flying (idempotent)."""
+
+    id: str
+    action: Literal["abort", "recall"]
+    accepted: bool
+    state: MissionLifecycle
+    message: str
+
+
+class DecisionOut(BaseModel):
+    time_s: float
+    formula: str
+    chosen: str | None
+    route: list[str]
+    explanation: dict[str, Any]
+
+
+class LiveStatus(BaseModel):
+    phase: str
+    message: str
+    time_s: float
+    position: Vector3 | None
+    battery_remaining_s: float | None
+    coverage: float | None
+    free_volume_m3: float | None
+    current_region: str | None
+    path_length_m: float | None
+
+
+class MissionSummary(BaseModel):
+    id: str
+    scene: str
+    strategy: str
+    preset: str | None
+    budget_s: float | None
+    speed: float | None
+    seed: int
+    state: MissionLifecycle
+    end_reason: str | None
+    error: str | None
+    created_at: float
+    ended_at: float | None
+    metrics: dict[str, Any]
+
+
+class MissionDetail(MissionSummary):
+    status: LiveStatus | None
+    last_decision: DecisionOut | None
+    coverage_curve: list[list[float]]
+    event_count: int
+    downloads: dict[str, str]
+
+
+class GraphNode(BaseModel):
+    id: str
+    type: str
+    position: Vector3
+    state: RegionState
+    label: str
+    predicates: dict[str, Any]
+    explanation: Any = None
+    chosen: bool = False
+
+
+class GraphEdge(BaseModel):
+    source: str
+    target: str
+
+
+class GraphOut(BaseModel):
+    mission_id: str
+    nodes: list[GraphNode]
+    edges: list[GraphEdge]
+    robot_region: str | None
+    decision: DecisionOut | None
+    time_s: float
+
+
+class ReportOut(BaseModel):
+    mission_id: str
+    scene: str
+    strategy: str
+    state: MissionLifecycle
+    end_reason: str | None
+    table_row: dict[str, Any]
+    metrics: dict[str, Any]
+    coverage_curve: list[list[float]]
+
+
+class LayerOut(BaseModel):
+    name: str
+    label: str
+    visible: bool
+
+
+class LayerUpdate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    visible: bool
