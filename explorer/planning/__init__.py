@@ -1,0 +1,34 @@
+"""Navigation (paper section V, Algorithm 1): OMPL motion planning on the occupancy map, SetGoal by
+region type, CheckPower with the way home through known free space, and Navigate with re-planning."""
+
+from explorer.planning.geodesic import GeodesicField, cost_matrix, path_costs
+from explorer.planning.goal_selection import Goal, cluster_target, region_type_name, set_goal
+from explorer.planning.motion_planner import (
+    PLANNERS,
+    MotionPlanner,
+    MPQuery,
+    PlanResult,
+    PlanStatus,
+    planner_class,
+    set_mp_query,
+)
+from explorer.planning.navigate import (
+    NavContext,
+    NavGoal,
+    NavOutcome,
+    NavParams,
+    NavResult,
+    NavStats,
+    SimClock,
+    navigate,
+)
+from explorer.planning.power import PowerEstimate, check_power, estimate_power
+from explorer.planning.validity import ValidityChecker, ValiditySnapshot, densify, path_length
+
+__all__ = [
+    "PLANNERS", "GeodesicField", "Goal", "MPQuery", "MotionPlanner", "NavContext", "NavGoal", "NavOutcome",
+    "NavParams", "NavResult", "NavStats", "PlanResult", "PlanStatus", "PowerEstimate", "SimClock",
+    "ValidityChecker", "ValiditySnapshot", "check_power", "cluster_target", "cost_matrix", "densify",
+    "estimate_power", "navigate", "path_costs", "path_length", "planner_class", "region_type_name",
+    "set_goal", "set_mp_query",
+]

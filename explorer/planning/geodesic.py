@@ -1,0 +1,120 @@
+"""Path costs through known free space: how far the drone must fly between two points, as far as the
+map knows (CheckPower's way home; the reasoner's fMinDist/fMinCost between regions).
+
+One Dijkstra from a source over the valid voxels (known free, clearance >= the planner's requirement)
+gives the cost to every target at once (`GeodesicField`). The grid may be coarsened by an integer
+factor for large maps: a coarse cell is passable when any of its fine voxels is valid, which slightly
+underestimates costs in narrow places (CheckPower's reserve covers that). Points that are not on a
+passable voxel (a frontier, a region centroid near a wall) are joined to the passable voxels within
+`snap_radius_m` by their straight-line offset.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from explorer.log import get_logger
+from explorer.planning.grid_dijkstra import ball_offsets, grid_dijkstra
+from explorer.planning.validity import ValidityChecker
+
+log = get_logger(__name__)
+
+
+class GeodesicField:
+    """Distances (metres) from `source` (3,) through the valid voxels of the map as it is now.
+
+    validity: the planner's ValidityChecker (gives the map and the clearance requirement).
+    coarsen:  integer factor >= 1 applied to the voxel grid.
+    max_distance_m: stop the search beyond this cost (inf: the whole known space).
+    """
+
+    def __init__(self, validity: ValidityChecker, source: np.ndarray, coarsen: int = 1,
+                 snap_radius_m: float = 1.0, max_distance_m: float = np.inf) -> None:
+        t0 = time.perf_counter()
+        self.validity = validity
+        vmap = validity.vmap
+        self.source = np.asarray(source, dtype=np.float64).reshape(3).copy()
+        self.coarsen = max(int(coarsen), 1)
+        self.snap_radius_m = float(snap_radius_m)
+        self.cell_m = float(vmap.resolution_m) * self.coarsen
+        lo, hi = vmap.known_index_box()
+        lo, hi = np.asarray(lo, np.int64), np.asarray(hi, np.int64)
+        self.empty = bool(np.any(hi < lo))
+        if self.empty:
+            self.corner = np.asarray(vmap.origin, dtype=np.float64).copy()
+            self.passable = np.zeros((1, 1, 1), bool)
+            self.distance = np.full((1, 1, 1), np.inf)
+        else:
+            fine = validity.valid_box(lo, hi)
+            self.passable = _coarsen_any(fine, self.coarsen)
+            self.corner = np.asarray(vmap.origin, dtype=np.float64) + lo * float(vmap.resolution_m)
+            seeds, seed_dist = self._snap(self.source[None])[0]
+            self.distance = grid_dijkstra(self.passable, seeds, seed_dist, self.cell_m, max_distance_m)
+        self.compute_time_s = time.perf_counter() - t0
+        log.debug("geodesic field from %s: %s cells, %.1f ms", np.round(self.source, 2).tolist(),
+                  self.passable.shape, 1e3 * self.compute_time_s)
+
+    def _cell_centres(self, cells: np.ndarray) -> np.ndarray:
+        return self.corner + (cells + 0.5) * self.cell_m
+
+    def _snap(self, points: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per point: the passable cells within the snap radius (or its own cell) and their offsets."""
+        shape = np.array(self.passable.shape)
+        ball = ball_offsets(int(np.ceil(self.snap_radius_m / self.cell_m)))
+        out = []
+        for p in np.atleast_2d(points):
+            cell = np.floor((p - self.corner) / self.cell_m).astype(np.int64)
+            cand = cell + ball
+            inside = np.all((cand >= 0) & (cand < shape), axis=1)
+            cand = cand[inside]
+            cand = cand[self.passable[cand[:, 0], cand[:, 1], cand[:, 2]]]
+            offset = np.linalg.norm(self._cell_centres(cand) - p, axis=1)
+            out.append((cand, offset))
+        return out
+
+    def distance_at(self, points: np.ndarray) -> np.ndarray:
+        """(n,) float64 metres from the source to each of the (n, 3) points; inf where unreachable."""
+        pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        if self.empty:
+            return np.full(len(pts), np.inf)
+        result = np.full(len(pts), np.inf)
+        for n, (cells, offset) in enumerate(self._snap(pts)):
+            if len(cells):
+                result[n] = float(np.min(self.distance[cells[:, 0], cells[:, 1], cells[:, 2]] + offset))
+        return result
+
+
+def _coarsen_any(mask: np.ndarray, factor: int) -> np.ndarray:
+    """(ceil(nx/f), ceil(ny/f), ceil(nz/f)) bool: a cell is True when any of its voxels is."""
+    if factor == 1:
+        return np.ascontiguousarray(mask)
+    pad = [(0, (-n) % factor) for n in mask.shape]
+    m = np.pad(mask, pad)
+    nx, ny, nz = (s // factor for s in m.shape)
+    return np.ascontiguousarray(m.reshape(nx, factor, ny, factor, nz, factor).any(axis=(1, 3, 5)))
+
+
+def path_costs(validity: ValidityChecker, source: np.ndarray, targets: np.ndarray, coarsen: int = 1,
+               snap_radius_m: float = 1.0) -> np.ndarray:
+    """(n,) metres from `source` (3,) to each of `targets` (n, 3) through known free space (inf: none)."""
+    return GeodesicField(validity, source, coarsen, snap_radius_m).distance_at(targets)
+
+
+def cost_matrix(validity: ValidityChecker, points: np.ndarray, coarsen: int = 1,
+                snap_radius_m: float = 1.0) -> np.ndarray:
+    """(n, n) symmetric metres between the (n, 3) points (one Dijkstra per point; inf: not connected).
+
+    For region-to-region costs (fMinDist/fMinCost): pass the region seeds or entrance positions.
+    """
+    pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    n = len(pts)
+    costs = np.zeros((n, n))
+    for i in range(n):
+        if i + 1 < n:
+            field = GeodesicField(validity, pts[i], coarsen, snap_radius_m)
+            costs[i, i + 1:] = field.distance_at(pts[i + 1:])
+    iu = np.triu_indices(n, 1)
+    costs[(iu[1], iu[0])] = costs[iu]
+    return costs

@@ -1,0 +1,220 @@
+"""Motion planning on the occupancy map with OMPL (paper section V: RRT-Connect; SetMPQuery, CallMP).
+
+The state space is the drone's position in R^3 bounded by the known part of the map (unknown space
+is never valid, so sampling beyond it only wastes time). Validity is a byte look-up in a snapshot of
+the map's valid voxels (`validity.py`); OMPL checks motions at half a voxel. A found path is
+simplified and smoothed by OMPL's simplifier, then re-checked at a quarter voxel against the same
+snapshot; if smoothing broke validity, the unsimplified path is kept instead.
+
+Planners are chosen by name from `PLANNERS` (every OMPL geometric planner the bindings expose).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from explorer.errors import UnknownNameError
+from explorer.log import get_logger
+from explorer.planning.validity import ValidityChecker, ValiditySnapshot, densify, path_length
+
+log = get_logger(__name__)
+ou.setLogLevel(ou.LOG_WARN)
+
+_PLANNER_NAMES = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "SORRTstar", "AORRTC", "BITstar",
+                  "PRM", "PRMstar", "KPIECE1", "BKPIECE1", "LBKPIECE1", "FMT", "BFMT")
+PLANNERS: dict[str, type] = {name: getattr(og, name) for name in _PLANNER_NAMES if hasattr(og, name)}
+_seeded: list[int] = []
+
+
+def planner_class(name: str) -> type:
+    """The OMPL planner class registered as `name`; UnknownNameError lists the known names."""
+    try:
+        return PLANNERS[name]
+    except KeyError:
+        raise UnknownNameError("planner", name, list(PLANNERS)) from None
+
+
+class PlanStatus(Enum):
+    EXACT = "exact"
+    INVALID_START = "invalid_start"
+    INVALID_GOAL = "invalid_goal"
+    TIMEOUT = "timeout"
+    NOT_FOUND = "not_found"
+    ERROR = "error"
+
+
+@dataclass
+class PlanResult:
+    """path: (k, 3) float64 waypoints in metres from start to goal (empty unless status is EXACT)."""
+
+    status: PlanStatus
+    path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    planning_time_s: float = 0.0
+    length_m: float = 0.0
+    message: str = ""
+    validity_checks: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return self.status is PlanStatus.EXACT
+
+
+@dataclass(frozen=True)
+class MPQuery:
+    """One motion-planning query (the paper's SetMPQuery). Positions (3,) metres.
+
+    range_m: the planner's step size (longest edge it adds), None = OMPL's default for the space.
+    simplify_time_s: time allowed for simplification and smoothing.
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    time_limit_s: float = 0.5
+    range_m: float | None = None
+    simplify_time_s: float = 0.05
+
+
+def set_mp_query(start: np.ndarray, goal: np.ndarray, time_limit_s: float = 0.5, range_m: float | None = None,
+                 simplify_time_s: float = 0.05) -> MPQuery:
+    """SetMPQuery: bundle the start (the drone's state), goal, planning time and step size."""
+    return MPQuery(np.asarray(start, dtype=np.float64).reshape(3).copy(),
+                   np.asarray(goal, dtype=np.float64).reshape(3).copy(),
+                   float(time_limit_s), range_m, float(simplify_time_s))
+
+
+class MotionPlanner:
+    """OMPL planning on a VoxelMap for a sphere of `robot_radius_m` (see the module docstring).
+
+    The map is read at each query (a fresh snapshot), so one planner serves a whole mission.
+    """
+
+    def __init__(self, vmap, robot_radius_m: float, safety_margin_m: float = 0.1, planner: str = "RRTConnect",
+                 time_limit_s: float = 0.5, seed: int = 0, range_m: float | None = 2.0,
+                 discretisation_allowance_m: float | None = None) -> None:
+        self.planner_name = planner
+        self._planner_cls = planner_class(planner)
+        self.vmap = vmap
+        self.validity = ValidityChecker(vmap, robot_radius_m, safety_margin_m, discretisation_allowance_m)
+        self.time_limit_s = float(time_limit_s)
+        self.range_m = range_m
+        self.planner_calls = 0
+        self.validity_checks = 0
+        if not _seeded:  # OMPL's seed is process-wide and only takes effect before its first sample
+            ou.RNG.setSeed(int(seed) + 1)
+            _seeded.append(int(seed))
+        elif _seeded[0] != int(seed):
+            log.debug("OMPL already seeded with %d in this process; seed %d ignored", _seeded[0], seed)
+
+    @property
+    def robot_radius_m(self) -> float:
+        return self.validity.robot_radius_m
+
+    def is_valid(self, points: np.ndarray) -> np.ndarray:
+        """(n,) bool: which (n, 3) points are valid drone positions in the live map."""
+        return self.validity.is_valid(points)
+
+    def query(self, start: np.ndarray, goal: np.ndarray, time_limit_s: float | None = None) -> MPQuery:
+        """SetMPQuery with this planner's defaults."""
+        return set_mp_query(start, goal, self.time_limit_s if time_limit_s is None else time_limit_s,
+                            self.range_m)
+
+    def plan(self, start: np.ndarray, goal: np.ndarray, time_limit_s: float | None = None) -> PlanResult:
+        """A valid path from `start` to `goal` ((3,) metres), or a typed failure."""
+        return self.solve(self.query(start, goal, time_limit_s))
+
+    def solve(self, q: MPQuery) -> PlanResult:
+        """CallMP: run the query. Never raises for planning failures (they are PlanStatus values)."""
+        t0 = time.perf_counter()
+        self.planner_calls += 1
+        counter = [0]
+        try:
+            result = self._solve(q, counter)
+        except Exception as exc:  # an OMPL error must not take the mission down
+            log.exception("planner %s failed", self.planner_name)
+            result = PlanResult(PlanStatus.ERROR, message=f"{type(exc).__name__}: {exc}")
+        result.planning_time_s = time.perf_counter() - t0
+        result.validity_checks = counter[0]
+        self.validity_checks += counter[0]
+        log.debug("plan %s -> %s in %.1f ms (%d checks): %s", self.planner_name, result.status.name,
+                  1e3 * result.planning_time_s, counter[0], result.message)
+        return result
+
+    def _solve(self, q: MPQuery, counter: list[int]) -> PlanResult:
+        snap = self.validity.snapshot()
+        counter[0] += 2
+        if not snap.is_valid(q.start[None])[0]:
+            return PlanResult(PlanStatus.INVALID_START, message=f"start {np.round(q.start, 2).tolist()} "
+                              "is not known free with enough clearance")
+        if not snap.is_valid(q.goal[None])[0]:
+            return PlanResult(PlanStatus.INVALID_GOAL, message=f"goal {np.round(q.goal, 2).tolist()} "
+                              "is not known free with enough clearance")
+        direct = np.stack([q.start, q.goal])
+        if self._dense_ok(snap, direct, counter):
+            return PlanResult(PlanStatus.EXACT, direct, length_m=path_length(direct), message="direct")
+        ss, space = self._setup(snap, q, counter)
+        status = ss.solve(q.time_limit_s)
+        if not ss.haveExactSolutionPath():
+            timed_out = status.getStatus() in (ob.PlannerStatus.TIMEOUT,
+                                               ob.PlannerStatus.APPROXIMATE_SOLUTION)
+            return PlanResult(PlanStatus.TIMEOUT if timed_out else PlanStatus.NOT_FOUND,
+                              message=f"OMPL {self.planner_name}: {status.asString()} "
+                              f"within {q.time_limit_s:.2f} s")
+        raw = _path_array(ss.getSolutionPath())
+        ss.simplifySolution(q.simplify_time_s)
+        smooth = _path_array(ss.getSolutionPath())
+        for path, how in ((smooth, "simplified"), (raw, "unsimplified (smoothing broke validity)")):
+            path = _pin_ends(path, q)
+            if self._dense_ok(snap, path, counter):
+                return PlanResult(PlanStatus.EXACT, path, length_m=path_length(path), message=how)
+        return PlanResult(PlanStatus.NOT_FOUND, message="planner path failed the dense re-check")
+
+    def _setup(self, snap: ValiditySnapshot, q: MPQuery, counter: list[int]):
+        space = ob.RealVectorStateSpace(3)
+        lo, hi = snap.bounds
+        bounds = ob.RealVectorBounds(3)
+        for axis in range(3):
+            bounds.setLow(axis, float(lo[axis]))
+            bounds.setHigh(axis, float(hi[axis]))
+        space.setBounds(bounds)
+        ss = og.SimpleSetup(space)
+        ss.setStateValidityChecker(snap.make_callback(counter))
+        si = ss.getSpaceInformation()
+        si.setStateValidityCheckingResolution(0.5 * snap.resolution_m / space.getMaximumExtent())
+        start, goal = space.allocState(), space.allocState()
+        for axis in range(3):
+            start[axis] = float(q.start[axis])
+            goal[axis] = float(q.goal[axis])
+        ss.setStartAndGoalStates(start, goal)
+        planner = self._planner_cls(si)
+        if q.range_m is not None and hasattr(planner, "setRange"):
+            planner.setRange(float(q.range_m))
+        ss.setPlanner(planner)
+        self._keep = (space, bounds, start, goal, planner)  # OMPL holds references to these
+        return ss, space
+
+    @staticmethod
+    def _dense_ok(snap: ValiditySnapshot, path: np.ndarray, counter: list[int]) -> bool:
+        samples = densify(path, 0.25 * snap.resolution_m)
+        counter[0] += len(samples)
+        return bool(snap.is_valid(samples).all())
+
+
+def _path_array(path) -> np.ndarray:
+    """(k, 3) float64 of an OMPL PathGeometric."""
+    n = path.getStateCount()
+    rows = [[path.getState(i)[a] for a in range(3)] for i in range(n)]
+    return np.array(rows, dtype=np.float64).reshape(-1, 3)
+
+
+def _pin_ends(path: np.ndarray, q: MPQuery) -> np.ndarray:
+    """The path with its ends exactly at the query's start and goal (OMPL may round them)."""
+    out = path.copy()
+    out[0], out[-1] = q.start, q.goal
+    return out

@@ -1,0 +1,356 @@
+"""Navigate (Algorithm 1 of the paper): SetGoal, SetMPQuery, CallMP, CheckPower, then fly the path
+configuration by configuration (MoveToConf), fusing a scan at the sensor's rate (ExpandMap) and
+checking every remaining configuration against the updated map (CheckCollision); on a conflict the
+drone stops and re-plans from where it is (the paper's recursive Navigate call, bounded here).
+
+EvalRgn belongs to the regions engineer (`RegionTracker.eval_region`): the caller passes the region's
+type in the `NavGoal`, which keeps this module independent of how regions are found.
+
+`navigate(ctx, goal)` is a generator of mission events whose return value is the `NavOutcome`:
+
+    outcome = yield from navigate(ctx, NavGoal(region_type=RegionType.BRANCH, clusters=clusters))
+
+Expected failures (no goal, goal in unknown/occupied space, start drifted too close to a wall, empty
+map, planner timeout, battery) come back as a `NavResult` with a message and a log line.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Generator, Sequence
+from dataclasses import dataclass, field, fields
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+from explorer.log import get_logger
+from explorer.mission.events import (
+    Event,
+    FrontiersEvent,
+    MapUpdateEvent,
+    MoveEvent,
+    PlanEvent,
+    ScanEvent,
+    StatusEvent,
+)
+from explorer.planning.geodesic import GeodesicField
+from explorer.planning.goal_selection import Goal, set_goal
+from explorer.planning.motion_planner import MotionPlanner, PlanResult, set_mp_query
+from explorer.planning.power import estimate_power
+from explorer.planning.validity import FREE, densify
+
+log = get_logger(__name__)
+
+
+class NavResult(Enum):
+    """The paper's Res values of Navigate (plus ABORTED when the operator stopped the mission)."""
+
+    EXECUTED = "executed"
+    PATH_NOT_FOUND = "path_not_found"
+    BATTERY_LIMIT = "battery_limit"
+    ABORTED = "aborted"
+
+
+@dataclass
+class NavStats:
+    """Where the time went (Table I of the paper). Compute times are wall-clock seconds; execution
+    and think times are simulated seconds (the drone hovers while it thinks)."""
+
+    frontier_time_s: float = 0.0
+    planning_time_s: float = 0.0
+    execution_time_s: float = 0.0
+    think_time_s: float = 0.0
+    geodesic_time_s: float = 0.0
+    planner_calls: int = 0
+    replans: int = 0
+    validity_checks: int = 0
+    scans: int = 0
+
+    def add(self, other: NavStats) -> None:
+        for f in fields(self):
+            setattr(self, f.name, getattr(self, f.name) + getattr(other, f.name))
+
+
+@dataclass
+class NavGoal:
+    """Where to go: a region (its type from EvalRgn, its frontier clusters, its entrance) for SetGoal
+    to choose the point, or a given `position` (3,) (home, a waypoint of a route)."""
+
+    region_type: Any = None
+    clusters: Sequence = ()
+    entrance: Any = None
+    position: np.ndarray | None = None
+    region_id: str | None = None
+
+    @classmethod
+    def point(cls, position: np.ndarray) -> NavGoal:
+        return cls(position=np.asarray(position, dtype=np.float64).reshape(3))
+
+
+@dataclass
+class NavOutcome:
+    """result; goal (None when none could be set); position (3,) where the drone ended; stats of this
+    call; flown (k, 3) the configurations actually flown, starting at the start position."""
+
+    result: NavResult
+    goal: Goal | None
+    position: np.ndarray
+    message: str = ""
+    stats: NavStats = field(default_factory=NavStats)
+    flown: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    @property
+    def executed(self) -> bool:
+        return self.result is NavResult.EXECUTED
+
+
+class SimClock:
+    """The mission's simulated clock (seconds); any object with `time_s` and `advance(dt)` will do."""
+
+    def __init__(self, time_s: float = 0.0) -> None:
+        self.time_s = float(time_s)
+
+    def advance(self, seconds: float) -> float:
+        self.time_s += float(seconds)
+        return self.time_s
+
+
+@dataclass
+class NavParams:
+    """max_replans: re-plans after conflicts before PATH_NOT_FOUND. scan_spacing_m: metres flown
+    between scans (None: speed / sensor rate). reserve_s / reserve_fraction / allowance_s: CheckPower.
+    think_time_s: simulated hover per decision (None: the measured compute time; set it for
+    deterministic runs). planning_time_s: OMPL time limit (None: the planner's). home_coarsen: grid
+    coarsening of the way-home field. max_recovery_m: how far a drifted start may be moved."""
+
+    max_replans: int = 5
+    scan_spacing_m: float | None = None
+    reserve_s: float = 30.0
+    reserve_fraction: float = 0.0
+    allowance_s: float = 0.0
+    think_time_s: float | None = None
+    planning_time_s: float | None = None
+    check_power: bool = True
+    home_coarsen: int = 1
+    max_recovery_m: float = 1.5
+    display_points: int = 2000
+
+
+@dataclass
+class NavContext:
+    """What Navigate works with. vmap: VoxelMap; drone: explorer.sim.Drone; sensor: explorer.sim.ToFSensor;
+    clock: SimClock-like; home: (3,) metres; frontiers: optional FrontierTracker updated after each
+    scan; should_abort: polled between steps; on_map_update(scan, update) may return extra events
+    (e.g. regions); stats: accumulated over all navigate calls."""
+
+    vmap: Any
+    planner: MotionPlanner
+    drone: Any
+    sensor: Any
+    clock: Any
+    home: np.ndarray
+    frontiers: Any = None
+    params: NavParams = field(default_factory=NavParams)
+    should_abort: Callable[[], bool] = lambda: False
+    on_map_update: Callable[[Any, Any], Sequence[Event] | None] | None = None
+    stats: NavStats = field(default_factory=NavStats)
+
+
+NavGen = Generator[Event, None, NavOutcome]
+
+
+def navigate(ctx: NavContext, goal: NavGoal | np.ndarray) -> NavGen:
+    """Algorithm 1: reach `goal` (a NavGoal or a (3,) point); yields events, returns a NavOutcome."""
+    stats = NavStats()
+    checks0 = ctx.planner.validity.checks
+    start = np.asarray(ctx.drone.position, dtype=np.float64).copy()
+    flown = [start]
+    request = goal if isinstance(goal, NavGoal) else NavGoal.point(goal)
+    outcome = yield from _navigate(ctx, request, stats, flown)
+    stats.validity_checks += ctx.planner.validity.checks - checks0
+    outcome.stats, outcome.flown = stats, np.array(flown)
+    ctx.stats.add(stats)
+    log.info("Navigate -> %s: %s", outcome.result.name, outcome.message)
+    return outcome
+
+
+def _outcome(ctx: NavContext, result: NavResult, goal: Goal | None, message: str) -> NavOutcome:
+    return NavOutcome(result, goal, np.asarray(ctx.drone.position, dtype=np.float64).copy(), message)
+
+
+def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -> NavGen:
+    if ctx.should_abort():
+        return _outcome(ctx, NavResult.ABORTED, None, "aborted before start")
+    goal = _resolve_goal(ctx, request, stats)
+    yield from _think(ctx, stats, stats.frontier_time_s)
+    if goal is None:
+        return _outcome(ctx, NavResult.PATH_NOT_FOUND, None, "no valid goal (unknown or occupied space, or "
+                        "no frontier with a valid state nearby)")
+    validity = ctx.planner.validity
+    for attempt in range(ctx.params.max_replans + 1):
+        if attempt:
+            stats.replans += 1
+        if not validity.is_valid(ctx.drone.position[None])[0]:
+            ok = yield from _recover_start(ctx, goal, stats, flown)
+            if not ok:
+                return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, "start not valid (too close to a wall "
+                                "or unknown) and no valid state nearby")
+        if not validity.is_valid(goal.position[None])[0]:
+            moved = validity.nearest_valid_state(goal.position, toward=ctx.drone.position)
+            if moved is None:
+                return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, "goal no longer valid in the map")
+            goal.position = moved
+        plan = yield from _call_mp(ctx, goal, stats)
+        if not plan.ok:
+            return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, f"{plan.status.name}: {plan.message}")
+        if ctx.params.check_power:
+            ok, message = _check_power(ctx, plan, stats)
+            if not ok:
+                return _outcome(ctx, NavResult.BATTERY_LIMIT, goal, message)
+        how = yield from _execute(ctx, plan.path, stats, flown)
+        if how == "done":
+            return _outcome(ctx, NavResult.EXECUTED, goal, f"reached goal after {stats.replans} re-plan(s)")
+        if how == "abort":
+            return _outcome(ctx, NavResult.ABORTED, goal, "aborted during flight")
+        yield StatusEvent(ctx.clock.time_s, phase="navigating", message=f"re-planning: {how}")
+    return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, f"gave up after {ctx.params.max_replans} re-plans")
+
+
+def _resolve_goal(ctx: NavContext, request: NavGoal, stats: NavStats) -> Goal | None:
+    """SetGoal for a region, or validate (and if needed move) a given point. Timed as frontier time."""
+    t0 = time.perf_counter()
+    validity = ctx.planner.validity
+    robot = np.asarray(ctx.drone.position, dtype=np.float64)
+    if request.position is not None:
+        target = np.asarray(request.position, dtype=np.float64).reshape(3)
+        pos = validity.nearest_valid_state(target, toward=robot)
+        goal = None if pos is None else Goal(pos, None, "given point", target)
+    else:
+        goal = set_goal(request.region_type, request.clusters, ctx.vmap, robot, validity.robot_radius_m,
+                        request.entrance, validity=validity)
+    stats.frontier_time_s += time.perf_counter() - t0
+    if goal is not None:
+        log.debug("SetGoal -> %s (%s)", goal.position.round(2).tolist(), goal.reason)
+    return goal
+
+
+def _think(ctx: NavContext, stats: NavStats, compute_s: float) -> NavGen:
+    """The drone hovers while it decides: the clock and battery pay the think time."""
+    seconds = ctx.params.think_time_s if ctx.params.think_time_s is not None else compute_s
+    if seconds > 0:
+        ctx.drone.hover(seconds)
+        ctx.clock.advance(seconds)
+        stats.think_time_s += seconds
+    return None
+    yield  # a generator, so that the caller can `yield from` it
+
+
+def _call_mp(ctx: NavContext, goal: Goal, stats: NavStats) -> Generator[Event, None, PlanResult]:
+    """SetMPQuery + CallMP from the drone's current position; yields the PlanEvent."""
+    planner = ctx.planner
+    time_limit = ctx.params.planning_time_s
+    time_limit = planner.time_limit_s if time_limit is None else time_limit
+    query = set_mp_query(ctx.drone.position, goal.position, time_limit, planner.range_m)
+    plan = planner.solve(query)
+    stats.planning_time_s += plan.planning_time_s
+    stats.planner_calls += 1
+    stats.validity_checks += plan.validity_checks
+    yield from _think(ctx, stats, plan.planning_time_s)
+    yield PlanEvent(ctx.clock.time_s, status=plan.status.name, path=plan.path,
+                    planning_time_s=plan.planning_time_s, goal=goal.position.copy())
+    return plan
+
+
+def _check_power(ctx: NavContext, plan: PlanResult, stats: NavStats) -> tuple[bool, str]:
+    """CheckPower with the way home estimated through known free space from the path's end."""
+    t0 = time.perf_counter()
+    home_field = GeodesicField(ctx.planner.validity, ctx.home, coarsen=ctx.params.home_coarsen)
+    home_end, home_start = home_field.distance_at(np.stack([plan.path[-1], plan.path[0]]))
+    stats.geodesic_time_s += time.perf_counter() - t0
+    home_cost = home_end if np.isfinite(home_end) else home_start + plan.length_m
+    p = ctx.params
+    est = estimate_power(ctx.drone.battery_remaining_s, plan.length_m, home_cost, ctx.drone.max_speed_mps,
+                         p.reserve_s, p.reserve_fraction, p.allowance_s)
+    message = (f"battery {est.available_s:.1f} s, need {est.required_s:.1f} s (path {est.path_s:.1f} + home "
+               f"{est.home_s:.1f} + reserve {est.reserve_s:.1f} + allowance {est.allowance_s:.1f})")
+    if not est.ok:
+        log.info("CheckPower refused: %s", message)
+    return est.ok, message
+
+
+def _recover_start(ctx: NavContext, goal: Goal, stats: NavStats, flown: list) -> Generator[Event, None, bool]:
+    """The drone drifted into a state the map now calls invalid: move to the nearest valid state
+    through known free space first (a short straight move), then plan from there."""
+    validity = ctx.planner.validity
+    here = np.asarray(ctx.drone.position, dtype=np.float64)
+    target = validity.nearest_valid_state(here, toward=goal.position, max_radius_m=ctx.params.max_recovery_m)
+    if target is None:
+        log.warning("start %s is not valid and no valid state is within %.1f m", here.round(2).tolist(),
+                    ctx.params.max_recovery_m)
+        return False
+    segment = densify(np.stack([here, target]), 0.25 * validity.resolution_m)
+    if not np.all(np.asarray(ctx.vmap.states_at(segment)) == FREE):
+        log.warning("no free straight way from the drifted start %s to %s", here.round(2).tolist(),
+                    target.round(2).tolist())
+        return False
+    log.info("start %s not valid: moving %.2f m to the nearest valid state first", here.round(2).tolist(),
+             float(np.linalg.norm(target - here)))
+    yield from _move_and_scan(ctx, target, stats, flown)
+    return True
+
+
+def _execute(ctx: NavContext, path: np.ndarray, stats: NavStats, flown: list) -> Generator[Event, None, str]:
+    """Fly `path` (k, 3): one configuration every scan spacing; before each move, CheckCollision of all
+    remaining configurations against the map as it is now. Returns "done", "abort" or the conflict."""
+    spacing = ctx.params.scan_spacing_m
+    if spacing is None:
+        period = float(getattr(ctx.sensor, "period_s", 0.0)) or 0.2
+        spacing = ctx.drone.max_speed_mps * period
+    configurations = densify(path, max(spacing, 1e-3))[1:]
+    validity = ctx.planner.validity
+    for k, q in enumerate(configurations):
+        if ctx.should_abort():
+            return "abort"
+        remaining = np.vstack([ctx.drone.position[None], configurations[k:]])
+        bad = validity.first_invalid(remaining)
+        if bad is not None:
+            where = densify(remaining, 0.25 * validity.resolution_m)[bad]
+            log.info("CheckCollision: remaining path conflicts with the map at %s", where.round(2).tolist())
+            return f"conflict at {where.round(2).tolist()}"
+        yield from _move_and_scan(ctx, q, stats, flown)
+    return "done"
+
+
+def _move_and_scan(ctx: NavContext, q: np.ndarray, stats: NavStats, flown: list) -> NavGen:
+    """MoveToConf(q) then ExpandMap: scan, fuse, update frontiers; yields the events."""
+    seconds = ctx.drone.move_to(q)
+    ctx.clock.advance(seconds)
+    stats.execution_time_s += seconds
+    flown.append(np.asarray(ctx.drone.position, dtype=np.float64).copy())
+    yield MoveEvent(ctx.clock.time_s, position=ctx.drone.position.copy(),
+                    battery_remaining_s=ctx.drone.battery_remaining_s, path_length_m=ctx.drone.path_length_m)
+    scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s)
+    update = ctx.vmap.insert_scan(scan)
+    stats.scans += 1
+    points = scan.points
+    step = max(1, len(points) // max(ctx.params.display_points, 1))
+    yield ScanEvent(ctx.clock.time_s, origin=np.asarray(scan.origin).copy(), points=points[::step],
+                    vision=scan.vision, gas=scan.gas)
+    res = float(ctx.vmap.resolution_m)
+    lo, hi = np.asarray(update.lo), np.asarray(update.hi)
+    yield MapUpdateEvent(ctx.clock.time_s, free_volume_m3=float(ctx.vmap.free_volume_m3),
+                         occupied_volume_m3=float(ctx.vmap.occupied_volume_m3),
+                         changed_min=ctx.vmap.origin + lo * res, changed_max=ctx.vmap.origin + (hi + 1) * res)
+    if ctx.frontiers is not None and not getattr(update, "empty", False):
+        t0 = time.perf_counter()
+        clusters = ctx.frontiers.update(update)
+        stats.frontier_time_s += time.perf_counter() - t0
+        yield FrontiersEvent(ctx.clock.time_s, clusters=[_cluster_dict(c) for c in clusters])
+    if ctx.on_map_update is not None:
+        yield from ctx.on_map_update(scan, update) or ()
+
+
+def _cluster_dict(cluster: Any) -> dict[str, Any]:
+    return {"id": int(cluster.id), "centroid": np.asarray(cluster.centroid).tolist(),
+            "size": int(cluster.size), "opening_width_m": float(getattr(cluster, "opening_width_m", 0.0))}

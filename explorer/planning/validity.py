@@ -1,0 +1,213 @@
+"""Which drone positions are safe: known free with enough clearance from anything not known free.
+
+A state is valid when its voxel is FREE and the map's clearance there (distance to the nearest
+occupied-or-unknown voxel) is at least `robot_radius_m + safety_margin_m + discretisation_allowance_m`.
+Unknown space therefore repels the drone just like walls do: it is never flown through.
+
+The allowance covers the voxelisation: clearance is measured between voxel centres, while the drone
+can be anywhere in its voxel and the wall anywhere in the occupied voxel. Half a voxel (the default)
+plus the default margin of half a voxel keeps the drone at least its radius from an axis-aligned wall.
+
+The OMPL callback is the cost of planning (design notes), so planning uses a `ValiditySnapshot`: the
+valid/invalid bits of the known part of the map frozen into a `bytes` object, looked up with three
+multiplications and one index per state. Execution checks against the live map.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from explorer.planning.grid_dijkstra import grid_dijkstra
+
+FREE = 1  # the map's voxel state for known free space (explorer.mapping.voxel_map.FREE)
+
+
+def densify(path: np.ndarray, step_m: float) -> np.ndarray:
+    """Samples along a polyline no further apart than `step_m`, vertices included.
+
+    path: (k, 3) float64 metres. Returns (m, 3) float64.
+    """
+    path = np.asarray(path, dtype=np.float64).reshape(-1, 3)
+    if len(path) < 2:
+        return path.copy()
+    pieces = []
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        n = max(int(np.ceil(np.linalg.norm(b - a) / step_m)), 1)
+        t = np.arange(n, dtype=np.float64)[:, None] / n
+        pieces.append(a + t * (b - a))
+    pieces.append(path[-1:])
+    return np.concatenate(pieces)
+
+
+def path_length(path: np.ndarray) -> float:
+    """Length in metres of a (k, 3) polyline."""
+    path = np.asarray(path, dtype=np.float64).reshape(-1, 3)
+    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0
+
+
+@dataclass
+class ValiditySnapshot:
+    """The valid bits of an index box of the map, frozen at one moment.
+
+    lo: (3,) int64 first voxel index of the box; shape: (3,) its size in voxels;
+    corner: (3,) float64 world position of the box's lower corner; resolution_m: voxel edge;
+    mask: (nx, ny, nz) bool valid voxels; data: the same bits as C-ordered bytes (0/1).
+    """
+
+    lo: np.ndarray
+    shape: np.ndarray
+    corner: np.ndarray
+    resolution_m: float
+    mask: np.ndarray
+    data: bytes
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """World (min (3,), max (3,)) of the box."""
+        return self.corner.copy(), self.corner + self.shape * self.resolution_m
+
+    def is_valid(self, points: np.ndarray) -> np.ndarray:
+        """(n,) bool for (n, 3) world points, outside the box = invalid."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        idx = np.floor((p - self.corner) / self.resolution_m).astype(np.int64)
+        inside = np.all((idx >= 0) & (idx < self.shape), axis=1)
+        out = np.zeros(len(p), dtype=bool)
+        i = idx[inside]
+        out[inside] = self.mask[i[:, 0], i[:, 1], i[:, 2]]
+        return out
+
+    def make_callback(self, counter: list[int]) -> Callable[[object], bool]:
+        """An OMPL state validity callback over this snapshot; counts calls in counter[0]."""
+        ox, oy, oz = (float(v) for v in self.corner)
+        inv = 1.0 / self.resolution_m
+        nx, ny, nz = (int(v) for v in self.shape)
+        data = self.data
+
+        def is_state_valid(state: object) -> bool:
+            counter[0] += 1
+            x = (state[0] - ox) * inv  # type: ignore[index]
+            y = (state[1] - oy) * inv  # type: ignore[index]
+            z = (state[2] - oz) * inv  # type: ignore[index]
+            if x < 0.0 or y < 0.0 or z < 0.0:
+                return False
+            i, j, k = int(x), int(y), int(z)
+            if i >= nx or j >= ny or k >= nz:
+                return False
+            return data[(i * ny + j) * nz + k] == 1
+
+        return is_state_valid
+
+
+class ValidityChecker:
+    """Valid states of the drone against the live map (see the module docstring).
+
+    vmap: the occupancy map (explorer.mapping.VoxelMap or anything with its interface).
+    """
+
+    def __init__(
+        self,
+        vmap,
+        robot_radius_m: float,
+        safety_margin_m: float = 0.1,
+        discretisation_allowance_m: float | None = None,
+    ) -> None:
+        self.vmap = vmap
+        self.robot_radius_m = float(robot_radius_m)
+        self.safety_margin_m = float(safety_margin_m)
+        res = float(vmap.resolution_m)
+        allowance = 0.5 * res if discretisation_allowance_m is None else float(discretisation_allowance_m)
+        self.discretisation_allowance_m = allowance
+        # An epsilon so that a clearance stored as float16 equal to the bound counts as enough.
+        self.required_clearance_m = self.robot_radius_m + self.safety_margin_m + allowance - 1e-3
+        self.checks = 0
+
+    @property
+    def resolution_m(self) -> float:
+        return float(self.vmap.resolution_m)
+
+    def is_valid(self, points: np.ndarray) -> np.ndarray:
+        """(n,) bool: which of the (n, 3) world points are valid drone positions now."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        self.checks += len(p)
+        clearance = np.asarray(self.vmap.clearance_at(p), dtype=np.float64)
+        states = np.asarray(self.vmap.states_at(p))
+        return (states == FREE) & (clearance >= self.required_clearance_m)
+
+    def first_invalid(self, path: np.ndarray, step_m: float | None = None) -> int | None:
+        """Index into `densify(path, step_m)` of the first invalid sample, None if all are valid.
+
+        step_m defaults to a quarter voxel: finer than the map, so no voxel is stepped over.
+        """
+        samples = densify(path, step_m or 0.25 * self.resolution_m)
+        bad = np.flatnonzero(~self.is_valid(samples))
+        return int(bad[0]) if len(bad) else None
+
+    def path_is_valid(self, path: np.ndarray, step_m: float | None = None) -> bool:
+        """True when every point along the (k, 3) polyline, sampled finer than a voxel, is valid."""
+        return self.first_invalid(path, step_m) is None
+
+    def valid_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """(nx, ny, nz) bool valid voxels of the inclusive index box lo..hi (clipped to the grid)."""
+        lo, hi = self._clip(lo, hi)
+        states = np.asarray(self.vmap.dense_states(lo, hi))
+        clearance = np.asarray(self.vmap.dense_clearance(lo, hi))
+        return (states == FREE) & (clearance >= self.required_clearance_m)
+
+    def snapshot(self, pad_vox: int = 1) -> ValiditySnapshot:
+        """Freeze the valid bits of the known part of the map (plus `pad_vox`) for planning."""
+        lo, hi = self.vmap.known_index_box()
+        lo, hi = self._clip(np.asarray(lo) - pad_vox, np.asarray(hi) + pad_vox)
+        mask = np.ascontiguousarray(self.valid_box(lo, hi))
+        res = self.resolution_m
+        corner = np.asarray(self.vmap.origin, dtype=np.float64) + lo * res
+        return ValiditySnapshot(lo=lo, shape=np.array(mask.shape, dtype=np.int64), corner=corner,
+                                resolution_m=res, mask=mask, data=mask.astype(np.uint8).tobytes())
+
+    def nearest_valid_state(
+        self, point: np.ndarray, toward: np.ndarray | None = None, max_radius_m: float = 3.0,
+        toward_weight: float = 0.1,
+    ) -> np.ndarray | None:
+        """The valid voxel centre nearest to `point` reached through known free space, or None.
+
+        The search walks outward from `point` over FREE voxels only (so it never crosses a wall into
+        another tunnel) up to `max_radius_m`, and picks the valid voxel minimising the walked distance
+        plus `toward_weight` times its distance to `toward` (the robot: prefer the robot's side).
+        point, toward: (3,) metres. Returns (3,) float64 or None when nothing valid is near.
+        """
+        point = np.asarray(point, dtype=np.float64).reshape(3)
+        if self.is_valid(point[None])[0]:
+            return point.copy()
+        res = self.resolution_m
+        r_vox = int(np.ceil(max_radius_m / res))
+        centre_idx, inb = self.vmap.world_to_index(point[None])
+        centre_idx = np.asarray(centre_idx)[0]
+        lo, hi = self._clip(centre_idx - r_vox, centre_idx + r_vox)
+        states = np.asarray(self.vmap.dense_states(lo, hi))
+        free = states == FREE
+        if not free.any():
+            return None
+        valid = free & (np.asarray(self.vmap.dense_clearance(lo, hi)) >= self.required_clearance_m)
+        if not valid.any():
+            return None
+        free_idx = np.argwhere(free)
+        centres = np.asarray(self.vmap.index_to_world(free_idx + lo), dtype=np.float64)
+        offset = np.linalg.norm(centres - point, axis=1)
+        near = offset <= max(offset.min(), 0.0) + 1.5 * res  # seed where `point` meets free space
+        dist = grid_dijkstra(free, free_idx[near], offset[near], res, max_dist_m=2.0 * max_radius_m)
+        cand = np.argwhere(valid & np.isfinite(dist))
+        if not len(cand):
+            return None
+        cost = dist[cand[:, 0], cand[:, 1], cand[:, 2]]
+        cand_world = np.asarray(self.vmap.index_to_world(cand + lo), dtype=np.float64)
+        if toward is not None:
+            cost = cost + toward_weight * np.linalg.norm(cand_world - np.asarray(toward, float), axis=1)
+        return cand_world[int(np.argmin(cost))]
+
+    def _clip(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        shape = np.asarray(self.vmap.shape, dtype=np.int64)
+        lo = np.clip(np.asarray(lo, dtype=np.int64), 0, shape - 1)
+        hi = np.clip(np.asarray(hi, dtype=np.int64), 0, shape - 1)
+        return lo, np.maximum(hi, lo)
