@@ -1,0 +1,67 @@
+"""The geometric functions the rules need, computed by the mission and handed over as facts.
+
+The rules (rules.lp) own the logic; the numbers come from geometry the reasoner cannot do:
+
+- fSize(x): the entrance width of region x -- a region attribute in the graph (``fsize/2``).
+- fDim(rob): the robot diameter -- on the graph's agent node (``fdim/2``).
+- fMinDist(x, rob): the path cost from the robot's position to region x through known free space
+  (``dist(x, cm)``), from :attr:`RegionCosts.robot_to_region_m`.
+- fMinNeigh / fMinCost: costs of moving between two connected regions through known free space
+  (``cost(x, y, cm)``, both directions), from :attr:`RegionCosts.edge_cost_m`; the rules pick the
+  cheapest chain of regions with them.
+
+Units: metres here, integer centimetres in the facts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from explorer.knowledge.semantic_graph import SemanticGraph
+from explorer.knowledge.serialize import metres_to_cm
+
+
+@dataclass
+class RegionCosts:
+    """Costs for one decision, metres.
+
+    `robot_to_region_m`: fMinDist, path length from the robot's current position to each region it
+    can reach through known free space (``math.inf`` = no path: the rules reject the region as
+    ``unreachable``). A region left out falls back to the cost of the conn edge from the robot's
+    region. `edge_cost_m`: cost of each conn edge (a, b), either order; an edge left out falls back
+    to the straight-line distance between the two region centroids (a lower bound).
+    `battery_pct`: remaining battery in percent, for operator rules (``battery_pct(N)``).
+    `extra_facts`: further facts in clingo syntax for operator rules (e.g. ``"dusty_season."``).
+    """
+
+    robot_to_region_m: dict[str, float] = field(default_factory=dict)
+    edge_cost_m: dict[tuple[str, str], float] = field(default_factory=dict)
+    battery_pct: float | None = None
+    extra_facts: list[str] = field(default_factory=list)
+
+    def edge_cost(self, graph: SemanticGraph, a: str, b: str) -> float:
+        cost = self.edge_cost_m.get((a, b), self.edge_cost_m.get((b, a)))
+        if cost is None:
+            ca, cb = graph.regions[a].centroid, graph.regions[b].centroid
+            cost = math.dist(ca, cb)
+        return float(cost)
+
+    def to_facts(self, graph: SemanticGraph) -> str:
+        """``cost/3`` for every conn edge (both directions), ``dist/2`` / ``unreachable/1`` for the
+        regions in `robot_to_region_m`, ``battery_pct/1`` and the extra facts."""
+        lines = []
+        for a, b in graph.edges():
+            cm = metres_to_cm(self.edge_cost(graph, a, b))
+            lines.append(f"cost({a},{b},{cm}). cost({b},{a},{cm}).")
+        for region_id, metres in self.robot_to_region_m.items():
+            if region_id not in graph.regions:
+                continue
+            if math.isfinite(metres):
+                lines.append(f"dist({region_id},{metres_to_cm(metres)}).")
+            else:
+                lines.append(f"unreachable({region_id}).")
+        if self.battery_pct is not None:
+            lines.append(f"battery_pct({int(round(self.battery_pct))}).")
+        lines += [fact.strip() for fact in self.extra_facts]
+        return "\n".join(lines) + "\n"

@@ -1,0 +1,74 @@
+"""One readable sentence per region from the rules' explanation atoms (for the console and the CLI).
+
+The atoms are the rules' own words (``rejected(rgn5,gas(flammable))``); this module only phrases
+them. Costs and widths in the atoms are centimetres.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import clingo
+
+from explorer.knowledge.semantic_graph import SemanticGraph
+
+if TYPE_CHECKING:
+    from explorer.knowledge.reasoner import Decision
+
+_FORMULA_WORDS = {"phi2": "the nearest candidate next to the robot (φ2)",
+                  "phi3": "the cheapest route through explored regions (φ3)",
+                  "phi4": "the cheapest way home (φ4)"}
+
+
+def _m(cm: clingo.Symbol) -> str:
+    return f"{cm.number / 100.0:.2f} m"
+
+
+def _phrase(atom: clingo.Symbol, decision: Decision) -> str:
+    kind, what = atom.name, atom.arguments[1] if len(atom.arguments) > 1 else None
+    if kind == "on_route":
+        return "on the route" if decision.formula != "phi4" else "on the way home"
+    if kind == "no_way_home":
+        return "home, but no chain of known regions leads there"
+    assert what is not None
+    args = what.arguments
+    phrases = {
+        ("rejected", "explored"): lambda: "already explored",
+        ("rejected", "vision"): lambda: ("vision not reported yet (unknown is not clear)"
+                                         if args[0].name == "unknown" else f"vision is {args[0]} (needs clear)"),
+        ("rejected", "gas"): lambda: ("gas not measured yet (unknown is not safe)" if args[0].name == "unknown"
+                                      else "flammable gas reported" if args[0].name == "flammable"
+                                      else f"gas is {args[0]}"),
+        ("rejected", "too_narrow"): lambda: f"entrance {_m(args[0])} is not wider than the robot ({_m(args[1])})",
+        ("rejected", "not_connected"): lambda: "not connected to any known region",
+        ("rejected", "unreachable"): lambda: "no path through known free space",
+        ("rejected", "avoid"): lambda: f"avoided by an operator rule ({args[0]})",
+        ("chosen", "cost"): lambda: f"chosen: {_FORMULA_WORDS.get(decision.formula, 'chosen')}, cost {_m(args[0])}",
+        ("beaten", "cost"): lambda: f"candidate, but its cost {_m(args[0])} is higher than the chosen "
+                                    f"{decision.chosen}'s",
+        ("beaten", "costlier_route"): lambda: f"candidate, but no route to it is cheaper than the chosen "
+                                              f"{decision.chosen}'s ({_m(args[0])})",
+        ("beaten", "no_known_route"): lambda: "candidate, but no route through explored regions reaches it",
+        ("deferred", "not_neighbour"): lambda: f"candidate, but not next to the robot's region {args[0]}; "
+                                               f"φ2 looks at neighbours first",
+    }
+    phrase = phrases.get((kind, what.name))
+    return phrase() if phrase else str(atom)
+
+
+def region_sentences(decision: Decision, graph: SemanticGraph) -> dict[str, str]:
+    """Region id -> one sentence, e.g. ``"rgn5: not a candidate: flammable gas reported."``."""
+    out: dict[str, str] = {}
+    for region_id, atoms in decision.explanation.items():
+        parsed = [clingo.parse_term(text) for text in atoms]
+        rejected = [_phrase(a, decision) for a in parsed if a.name == "rejected"]
+        others = [_phrase(a, decision) for a in parsed if a.name != "rejected"]
+        parts = []
+        if rejected:
+            parts.append("not a candidate: " + "; ".join(rejected))
+        parts += others
+        if not parts:
+            parts.append("candidate" if any(n == "succ" and a[0] == region_id for n, a in decision.derived)
+                         else "not involved in this decision")
+        out[region_id] = f"{region_id}: " + "; ".join(parts) + "."
+    return out

@@ -1,0 +1,103 @@
+% Mine Explorer: the high-level reasoner's rules (paper section IV, formulas phi1-phi4).
+%
+% Facts the reasoner receives (lengths and costs in integer centimetres):
+%   region(R). type(R, branch|void|entry). exp(R, explored|notExplored).
+%   vis(R, clear|fog|dust|smoke|dirt|unknown). gas(R, flammable|notFlammable|unknown).
+%   fsize(R, W)      fSize: entrance width of R.          fdim(rob, D)  fDim: robot diameter.
+%   conn(X, Y)       both directions.   visit(X, Y)   X explored and adjacent to Y.
+%   loc(rob, R)      where the robot is.  home(R)      the region it started in.
+%   cost(X, Y, C)    cost of moving between connected regions X and Y (fMinNeigh / fMinCost).
+%   dist(R, C)       fMinDist: path cost from the robot to R.   unreachable(R): no known path.
+%   battery_pct(N)   remaining battery, percent (for operator rules).
+%   query(next)      NextBestRgn (phi2, else phi3)      query(home)  BestRgnHome (phi4).
+%
+% Extension points for operator rules (added after this file):
+%   avoid(R, Why)        R is no candidate to explore: rejected(R, avoid(Why)).
+%   avoid_route(R, Why)  routes (phi3, phi4) do not pass through R.
+%   penalty(R, C)        add C cm to R's cost when candidates are compared (phi2).
+
+#defined dist/2.   #defined unreachable/1.  #defined battery_pct/1.  #defined avoid/2.
+#defined avoid_route/2.  #defined penalty/2.  #defined home/1.  #defined loc/2.  #defined conn/2.
+#defined cost/3.   #defined visit/2.  #defined query/1.  #defined vis/2.  #defined gas/2.
+#defined fsize/2.  #defined fdim/2.  #defined exp/2.  #defined region/1.  #defined type/2.
+
+here(Y) :- loc(rob, Y).
+known(Y) :- exp(Y, explored).
+known(Y) :- here(Y).
+open(X) :- region(X), exp(X, notExplored).
+
+% ---- phi1: candidate regions ------------------------------------------------------------------
+% succ(X, Y): X is connected to the known region Y, unexplored, clear, not flammable, wide enough.
+succ(X, Y) :- conn(X, Y), known(Y), exp(X, notExplored), vis(X, clear), gas(X, notFlammable),
+              fsize(X, W), fdim(rob, D), W > D, not avoided(X), not unreachable(X).
+avoided(X) :- avoid(X, _).
+candidate(X) :- succ(X, _).
+
+% Why a region is not a candidate: one atom per failed condition of phi1.
+has_vis(X) :- vis(X, _).
+has_gas(X) :- gas(X, _).
+conn_known(X) :- conn(X, Y), known(Y).
+rejected(X, explored) :- region(X), exp(X, explored).
+rejected(X, vision(V)) :- open(X), vis(X, V), V != clear.
+rejected(X, vision(unknown)) :- open(X), not has_vis(X).
+rejected(X, gas(G)) :- open(X), gas(X, G), G != notFlammable.
+rejected(X, gas(unknown)) :- open(X), not has_gas(X).
+rejected(X, too_narrow(W, D)) :- open(X), fsize(X, W), fdim(rob, D), W <= D.
+rejected(X, not_connected) :- open(X), not conn_known(X).
+rejected(X, unreachable) :- open(X), unreachable(X).
+rejected(X, avoid(Why)) :- open(X), avoid(X, Why).
+
+% ---- phi2: the candidate next to the robot's region with the least fMinDist ----------------------
+has_dist(X) :- dist(X, _).
+extra(X, P) :- candidate(X), P = #sum { C : penalty(X, C) }.
+fmindist(X, C + P) :- candidate(X), dist(X, C), extra(X, P).
+fmindist(X, C + P) :- candidate(X), not has_dist(X), here(Y), cost(Y, X, C), extra(X, P).
+near(X, C) :- succ(X, Y), here(Y), fmindist(X, C).
+closer(X2, X) :- near(X, C), near(X2, C2), C2 < C.
+closer(X2, X) :- near(X, C), near(X2, C), X2 < X.
+best(X, Y) :- near(X, _), here(Y), not closer(_, X).
+phi2 :- best(_, _).
+
+% ---- routes through known regions (phi3 and phi4) ----------------------------------------------
+trav(X) :- exp(X, explored), not avoid_route(X, _).
+trav(Y) :- here(Y).
+trav(H) :- home(H), not avoid_route(H, _).
+reach(Y) :- here(Y).
+reach(Z) :- reach(X), conn(X, Z), trav(Z).
+
+% phi3: no candidate next to the robot; targets are candidates next to a reachable known region.
+target(X) :- query(next), not phi2, succ(X, Z), reach(Z).
+phi3 :- target(_).
+1 { goal(X) : target(X) } 1 :- phi3.
+% phi4: the goal is home.
+goal(H) :- query(home), home(H), reach(H).
+no_way_home :- query(home), home(H), not reach(H).
+no_way_home :- query(home), not home(_).
+
+% The route: a chain of steps from the robot's region to the goal (each region on it but the goal
+% takes exactly one step; steps leave reachable known regions only), at minimal total cost.
+step(X, Z) :- conn(X, Z), reach(X), reach(Z).
+step(X, G) :- conn(X, G), reach(X), target(G).
+route :- goal(_).
+on(Y) :- here(Y), route.
+on(Z) :- next(_, Z).
+1 { next(X, Z) : step(X, Z) } 1 :- on(X), not goal(X).
+:- goal(G), not on(G).
+#minimize { C, X, Z : next(X, Z), cost(X, Z, C) }.
+route_cost(S) :- route, S = #sum { C, X, Z : next(X, Z), cost(X, Z, C) }.
+
+bestNeigh(Z, Y) :- phi3, on(Z), here(Y).
+bestHome(Z, Y) :- query(home), on(Z), here(Y).
+
+% ---- why the chosen region won ------------------------------------------------------------------
+chosen(X, cost(C)) :- best(X, _), near(X, C).
+beaten(X, cost(C)) :- near(X, C), not best(X, _).
+deferred(X, not_neighbour(Y)) :- phi2, candidate(X), not near(X, _), here(Y).
+chosen(X, cost(S)) :- phi3, goal(X), route_cost(S).
+beaten(X, costlier_route(S)) :- target(X), not goal(X), route_cost(S).
+beaten(X, no_known_route) :- query(next), not phi2, candidate(X), not target(X).
+chosen(H, cost(S)) :- query(home), goal(H), route_cost(S).
+
+#show succ/2.  #show best/2.  #show bestNeigh/2.  #show bestHome/2.  #show candidate/1.
+#show rejected/2.  #show chosen/2.  #show beaten/2.  #show deferred/2.  #show next/2.
+#show goal/1.  #show route_cost/1.  #show no_way_home/0.  #show phi2/0.  #show phi3/0.
