@@ -163,39 +163,41 @@ def apply_vision(
     return VisionEffect(t_end=t_end, spurious=spurious, dropped=dropped, met=met, t_enter=t_enter_all)
 
 
-def _observation(kind: str, value: str, entry: np.ndarray) -> HazardObservation:
-    """An observation from the (k, 3) float64 entry points of the rays that met one box."""
-    stride = max(1, -(-len(entry) // MAX_OBSERVATION_POINTS))
-    return HazardObservation(
-        kind=kind,
-        value=value,
-        position=entry.mean(axis=0),
-        rays=len(entry),
-        points=entry[::stride].astype(np.float32),
-    )
+def _observation(
+    kind: str, value: str, origin: np.ndarray, dirs64: np.ndarray, t_enter: np.ndarray, mask: np.ndarray
+) -> HazardObservation | None:
+    """The observation of one box from the rays in `mask` (n,) bool entering it at `t_enter` (n,);
+    None when no ray met it. The mean entry point comes from one dot product (no (k, 3) temporary)."""
+    rays = int(np.count_nonzero(mask))
+    if rays == 0:
+        return None
+    t = np.where(mask, t_enter, np.float32(0.0)).astype(np.float64)
+    position = origin + (t @ dirs64) / rays
+    idx = np.flatnonzero(mask)
+    idx = idx[:: max(1, -(-rays // MAX_OBSERVATION_POINTS))]
+    points = (origin + dirs64[idx] * t[idx, None]).astype(np.float32)
+    return HazardObservation(kind=kind, value=value, position=position, rays=rays, points=points)
 
 
 def vision_observations(
-    origin: np.ndarray, dirs: np.ndarray, boxes: Sequence[Hazard], effect: VisionEffect
+    origin: np.ndarray, dirs64: np.ndarray, boxes: Sequence[Hazard], effect: VisionEffect
 ) -> tuple[tuple[HazardObservation, ...], str]:
     """One observation per box some kept ray reached, at the mean entry point, and the scan's vision
-    value: the non-clear value met by the most rays, "clear" when none."""
+    value: the non-clear value met by the most rays, "clear" when none. `dirs64`: (n, 3) float64."""
     observations = []
     rays_by_value: dict[str, int] = {}
     for k, hazard in enumerate(boxes):
-        idx = np.flatnonzero(effect.met[k])
-        if idx.size == 0:
-            continue
-        entry = origin + dirs[idx].astype(np.float64) * effect.t_enter[k, idx, None].astype(np.float64)
-        observations.append(_observation("vision", hazard.vision, entry))
-        rays_by_value[hazard.vision] = rays_by_value.get(hazard.vision, 0) + int(idx.size)
+        obs = _observation("vision", hazard.vision, origin, dirs64, effect.t_enter[k], effect.met[k])
+        if obs is not None:
+            observations.append(obs)
+            rays_by_value[hazard.vision] = rays_by_value.get(hazard.vision, 0) + obs.rays
     vision = max(rays_by_value, key=rays_by_value.__getitem__) if rays_by_value else "clear"
     return tuple(observations), vision
 
 
 def gas_observations(
     origin: np.ndarray,
-    dirs: np.ndarray,
+    dirs64: np.ndarray,
     inv_dirs: np.ndarray,
     t_wall: np.ndarray,
     boxes: Sequence[Hazard],
@@ -209,10 +211,8 @@ def gas_observations(
         if box_distance(origin, hazard.box.min, hazard.box.max) >= gas_range_m:
             continue
         t_enter, t_exit = slab_intersect(origin, inv_dirs, hazard.box.min, hazard.box.max)
-        idx = np.flatnonzero((t_enter < t_exit) & (t_enter < reach))
-        if idx.size == 0:
-            continue
-        entry = origin + dirs[idx].astype(np.float64) * t_enter[idx, None].astype(np.float64)
-        observations.append(_observation("gas", hazard.gas, entry))
+        obs = _observation("gas", hazard.gas, origin, dirs64, t_enter, (t_enter < t_exit) & (t_enter < reach))
+        if obs is not None:
+            observations.append(obs)
     gas = "flammable" if any(o.value == "flammable" for o in observations) else "notFlammable"
     return tuple(observations), gas

@@ -91,6 +91,7 @@ class ToFSensor:
         self._gas_boxes = gas_hazards(scene.hazards)
         self.directions = ray_directions(self.spec)
         d = self.directions
+        self._dirs64 = d.astype(np.float64)
         safe = np.where(np.abs(d) < _MIN_DIR_COMPONENT, np.copysign(_MIN_DIR_COMPONENT, d), d)
         self._inv_dirs = np.ascontiguousarray((1.0 / safe).T, dtype=np.float32)  # (3, n)
         self._rays = np.zeros((len(d), 6), dtype=np.float32)
@@ -144,20 +145,19 @@ class ToFSensor:
             t = np.where(cut, effect.t_end, t)
             hit = (hit & ~cut) | effect.spurious
             keep = ~effect.dropped
-            vision_obs, vision = vision_observations(origin, self.directions, vision_boxes, effect)
+            vision_obs, vision = vision_observations(origin, self._dirs64, vision_boxes, effect)
 
         gas_obs: tuple = ()
         gas = "notFlammable"
         gas_boxes = self._near(self._gas_boxes, origin, self.gas_range_m)
         if gas_boxes:
             gas_obs, gas = gas_observations(
-                origin, self.directions, self._inv_dirs, t_surface, gas_boxes, self.gas_range_m
+                origin, self._dirs64, self._inv_dirs, t_surface, gas_boxes, self.gas_range_m
             )
 
-        dirs = self.directions
+        endpoints = origin.astype(np.float32) + self.directions * t[:, None]
         if keep is not None:
-            dirs, t, hit = dirs[keep], t[keep], hit[keep]
-        endpoints = origin.astype(np.float32) + dirs * t[:, None]
+            endpoints, hit = np.compress(keep, endpoints, axis=0), hit[keep]
         return Scan(
             origin=origin,
             endpoints=endpoints,
