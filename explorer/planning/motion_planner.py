@@ -2,7 +2,7 @@
 
 The state space is the drone's position in R^3 bounded by the known part of the map (unknown space
 is never valid, so sampling beyond it only wastes time). Validity is a byte look-up in a snapshot of
-the map's valid voxels (`validity.py`); OMPL checks motions at half a voxel. A found path is
+the map's valid voxels (`validity.py`); OMPL checks motions every quarter voxel. A found path is
 simplified and smoothed by OMPL's simplifier, then re-checked at a quarter voxel against the same
 snapshot; if smoothing broke validity, the unsimplified path is kept instead.
 
@@ -31,6 +31,9 @@ _PLANNER_NAMES = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "SORRTstar"
                   "PRM", "PRMstar", "KPIECE1", "BKPIECE1", "LBKPIECE1", "FMT", "BFMT")
 PLANNERS: dict[str, type] = {name: getattr(og, name) for name in _PLANNER_NAMES if hasattr(og, name)}
 _seeded: list[int] = []
+# Motion checks every quarter voxel, in OMPL and in the re-check alike: the re-check then samples the
+# same points OMPL checked on its own edges (same segment count) and catches what simplification broke.
+CHECK_STEP_VOXELS = 0.25
 
 
 def planner_class(name: str) -> type:
@@ -186,7 +189,8 @@ class MotionPlanner:
         ss = og.SimpleSetup(space)
         ss.setStateValidityChecker(snap.make_callback(counter))
         si = ss.getSpaceInformation()
-        si.setStateValidityCheckingResolution(0.5 * snap.resolution_m / space.getMaximumExtent())
+        step_m = CHECK_STEP_VOXELS * snap.resolution_m
+        si.setStateValidityCheckingResolution(step_m / space.getMaximumExtent())
         start, goal = space.allocState(), space.allocState()
         for axis in range(3):
             start[axis] = float(q.start[axis])
@@ -201,7 +205,7 @@ class MotionPlanner:
 
     @staticmethod
     def _dense_ok(snap: ValiditySnapshot, path: np.ndarray, counter: list[int]) -> bool:
-        samples = densify(path, 0.25 * snap.resolution_m)
+        samples = densify(path, CHECK_STEP_VOXELS * snap.resolution_m)
         counter[0] += len(samples)
         return bool(snap.is_valid(samples).all())
 
