@@ -1,0 +1,277 @@
+"""Ground truth of a scene, for scoring only: which free space the robot can reach and which of it is
+feasible. Nothing the drone decides may read this module.
+
+Method (resolution `res`, default 0.2 m, robot radius `r`), on the voxel grid over the scene bounds:
+1. The distance from each voxel centre to the wall mesh (open3d `compute_distance`), evaluated
+   coarse-to-fine: a 1.6 m cell whose centre distance decides all of its voxels is not refined
+   (the distance is 1-Lipschitz), so only voxels near walls are queried one by one. Each voxel is
+   classed CLEAR (distance >= r: a robot centre fits), NEAR (res/2 < distance < r) or WALL (<= res/2).
+2. Reachable robot centres: the 6-connected component of CLEAR voxels that holds `start`.
+   No signed distance is used (meshes may be open); walls stop the flood because they are WALL.
+3. Reachable free space = the swept free space: voxels within `r + 2 res` of a reachable centre that
+   lie inside the walls. "Inside" is the 6-connected component of NEAR/CLEAR voxels holding `start`
+   (a step between two voxels farther than res/2 from every wall cannot cross one), plus the WALL
+   voxels next to it whose centre a ray from that neighbour reaches without crossing a wall. The extra
+   `2 res` over the radius makes up for the grid quantising the reachable centres; a closed box
+   gives its volume within about 1 %.
+4. Feasible: the same from the reachable centres that avoid every blocking hazard box (flammable gas,
+   or vision other than clear), minus the voxels inside those boxes. Space behind a passage narrower
+   than the robot is not reachable at all, so it is not feasible either.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+from scipy import ndimage
+
+from explorer.log import get_logger
+from explorer.scene.model import Hazard, Scene
+
+log = get_logger(__name__)
+
+CLEAR, NEAR, WALL = 1, 2, 3
+TOP_LEVEL = 3  # coarse cells of 2**3 voxels per side
+_SIX = ndimage.generate_binary_structure(3, 1)
+_CACHE: dict[str, GroundTruth] = {}
+_CACHE_SIZE = 8
+
+
+@dataclass
+class GroundTruth:
+    """Voxel grids (nx, ny, nz) bool over the scene bounds; voxel (i, j, k) has its centre at
+    `origin + (idx + 0.5) * resolution_m`. Volumes in m^3."""
+
+    origin: np.ndarray
+    resolution_m: float
+    reachable: np.ndarray  # reachable free space (swept by the robot, inside the walls)
+    feasible: np.ndarray  # the part of it reachable without entering a blocking hazard
+    reachable_centres: np.ndarray  # voxels where the robot's centre can be, reachable from start
+    feasible_centres: np.ndarray
+    interior: np.ndarray  # free space inside the walls connected to start (through narrow passages too),
+    # voxels farther than res/2 from a wall
+    hazard: np.ndarray  # voxels inside a blocking hazard box
+    reachable_free_volume_m3: float
+    feasible_free_volume_m3: float
+    interior_volume_m3: float
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return tuple(self.reachable.shape)
+
+    def _lookup(self, grid: np.ndarray, points: np.ndarray, outside: bool) -> np.ndarray:
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        idx = np.floor((p - self.origin) / self.resolution_m).astype(np.int64)
+        ok = np.all((idx >= 0) & (idx < np.array(grid.shape)), axis=1)
+        out = np.full(len(p), outside, dtype=bool)
+        out[ok] = grid[idx[ok, 0], idx[ok, 1], idx[ok, 2]]
+        return out
+
+    def is_feasible_at(self, points: np.ndarray) -> np.ndarray:
+        """(n,) bool: which (n, 3) world points lie in the feasible free space (outside bounds: False)."""
+        return self._lookup(self.feasible, points, False)
+
+    def is_reachable_at(self, points: np.ndarray) -> np.ndarray:
+        """(n,) bool: which (n, 3) world points lie in the reachable free space."""
+        return self._lookup(self.reachable, points, False)
+
+    def in_hazard_or_infeasible(self, points: np.ndarray) -> np.ndarray:
+        """(n,) bool: points inside a blocking hazard box, or in the mine's free space but outside the
+        feasible part (beyond a hazard or a too-narrow passage). Rock and outside the bounds: False."""
+        in_hazard = self._lookup(self.hazard, points, False)
+        infeasible = self._lookup(self.interior & ~self.feasible, points, False)
+        return in_hazard | infeasible
+
+
+def blocks_robot(hazard: Hazard) -> bool:
+    """A hazard the robot must not enter: flammable gas, or any vision other than clear."""
+    return hazard.gas == "flammable" or (hazard.vision is not None and hazard.vision != "clear")
+
+
+def _grid_shape(scene: Scene, res: float) -> np.ndarray:
+    return np.maximum(np.ceil((scene.bounds_max - scene.bounds_min) / res - 1e-9).astype(np.int64), 1)
+
+
+@dataclass
+class WallDistances:
+    """Exact wall distances of the WALL voxels: `linear` sorted flat indices (k,), `dist_m` (k,) float32."""
+
+    linear: np.ndarray
+    dist_m: np.ndarray
+
+    def at(self, idx: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+        lin = np.ravel_multi_index(tuple(idx.T), shape)
+        pos = np.clip(np.searchsorted(self.linear, lin), 0, max(len(self.linear) - 1, 0))
+        return self.dist_m[pos] if len(self.linear) else np.zeros(len(lin), np.float32)
+
+
+def classify_voxels(rc: o3d.t.geometry.RaycastingScene, origin: np.ndarray, shape: np.ndarray, res: float,
+                    radius: float) -> tuple[np.ndarray, WallDistances]:
+    """(nx, ny, nz) int8 CLEAR / NEAR / WALL by distance to the mesh, refined coarse-to-fine, and the
+    exact distances of the WALL voxels (WALL: within `wall_m` = res/2 plus float slack)."""
+    wall_m = res / 2 * 1.02 + 1e-4
+    top = 2**TOP_LEVEL
+    n_top = -(-shape // top)
+    padded = n_top * top
+    fine = np.zeros(tuple(padded), dtype=np.int8)
+    active = np.stack(np.meshgrid(*[np.arange(k) for k in n_top], indexing="ij"), axis=-1).reshape(-1, 3)
+    offsets = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), axis=-1).reshape(-1, 3)
+    n_queries = 0
+    for level in range(TOP_LEVEL, -1, -1):
+        size = 2**level
+        centres = origin + (active + 0.5) * size * res
+        dist = rc.compute_distance(o3d.core.Tensor(centres.astype(np.float32))).numpy()
+        n_queries += len(active)
+        hd = np.sqrt(3.0) / 2.0 * (size - 1) * res
+        cls = np.zeros(len(active), dtype=np.int8)
+        cls[dist - hd >= radius] = CLEAR
+        cls[(dist - hd > wall_m) & (dist + hd < radius)] = NEAR
+        cls[dist + hd <= wall_m] = WALL
+        decided = np.flatnonzero(cls)
+        if level > 0:
+            level_grid = np.zeros(tuple(padded // size), dtype=np.int8)
+            level_grid[tuple(active[decided].T)] = cls[decided]
+            block = np.ones((size, size, size), dtype=np.int8)
+            up = np.kron(level_grid, block) if decided.size else None
+            if up is not None:
+                fine = np.where(up > 0, up, fine)
+            split = active[cls == 0]
+            children = (split[:, None, :] * 2 + offsets[None]).reshape(-1, 3)
+            active = children[np.all(children * (size // 2) < shape, axis=1)]
+        else:
+            fine[tuple(active.T)] = cls
+            walls = cls == WALL
+            wall_idx, wall_dist = active[walls], dist[walls]
+        if len(active) == 0:
+            wall_idx, wall_dist = np.zeros((0, 3), np.int64), np.zeros(0, np.float32)
+            break
+    log.debug("ground truth: %d distance queries for %d voxels", n_queries, int(np.prod(shape)))
+    keep = np.all(wall_idx < shape, axis=1)
+    lin = np.ravel_multi_index(tuple(wall_idx[keep].T), tuple(shape))
+    order = np.argsort(lin)
+    return fine[: shape[0], : shape[1], : shape[2]], WallDistances(lin[order], wall_dist[keep][order])
+
+
+def _component_at(mask: np.ndarray, seed: tuple[int, int, int]) -> np.ndarray:
+    if not mask[seed]:
+        return np.zeros_like(mask)
+    labels, _ = ndimage.label(mask, structure=_SIX)
+    return labels == labels[seed]
+
+
+def _seed_voxel(classes: np.ndarray, start_idx: np.ndarray) -> tuple[int, int, int]:
+    """The start's voxel, or the nearest CLEAR voxel within one voxel of it (the grid quantises)."""
+    best = tuple(int(v) for v in np.clip(start_idx, 0, np.array(classes.shape) - 1))
+    if classes[best] == CLEAR:
+        return best
+    for off in np.stack(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1], indexing="ij"), -1).reshape(-1, 3):
+        cand = np.clip(np.array(best) + off, 0, np.array(classes.shape) - 1)
+        if classes[tuple(cand)] == CLEAR:
+            return tuple(int(v) for v in cand)
+    return best
+
+
+def swept_free_space(centres: np.ndarray, classes: np.ndarray, walls: WallDistances, interior: np.ndarray,
+                     origin: np.ndarray, res: float, reach_m: float, rc: o3d.t.geometry.RaycastingScene,
+                     exclude: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """Voxels within `reach_m` of a robot-centre voxel in `centres` that lie inside the walls (minus
+    `exclude`), and their volume in m^3: a wall voxel counts the part of it on the free side,
+    0.5 +- distance / res, as for a plane wall."""
+    out = np.zeros_like(centres)
+    if not centres.any():
+        return out, 0.0
+    margin = int(np.ceil(reach_m / res)) + 2
+    nz = np.argwhere(centres)
+    lo = np.maximum(nz.min(axis=0) - margin, 0)
+    hi = np.minimum(nz.max(axis=0) + margin + 1, np.array(centres.shape))
+    crop = tuple(slice(a, b) for a, b in zip(lo, hi, strict=True))
+    near = ndimage.distance_transform_edt(~centres[crop]) <= reach_m / res
+    inside = near & interior[crop]
+    if exclude is not None:
+        inside &= ~exclude[crop]
+    candidates = near & (classes[crop] == WALL) & ndimage.binary_dilation(inside, _SIX) & ~inside
+    cand = np.argwhere(candidates)
+    accepted = np.zeros(len(cand), dtype=bool)
+    for axis in range(3):
+        for sign in (-1, 1):
+            step = np.zeros(3, dtype=np.int64)
+            step[axis] = sign
+            nb = cand - step
+            ok = np.all((nb >= 0) & (nb < np.array(inside.shape)), axis=1) & ~accepted
+            ok[ok] = inside[tuple(nb[ok].T)]
+            if not ok.any():
+                continue
+            ray_origin = origin + (nb[ok] + lo + 0.5) * res
+            rays = np.hstack([ray_origin, np.broadcast_to(step.astype(np.float64), ray_origin.shape)])
+            t_hit = rc.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))["t_hit"].numpy()
+            accepted[np.flatnonzero(ok)[t_hit > res * (1 - 1e-4)]] = True
+    wall_dist = walls.at(cand + lo, classes.shape) / res
+    fractions = np.where(accepted, 0.5 + wall_dist, 0.5 - wall_dist).clip(0.0, 1.0)
+    if exclude is not None:
+        fractions[exclude[crop][tuple(cand.T)]] = 0.0
+    inside[tuple(cand[accepted].T)] = True
+    out[crop] = inside
+    volume = (float(inside.sum()) - float(accepted.sum()) + float(fractions.sum())) * res**3
+    return out, volume
+
+
+def hazard_mask(scene: Scene, origin: np.ndarray, shape: np.ndarray, res: float) -> np.ndarray:
+    """(nx, ny, nz) bool: voxel centres inside a blocking hazard box."""
+    mask = np.zeros(tuple(shape), dtype=bool)
+    for hz in scene.hazards:
+        if not blocks_robot(hz):
+            continue
+        lo = np.clip(np.ceil((hz.box.min - origin) / res - 0.5).astype(np.int64), 0, shape)
+        hi = np.clip(np.floor((hz.box.max - origin) / res - 0.5).astype(np.int64) + 1, 0, shape)
+        if np.all(hi > lo):
+            mask[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]] = True
+    return mask
+
+
+def _scene_key(scene: Scene, res: float) -> str:
+    h = hashlib.blake2b(digest_size=16)
+    for arr in (scene.vertices, scene.faces, scene.start, scene.bounds_min, scene.bounds_max):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    hazards = [(hz.box.min.tolist(), hz.box.max.tolist(), hz.gas, hz.vision) for hz in scene.hazards]
+    h.update(repr(hazards).encode())
+    h.update(repr((scene.robot.radius_m, res)).encode())
+    return h.hexdigest()
+
+
+def compute_ground_truth(scene: Scene, resolution_m: float = 0.2) -> GroundTruth:
+    """The reachable and feasible free space of `scene` (cached per scene content and resolution)."""
+    key = _scene_key(scene, resolution_m)
+    if key in _CACHE:
+        return _CACHE[key]
+    res, radius = float(resolution_m), float(scene.robot.radius_m)
+    origin = np.asarray(scene.bounds_min, dtype=np.float64)
+    shape = _grid_shape(scene, res)
+    rc = o3d.t.geometry.RaycastingScene()
+    rc.add_triangles(o3d.core.Tensor(scene.vertices.astype(np.float32)),
+                     o3d.core.Tensor(scene.faces.astype(np.uint32)))
+    classes, walls = classify_voxels(rc, origin, shape, res, radius)
+    seed = _seed_voxel(classes, np.floor((scene.start - origin) / res).astype(np.int64))
+    clear = classes == CLEAR
+    interior = _component_at(clear | (classes == NEAR), seed)
+    hazard = hazard_mask(scene, origin, shape, res)
+    reach_m = radius + 2 * res
+    centres = _component_at(clear, seed)
+    feasible_centres = _component_at(clear & ~hazard, seed)
+    reachable, reachable_m3 = swept_free_space(centres, classes, walls, interior, origin, res, reach_m, rc)
+    feasible, feasible_m3 = swept_free_space(feasible_centres, classes, walls, interior, origin, res, reach_m,
+                                             rc, exclude=hazard)
+    _, interior_m3 = swept_free_space(interior, classes, walls, interior, origin, res, res, rc)
+    gt = GroundTruth(
+        origin=origin, resolution_m=res, reachable=reachable, feasible=feasible, reachable_centres=centres,
+        feasible_centres=feasible_centres, interior=interior, hazard=hazard,
+        reachable_free_volume_m3=reachable_m3,
+        feasible_free_volume_m3=feasible_m3,
+        interior_volume_m3=interior_m3,
+    )
+    if len(_CACHE) >= _CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[key] = gt
+    return gt
