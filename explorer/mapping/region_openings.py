@@ -1,0 +1,115 @@
+"""Openings: frontier clusters that look out of the known space (NewEntry's first sight of a region).
+
+A frontier cluster is an opening when the space behind it (along its direction, towards the unknown)
+is unknown and it is wide enough to be a passage rather than a speck of unseen wall; its width is
+measured from the map as twice the largest distance from its voxels to an occupied voxel (unknown
+space does not narrow an opening, walls do). Nearby openings in the same region are one opening.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from scipy import ndimage
+
+from explorer.mapping.region_types import OCCUPIED, UNKNOWN
+
+_FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.int64)
+
+
+class ClusterLike(Protocol):
+    """What the region code reads of a FrontierCluster: `voxels` (k, 3) int64 map indices."""
+
+    id: int
+    voxels: np.ndarray
+
+
+@dataclass
+class Opening:
+    """A group of frontier clusters looking out of region `parent_label` (a label of the current
+    segmentation, 0 if none). position/direction/probe: (3,) float64, metres, world frame; the probe
+    is a point behind the opening, in the unknown, whose state later tells what the opening led to."""
+
+    cluster_ids: list[int]
+    position: np.ndarray
+    direction: np.ndarray
+    probe: np.ndarray
+    width_m: float
+    parent_label: int
+    n_voxels: int
+
+
+def opening_geometry(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray,
+                     resolution_m: float, margin_vox: int) -> tuple[np.ndarray, float]:
+    """Direction towards the unknown ((3,) unit, 0 if none) and width in metres of one cluster.
+
+    fine: dense states whose [0, 0, 0] is map index `lo`; voxels: (k, 3) map indices."""
+    local = voxels - lo
+    shape = np.asarray(fine.shape)
+    inside = np.all((local >= 0) & (local < shape), axis=1)
+    local = local[inside]
+    if len(local) == 0:
+        return np.zeros(3), 0.0
+    direction = np.zeros(3)
+    for off in _FACES:
+        nb = local + off
+        ok = np.all((nb >= 0) & (nb < shape), axis=1)
+        unknown = np.ones(len(nb), bool)
+        unknown[ok] = fine[tuple(nb[ok].T)] == UNKNOWN
+        direction += off * unknown.sum()
+    norm = np.linalg.norm(direction)
+    direction = direction / norm if norm > 0 else direction
+    a = np.maximum(local.min(axis=0) - margin_vox, 0)
+    b = np.minimum(local.max(axis=0) + margin_vox + 1, shape)
+    window = fine[a[0]:b[0], a[1]:b[1], a[2]:b[2]] != OCCUPIED
+    dist = ndimage.distance_transform_edt(window) * resolution_m
+    width = 2.0 * float(dist[tuple((local - a).T)].max())
+    return direction, width
+
+
+def find_openings(clusters: list[ClusterLike], fine: np.ndarray, lo: np.ndarray, resolution_m: float,
+                  origin: np.ndarray, labels_of, state_at, min_width_m: float, merge_m: float,
+                  probe_m: float) -> list[Opening]:
+    """Openings among `clusters`.
+
+    fine/lo: dense fine states of the known box and its map index offset; origin: (3,) world
+    position of map index 0's corner; `labels_of(points (n,3))
+    -> (n,) int` the segmentation label at world points (0 if none); `state_at(points) -> (n,) int8`
+    map states. Clusters narrower than `min_width_m` or whose probe (`probe_m` behind the centroid)
+    is not unknown are not openings; openings closer than `merge_m` in the same label are merged."""
+    margin = int(np.ceil(1.5 / resolution_m))
+    found: list[Opening] = []
+    for c in clusters:
+        vox = np.asarray(c.voxels, np.int64)
+        if len(vox) == 0:
+            continue
+        direction, width = opening_geometry(fine, lo, vox, resolution_m, margin)
+        if width < min_width_m or not direction.any():
+            continue
+        centre = (vox.mean(axis=0) + 0.5) * resolution_m + origin
+        probe = centre + direction * probe_m
+        if state_at(probe[None])[0] != UNKNOWN:
+            continue
+        parent = int(labels_of(centre[None])[0])
+        found.append(Opening([int(c.id)], centre, direction, probe, width, parent, len(vox)))
+    return _merge_close(found, merge_m)
+
+
+def _merge_close(openings: list[Opening], merge_m: float) -> list[Opening]:
+    merged: list[Opening] = []
+    for o in sorted(openings, key=lambda o: -o.n_voxels):
+        for m in merged:
+            if m.parent_label == o.parent_label and np.linalg.norm(m.position - o.position) <= merge_m:
+                n = m.n_voxels + o.n_voxels
+                m.position = (m.position * m.n_voxels + o.position * o.n_voxels) / n
+                d = m.direction * m.n_voxels + o.direction * o.n_voxels
+                m.direction = d / max(np.linalg.norm(d), 1e-9)
+                m.width_m = max(m.width_m, o.width_m)
+                m.cluster_ids += o.cluster_ids
+                m.n_voxels = n
+                break
+        else:
+            merged.append(o)
+    return merged

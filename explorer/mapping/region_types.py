@@ -1,0 +1,225 @@
+"""Region records and EvalRgn by ray casting (section III of the paper).
+
+A point in free space is classified by casting a horizontal ring of rays in the voxel grid. The
+directions whose rays run free for about twice the local tunnel half-width are grouped into
+connected arcs on the ring: one arc is a dead end, two a tunnel, three or more a junction. A point
+whose rays mostly run free far (``void_radius_m``) is inside open space, a ``void``. Tunnels,
+junctions and dead ends are ``branch`` regions (surrounded by walls within sensor range; a junction
+is the paper's branch with multiple entry/exit points); a region that is seen only through its
+entrance, or that opens to the outside of the map, is an ``entry`` region.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numba
+import numpy as np
+
+UNKNOWN, FREE, OCCUPIED = 0, 1, 2
+
+
+class RegionType(Enum):
+    """The paper's region types (EvalRgn)."""
+
+    BRANCH = "branch"
+    VOID = "void"
+    ENTRY = "entry"
+
+
+class Shape(Enum):
+    """Finer shape of a point or region, from the number of free arcs on the ray ring."""
+
+    DEAD_END = "dead_end"
+    TUNNEL = "tunnel"
+    JUNCTION = "junction"
+    CHAMBER = "chamber"
+    UNEXPLORED = "unexplored"
+
+
+SHAPE_TYPE = {
+    Shape.DEAD_END: RegionType.BRANCH,
+    Shape.TUNNEL: RegionType.BRANCH,
+    Shape.JUNCTION: RegionType.BRANCH,
+    Shape.CHAMBER: RegionType.VOID,
+    Shape.UNEXPLORED: RegionType.ENTRY,
+}
+
+
+@dataclass
+class Entrance:
+    """A constriction between two regions. `position`: (3,) float64, metres, world frame; `width_m`
+    twice the clearance at the narrowest cross-section (the fSize of phi1); `regions` the ids on each
+    side (the second is None while the far side is not a region yet)."""
+
+    id: str
+    position: np.ndarray
+    width_m: float
+    regions: tuple[str, str | None]
+
+
+@dataclass
+class Region:
+    """One region of the explored (or, with `known` False, only glimpsed) space.
+
+    seed/centroid/bbox_min/bbox_max: (3,) float64, metres, world frame. `volume_m3` the known free
+    volume in it. `frontier_ids` the frontier clusters that belong to it at the last update. `shape`
+    is the finer classification (tunnel, junction, chamber, ...), `touches_bounds` True when it runs
+    out of the map's bounds (an exit to the outside)."""
+
+    id: str
+    type: RegionType
+    seed: np.ndarray
+    centroid: np.ndarray
+    bbox_min: np.ndarray
+    bbox_max: np.ndarray
+    volume_m3: float
+    entrance_ids: list[str] = field(default_factory=list)
+    frontier_ids: list[int] = field(default_factory=list)
+    known: bool = True
+    discovered_time_s: float = 0.0
+    shape: Shape = Shape.TUNNEL
+    touches_bounds: bool = False
+
+
+@dataclass
+class RegionUpdate:
+    """What one `RegionTracker.update` changed. `merged`: (old id -> kept id); `connections`: the
+    region pairs connected for the first time by this update."""
+
+    added: list[str] = field(default_factory=list)
+    updated: list[str] = field(default_factory=list)
+    merged: list[tuple[str, str]] = field(default_factory=list)
+    connections: list[tuple[str, str]] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class RingParams:
+    """Ray-ring classification. `n_rays` horizontal rays; a direction is free when its ray runs
+    `ring_factor` x the local half-width (at least `min_ring_m`); arcs narrower than
+    `min_arc_deg` are wall gaps, not exits; a point is in a void when a share `void_fraction` of
+    the rays run free for `void_radius_m` (its openness); a void grows over the connected free space
+    whose openness is at least `void_weak_fraction` (hysteresis, so that a whole chamber is one
+    void and not only its middle)."""
+
+    n_rays: int = 72
+    ring_factor: float = 2.0
+    min_ring_m: float = 1.0
+    min_arc_deg: float = 30.0
+    void_radius_m: float = 4.0
+    void_fraction: float = 0.6
+    void_weak_fraction: float = 0.35
+
+    @property
+    def cast_range_m(self) -> float:
+        """How far the rays are cast: enough for the void test and for tunnels up to 5 m wide."""
+        return max(self.void_radius_m, self.min_ring_m) * 1.5
+
+
+def ring_directions(n_rays: int) -> np.ndarray:
+    """(n_rays, 3) float64 unit vectors in the horizontal plane, evenly spaced, starting along +x."""
+    a = np.arange(n_rays) * (2.0 * np.pi / n_rays)
+    return np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1)
+
+
+@numba.njit(cache=True)
+def _march(states, cells, dirs, max_cells):  # pragma: no cover - compiled
+    m, k = cells.shape[0], dirs.shape[0]
+    dist = np.empty((m, k), np.float32)
+    stop = np.empty((m, k), np.int8)
+    nx, ny, nz = states.shape
+    step = 0.5
+    for i in range(m):
+        cx, cy, cz = cells[i, 0] + 0.5, cells[i, 1] + 0.5, cells[i, 2] + 0.5
+        for j in range(k):
+            t = 0.0
+            s = FREE
+            while t < max_cells:
+                t += step
+                x = int(np.floor(cx + dirs[j, 0] * t))
+                y = int(np.floor(cy + dirs[j, 1] * t))
+                z = int(np.floor(cz + dirs[j, 2] * t))
+                if x < 0 or y < 0 or z < 0 or x >= nx or y >= ny or z >= nz:
+                    s = UNKNOWN
+                    break
+                v = states[x, y, z]
+                if v != FREE:
+                    s = v
+                    break
+            dist[i, j] = min(t, max_cells)
+            stop[i, j] = s
+    return dist, stop
+
+
+def cast_ring(states: np.ndarray, cells: np.ndarray, n_rays: int, max_range_m: float,
+              resolution_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal ray rings from voxel centres.
+
+    states: (nx, ny, nz) int8 grid; cells: (m, 3) int64 indices into it. Returns dist (m, n_rays)
+    float32 metres to the first non-free voxel (capped at `max_range_m`) and its state (m, n_rays)
+    int8 (FREE when the ray ran the whole range; outside the grid counts as UNKNOWN)."""
+    dirs = ring_directions(n_rays)
+    if len(cells) == 0:
+        return np.zeros((0, n_rays), np.float32), np.zeros((0, n_rays), np.int8)
+    dist, stop = _march(np.ascontiguousarray(states, dtype=np.int8), np.ascontiguousarray(cells, np.int64),
+                        dirs, float(max_range_m / resolution_m))
+    return dist * np.float32(resolution_m), stop
+
+
+def count_arcs(free: np.ndarray, min_arc_rays: int) -> int:
+    """Number of circular runs of True in `free` ((k,) bool) at least `min_arc_rays` long; an all-True
+    ring counts as 0 arcs (open all round)."""
+    if free.all():
+        return 0
+    start = int(np.argmin(free))  # rotate so that the ring starts on a blocked ray
+    f = np.roll(free, -start).astype(np.int8)
+    edges = np.diff(np.concatenate([[0], f, [0]]))
+    lengths = np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)
+    return int(np.sum(lengths >= min_arc_rays))
+
+
+def openness(dist: np.ndarray, params: RingParams) -> np.ndarray:
+    """(m,) float: share of each ring's rays ((m, k) metres) that run free for `void_radius_m`."""
+    return (dist >= params.void_radius_m - 1e-3).mean(axis=1)
+
+
+def classify_rings(dist: np.ndarray, stop: np.ndarray, params: RingParams,
+                   half_width_m: np.ndarray | None = None) -> list[Shape]:
+    """The shape at each ring centre from its ray distances ((m, k) metres) and stop states.
+
+    `half_width_m` ((m,) metres) is the local tunnel half-width, best the widest clearance within a
+    metre or so (so that a point near a dead-end wall still sees the tunnel's scale); by default the
+    10th percentile of the ray distances. A ray stopped by unknown space counts as blocked: an exit
+    counts once the sensor has seen into it (before that, its frontier stands for it)."""
+    k = dist.shape[1]
+    min_arc = max(1, int(np.ceil(params.min_arc_deg / (360.0 / k))))
+    if half_width_m is None:
+        half_width_m = np.percentile(dist, 10, axis=1)
+    ring = np.clip(params.ring_factor * np.asarray(half_width_m), params.min_ring_m, params.cast_range_m)
+    is_void = openness(dist, params) >= params.void_fraction
+    free_all = dist >= ring[:, None] - 1e-3
+    shapes: list[Shape] = []
+    for i in range(len(dist)):
+        if is_void[i]:
+            shapes.append(Shape.CHAMBER)
+            continue
+        n = count_arcs(free_all[i], min_arc)
+        if n == 0:
+            shapes.append(Shape.CHAMBER if free_all[i].all() else Shape.DEAD_END)
+        elif n == 1:
+            shapes.append(Shape.DEAD_END)
+        elif n == 2:
+            shapes.append(Shape.TUNNEL)
+        else:
+            shapes.append(Shape.JUNCTION)
+    return shapes
+
+
+def eval_point(states: np.ndarray, cell: np.ndarray, resolution_m: float,
+               params: RingParams = RingParams(), half_width_m: float | None = None) -> Shape:
+    """EvalRgn at one voxel `cell` ((3,) int) of the dense `states` grid: its shape by ray casting."""
+    dist, stop = cast_ring(states, np.asarray(cell, np.int64).reshape(1, 3), params.n_rays,
+                           params.cast_range_m, resolution_m)
+    half = None if half_width_m is None else np.array([half_width_m])
+    return classify_rings(dist, stop, params, half)[0]

@@ -1,0 +1,416 @@
+"""RegionTracker: regions of the explored space with stable ids, entrances and connections.
+
+Every update segments the known free space on a coarse grid (`region_segment`), matches the new
+segments to the regions it knew by voxel overlap (a region keeps its id; segments that cover two
+known regions, a loop closing, merge into the older id), measures entrance widths on the fine map,
+and turns frontier openings into unexplored regions (`known=False`, type `entry`) connected to the
+region they were seen from (NewEntry). An unexplored region resolves when the space behind its
+opening is seen: into the new region there (which takes its id), or into a known region (merge).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from explorer.log import get_logger
+from explorer.mapping.region_openings import Opening, find_openings
+from explorer.mapping.region_segment import (
+    Segmentation,
+    SegmentParams,
+    clearance_grid,
+    coarsen_states,
+    narrowest_width,
+    segment_states,
+    window_around,
+)
+from explorer.mapping.region_types import (
+    FREE,
+    OCCUPIED,
+    SHAPE_TYPE,
+    Entrance,
+    Region,
+    RegionType,
+    RegionUpdate,
+    Shape,
+    eval_point,
+)
+
+log = get_logger(__name__)
+
+
+@dataclass(frozen=True)
+class RegionParams:
+    """`coarse_factor`: the segmentation grid is this many map voxels per side (2 at 0.2 m = 0.4 m);
+    openings narrower than `opening_min_width_m` are wall specks; openings within `opening_merge_m`
+    are one; the probe of an opening lies `probe_m` behind it; a placeholder matches an opening
+    within `placeholder_match_m`."""
+
+    coarse_factor: int = 2
+    segment: SegmentParams = field(default_factory=SegmentParams)
+    opening_min_width_m: float = 0.3
+    opening_merge_m: float = 2.5
+    probe_m: float = 1.0
+    placeholder_match_m: float = 2.5
+
+
+@dataclass
+class _Placeholder:
+    """An unexplored region seen only through its opening; `parent` the region it was seen from."""
+
+    id: str
+    parent: str
+    opening: Opening
+    entrance_id: str
+    time_s: float
+
+
+class RegionTracker:
+    """Regions of `vmap` (the VoxelMap contract) for a robot of `robot_radius_m`."""
+
+    def __init__(self, vmap, robot_radius_m: float, sensor_range_m: float,
+                 params: RegionParams | None = None):
+        self.vmap = vmap
+        self.robot_radius_m = robot_radius_m
+        self.sensor_range_m = sensor_range_m
+        self.params = params or RegionParams()
+        self.regions: dict[str, Region] = {}
+        self.entrances: dict[str, Entrance] = {}
+        self.connections: set[frozenset[str]] = set()
+        self._next_region = 1
+        self._next_entrance = 1
+        self._pair_entrance: dict[frozenset[str], str] = {}
+        self._placeholders: dict[str, _Placeholder] = {}
+        self._labels = np.zeros((0, 0, 0), np.int32)
+        self._coarse = np.zeros((0, 0, 0), np.int8)
+        self._clo = np.zeros(3, np.int64)  # coarse index of self._labels[0, 0, 0]
+        self._label_ids: dict[int, str] = {}
+        self._clusters: dict[int, object] = {}
+        self._cluster_region: dict[int, list[str]] = {}
+
+    # ------------------------------------------------------------------ queries
+    def region_at(self, point: np.ndarray) -> str | None:
+        """Id of the region containing `point` ((3,) metres), the nearest within one coarse voxel when
+        it falls on a boundary voxel; an unexplored region when the point is behind its opening."""
+        lab = self._label_at(np.asarray(point, float).reshape(1, 3), search=1)[0]
+        if lab:
+            return self._label_ids.get(int(lab))
+        best, best_d = None, self.params.placeholder_match_m
+        for ph in self._placeholders.values():
+            d = min(np.linalg.norm(ph.opening.probe - point), np.linalg.norm(ph.opening.position - point))
+            if d <= best_d:
+                best, best_d = ph.id, d
+        return best
+
+    def eval_region(self, point: np.ndarray) -> RegionType:
+        """EvalRgn: the type of the region at `point`; off the regions, by a ray ring cast there."""
+        rid = self.region_at(point)
+        if rid is not None:
+            return self.regions[rid].type
+        cell = self._coarse_index(np.asarray(point, float).reshape(1, 3))[0] - self._clo
+        if self._coarse.size == 0 or np.any(cell < 0) or np.any(cell >= self._coarse.shape):
+            return RegionType.ENTRY
+        if self._coarse[tuple(cell)] != FREE:
+            return RegionType.ENTRY
+        res = self.vmap.resolution_m * self.params.coarse_factor
+        return SHAPE_TYPE[eval_point(self._coarse, cell, res, self.params.segment.ring)]
+
+    def frontiers_of(self, region_id: str) -> list:
+        """The frontier clusters (of the last update) that belong to `region_id`: those inside it and,
+        for an unexplored region, those at its opening."""
+        return [self._clusters[c] for c, rids in self._cluster_region.items() if region_id in rids]
+
+    # ------------------------------------------------------------------ update
+    def update(self, position: np.ndarray, clusters: list, time_s: float) -> RegionUpdate:
+        """Re-segment the known space and carry the region ids over (see the module docstring).
+
+        position: (3,) metres, the robot (its region is where openings are attached when a frontier
+        sits outside every region); clusters: the current FrontierCluster list."""
+        before = {rid: (r.volume_m3, len(r.entrance_ids), r.known) for rid, r in self.regions.items()}
+        old_connections = set(self.connections)
+        result = RegionUpdate()
+        box = self._box()
+        if box is None:
+            return result
+        lo, hi = box
+        fine = self.vmap.dense_states(lo, hi)
+        f = self.params.coarse_factor
+        coarse = coarsen_states(fine, f)
+        shape = np.asarray(self.vmap.shape)
+        faces = np.stack([lo <= 0, hi >= shape - 1], axis=1)
+        seg = segment_states(coarse, self.vmap.resolution_m * f, self.params.segment, faces)
+        clo = lo // f
+        ids = self._match(seg.labels, clo, result)
+        self._labels, self._clo, self._coarse = seg.labels, clo, coarse
+        self._label_ids = ids
+        self._resolve_placeholders(result)
+        self._rebuild_regions(seg, fine, lo, time_s, result)
+        openings = find_openings(clusters, fine, lo, self.vmap.resolution_m, np.asarray(self.vmap.origin),
+                                 self._labels_of, self.vmap.states_at, self.params.opening_min_width_m,
+                                 self.params.opening_merge_m, self.params.probe_m)
+        self._attach_openings(openings, position, time_s, result)
+        self._assign_clusters(clusters)
+        for rid, r in self.regions.items():
+            if rid in before and before[rid] != (r.volume_m3, len(r.entrance_ids), r.known):
+                result.updated.append(rid)
+        result.connections = sorted(tuple(sorted(c)) for c in self.connections - old_connections)
+        return result
+
+    # ------------------------------------------------------------------ internals
+    def _box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        box = self.vmap.known_index_box()
+        if box is None or box[0] is None:
+            return None
+        f = self.params.coarse_factor
+        lo = np.maximum((np.asarray(box[0], np.int64) - 1) // f * f, 0)
+        hi = np.minimum(np.asarray(box[1], np.int64) + 1, np.asarray(self.vmap.shape) - 1)
+        if np.any(hi < lo):
+            return None
+        return lo, hi
+
+    def _coarse_index(self, points: np.ndarray) -> np.ndarray:
+        idx, _ = self.vmap.world_to_index(points)
+        return np.asarray(idx, np.int64) // self.params.coarse_factor
+
+    def _label_at(self, points: np.ndarray, search: int = 0) -> np.ndarray:
+        out = np.zeros(len(points), np.int32)
+        if self._labels.size == 0:
+            return out
+        cells = self._coarse_index(points) - self._clo
+        shape = np.asarray(self._labels.shape)
+        for i, c in enumerate(cells):
+            if np.all((c >= 0) & (c < shape)) and self._labels[tuple(c)]:
+                out[i] = self._labels[tuple(c)]
+                continue
+            if search:
+                a, b = np.maximum(c - search, 0), np.minimum(c + search + 1, shape)
+                if np.all(b > a):
+                    win = self._labels[a[0]:b[0], a[1]:b[1], a[2]:b[2]]
+                    if win.any():
+                        vals, counts = np.unique(win[win > 0], return_counts=True)
+                        out[i] = vals[np.argmax(counts)]
+        return out
+
+    def _labels_of(self, points: np.ndarray) -> np.ndarray:
+        return self._label_at(points, search=1)
+
+    def _new_id(self) -> str:
+        rid = f"rgn{self._next_region}"
+        self._next_region += 1
+        return rid
+
+    def _match(self, labels: np.ndarray, clo: np.ndarray, result: RegionUpdate) -> dict[int, str]:
+        """Map the new labels to region ids by overlap with the previous label grid."""
+        n_new = int(labels.max())
+        ids: dict[int, str] = {}
+        if self._labels.size and n_new:
+            a = np.maximum(clo, self._clo)
+            b = np.minimum(clo + labels.shape, self._clo + np.asarray(self._labels.shape))
+            if np.all(b > a):
+                new = labels[tuple(slice(x - c, y - c) for x, y, c in zip(a, b, clo, strict=True))]
+                old = self._labels[tuple(slice(x - c, y - c)
+                                         for x, y, c in zip(a, b, self._clo, strict=True))]
+                both = (new > 0) & (old > 0)
+                pairs, counts = np.unique(np.stack([old[both], new[both]]), axis=1, return_counts=True)
+                best_new: dict[int, tuple[int, int]] = {}
+                for (o, n), k in zip(pairs.T.tolist(), counts.tolist(), strict=True):
+                    if o not in best_new or k > best_new[o][1]:
+                        best_new[o] = (n, k)
+                claims: dict[int, list[str]] = {}
+                for o, (n, _) in best_new.items():
+                    if o in self._label_ids:
+                        claims.setdefault(n, []).append(self._label_ids[o])
+                for n, rids in claims.items():
+                    rids.sort(key=_id_number)
+                    ids[n] = rids[0]
+                    for other in rids[1:]:
+                        self._merge(other, rids[0], result)
+        vanished = set(self._label_ids.values()) - set(ids.values())
+        for rid in vanished:
+            if rid in self.regions and rid not in dict(result.merged):
+                self.regions.pop(rid)
+                log.debug("region %s vanished", rid)
+        return ids
+
+    def _merge(self, old: str, kept: str, result: RegionUpdate) -> None:
+        """Region `old` is the same space as `kept`: drop it, move its connections over."""
+        result.merged.append((old, kept))
+        self.regions.pop(old, None)
+        self._placeholders.pop(old, None)
+        self.connections = {frozenset(kept if r == old else r for r in c) for c in self.connections}
+        self.connections = {c for c in self.connections if len(c) == 2}
+        for ph in self._placeholders.values():
+            if ph.parent == old:
+                ph.parent = kept
+        for n, rid in list(self._label_ids.items()):
+            if rid == old:
+                self._label_ids[n] = kept
+
+    def _resolve_placeholders(self, result: RegionUpdate) -> None:
+        """An unexplored region whose probe is now seen becomes the region there (or merges into it);
+        when the probe turned out to be rock, the opening was none and it goes."""
+        for ph in sorted(self._placeholders.values(), key=lambda p: _id_number(p.id)):
+            state = int(self.vmap.states_at(ph.opening.probe[None])[0])
+            if state == FREE:
+                lab = int(self._label_at(ph.opening.probe[None], search=1)[0])
+                if not lab:
+                    continue
+                target = self._label_ids.get(lab)
+                if target is None:
+                    self._label_ids[lab] = ph.id
+                    self._placeholders.pop(ph.id)
+                elif _id_number(ph.id) < _id_number(target) and target != ph.parent:
+                    self._label_ids[lab] = ph.id
+                    self._placeholders.pop(ph.id)
+                    self._merge(target, ph.id, result)
+                else:
+                    self._merge(ph.id, target, result)
+            elif state == OCCUPIED:
+                self._merge(ph.id, ph.parent, result)
+
+    def _rebuild_regions(self, seg: Segmentation, fine: np.ndarray, lo: np.ndarray, time_s: float,
+                         result: RegionUpdate) -> None:
+        f = self.params.coarse_factor
+        res = self.vmap.resolution_m
+        for n in seg.segments:
+            if n not in self._label_ids:
+                self._label_ids[n] = self._new_id()
+        up = np.repeat(np.repeat(np.repeat(seg.labels, f, 0), f, 1), f, 2)[
+            : fine.shape[0], : fine.shape[1], : fine.shape[2]]
+        free = fine == FREE
+        lab_free = up[free]
+        idx_free = np.argwhere(free)
+        counts = np.bincount(lab_free, minlength=len(seg.segments) + 1)
+        sums = np.stack([np.bincount(lab_free, weights=idx_free[:, i], minlength=len(counts))
+                         for i in range(3)], 1)
+        origin = np.asarray(self.vmap.origin, float)
+        clo_world = origin + lo * res
+        for n, s in seg.segments.items():
+            rid = self._label_ids[n]
+            cells = np.argwhere(seg.labels == n)
+            bmin = clo_world + cells.min(axis=0) * f * res
+            bmax = clo_world + (cells.max(axis=0) + 1) * f * res
+            centroid = clo_world + (sums[n] / max(counts[n], 1) + 0.5) * res
+            seed_cell = cells[np.argmax(seg.clearance_m[tuple(cells.T)])]
+            seed = clo_world + (seed_cell + 0.5) * f * res
+            rtype = RegionType.ENTRY if s.touches_bounds else SHAPE_TYPE[s.shape]
+            reg = self.regions.get(rid)
+            if reg is None:
+                reg = Region(rid, rtype, seed, centroid, bmin, bmax, 0.0, discovered_time_s=time_s)
+                self.regions[rid] = reg
+                result.added.append(rid)
+            reg.type, reg.shape, reg.known, reg.touches_bounds = rtype, s.shape, True, s.touches_bounds
+            reg.seed, reg.centroid, reg.bbox_min, reg.bbox_max = seed, centroid, bmin, bmax
+            reg.volume_m3 = float(counts[n] * res**3)
+            reg.entrance_ids = []
+        self._rebuild_entrances(seg, fine, up, lo)
+
+    def _rebuild_entrances(self, seg: Segmentation, fine: np.ndarray, up: np.ndarray, lo: np.ndarray) -> None:
+        f = self.params.coarse_factor
+        res = self.vmap.resolution_m
+        origin = np.asarray(self.vmap.origin, float)
+        keep: dict[str, Entrance] = {}
+        self.connections = set()
+        search = self.params.segment.width_search_m
+        for e in seg.entrances:
+            ra, rb = self._label_ids[e.a], self._label_ids[e.b]
+            if ra == rb:
+                continue
+            pair = frozenset((ra, rb))
+            centre = (e.index + 0.5) * f - 0.5  # fine-voxel coordinates of the interface centre
+            win = window_around(centre, search + 0.5, res, fine.shape)
+            clear = self._fine_clearance(fine, lo, win, centre, search)
+            sa, sb = up[win] == e.a, up[win] == e.b
+            width = min(narrowest_width(clear, sa, sb, res, search),
+                        narrowest_width(clear, sb, sa, res, search))
+            eid = self._pair_entrance.get(pair)
+            if eid is None:
+                eid = f"ent{self._next_entrance}"
+                self._next_entrance += 1
+                self._pair_entrance[pair] = eid
+            if eid in keep and keep[eid].width_m >= width:
+                continue
+            keep[eid] = Entrance(eid, origin + (lo + centre + 0.5) * res, width, (ra, rb))
+            self.connections.add(pair)
+        for ph in self._placeholders.values():
+            keep[ph.entrance_id] = Entrance(ph.entrance_id, ph.opening.position, ph.opening.width_m,
+                                            (ph.parent, ph.id))
+            self.connections.add(frozenset((ph.parent, ph.id)))
+        self.entrances = keep
+        for ent in keep.values():
+            for rid in ent.regions:
+                if rid in self.regions:
+                    self.regions[rid].entrance_ids.append(ent.id)
+
+    def _fine_clearance(self, fine: np.ndarray, lo: np.ndarray, win: tuple, centre: np.ndarray,
+                        search: float) -> np.ndarray:
+        """Clearance (metres to the nearest non-free voxel) over the window `win` of `fine`: the map's
+        own when it keeps one, else an EDT over a window large enough not to see its own edges."""
+        dense = getattr(self.vmap, "dense_clearance", None)
+        if dense is not None:
+            a = lo + np.array([w.start for w in win])
+            b = lo + np.array([w.stop for w in win]) - 1
+            return np.asarray(dense(a, b), np.float32)
+        res = self.vmap.resolution_m
+        big = window_around(centre, search + 3.0, res, fine.shape)
+        inner = tuple(slice(w.start - g.start, w.stop - g.start) for w, g in zip(win, big, strict=True))
+        return clearance_grid(fine[big] == FREE, res)[inner]
+
+    def _attach_openings(self, openings: list[Opening], position: np.ndarray, time_s: float,
+                         result: RegionUpdate) -> None:
+        """Each opening updates the unexplored region it already stands for, or becomes a new one."""
+        here = self.region_at(position)
+        for o in openings:
+            parent = self._label_ids.get(o.parent_label) if o.parent_label else here
+            if parent is None:
+                continue
+            ph = self._matching_placeholder(o, parent)
+            if ph is None:
+                rid = self._new_id()
+                eid = f"ent{self._next_entrance}"
+                self._next_entrance += 1
+                ph = _Placeholder(rid, parent, o, eid, time_s)
+                self._placeholders[rid] = ph
+                self.regions[rid] = Region(rid, RegionType.ENTRY, o.probe, o.probe, o.probe.copy(),
+                                           o.probe.copy(), 0.0, known=False, discovered_time_s=time_s,
+                                           shape=Shape.UNEXPLORED)
+                result.added.append(rid)
+                log.debug("new unexplored region %s behind %s (width %.2f m)", rid, parent, o.width_m)
+            ph.opening, ph.parent = o, parent
+            ent = Entrance(ph.entrance_id, o.position, o.width_m, (parent, ph.id))
+            self.entrances[ent.id] = ent
+            self.connections.add(frozenset((parent, ph.id)))
+        for ph in self._placeholders.values():
+            self.regions[ph.id].entrance_ids = [ph.entrance_id]
+            parent = self.regions.get(ph.parent)
+            if parent is not None and ph.entrance_id not in parent.entrance_ids:
+                parent.entrance_ids.append(ph.entrance_id)
+
+    def _matching_placeholder(self, o: Opening, parent: str) -> _Placeholder | None:
+        best, best_d = None, self.params.placeholder_match_m
+        for ph in self._placeholders.values():
+            if set(ph.opening.cluster_ids) & set(o.cluster_ids) and ph.parent == parent:
+                return ph
+            d = float(np.linalg.norm(ph.opening.position - o.position))
+            if d <= best_d:
+                best, best_d = ph, d
+        return best
+
+    def _assign_clusters(self, clusters: list) -> None:
+        self._clusters = {int(c.id): c for c in clusters}
+        self._cluster_region = {}
+        for c in clusters:
+            vox = np.asarray(c.voxels, np.int64)
+            pts = self.vmap.index_to_world(vox[:: max(1, len(vox) // 50)])
+            labs = self._label_at(pts, search=1)
+            labs = labs[labs > 0]
+            rids = [self._label_ids[int(np.bincount(labs).argmax())]] if len(labs) else []
+            rids += [p.id for p in self._placeholders.values() if int(c.id) in p.opening.cluster_ids]
+            self._cluster_region[int(c.id)] = rids
+        for r in self.regions.values():
+            r.frontier_ids = sorted(c for c, rids in self._cluster_region.items() if r.id in rids)
+
+
+def _id_number(rid: str) -> int:
+    return int(rid[3:])
