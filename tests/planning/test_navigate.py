@@ -1,0 +1,185 @@
+"""Navigate (Algorithm 1) end to end with the real map, sensor and drone on small tunnel meshes:
+execution with scans, re-planning around a wall discovered in flight, CheckPower refusal, and the
+robustness cases (bad goals, drifted start, empty map, planner timeout, abort) as typed results."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from plan_fixtures import (
+    FREE,
+    OCCUPIED,
+    UNKNOWN,
+    GridMap,
+    boxes_mesh,
+    corridor_scene,
+    map_scene,
+    mesh_distance,
+    mesh_scene,
+)
+
+from explorer.mission.events import MapUpdateEvent, MoveEvent, PlanEvent, ScanEvent
+from explorer.planning import (
+    MotionPlanner,
+    NavContext,
+    NavGoal,
+    NavParams,
+    NavResult,
+    SimClock,
+    densify,
+    navigate,
+)
+from explorer.scene.model import RobotSpec
+from explorer.sim.drone import Drone
+from explorer.sim.sensor import ToFSensor
+
+RADIUS = 0.3
+START = np.array([1.0, 1.0, 1.2])
+
+
+def run(gen):
+    """Drive a navigate generator; returns (events, outcome)."""
+    events = []
+    while True:
+        try:
+            events.append(next(gen))
+        except StopIteration as stop:
+            return events, stop.value
+
+
+def make_ctx(vmap, sensor, start=START, endurance_s=900.0, **params) -> NavContext:
+    spec = RobotSpec(radius_m=RADIUS, max_speed_mps=1.0, endurance_s=endurance_s)
+    drone = Drone(np.asarray(start, float), spec)
+    planner = MotionPlanner(vmap, RADIUS, time_limit_s=params.pop("time_limit_s", 0.5))
+    params.setdefault("think_time_s", 0.1)
+    return NavContext(vmap=vmap, planner=planner, drone=drone, sensor=sensor, clock=SimClock(),
+                      home=np.asarray(start, float).copy(), params=NavParams(**params))
+
+
+@pytest.fixture()
+def corridor():
+    scene = corridor_scene()
+    points = [(1, 1, 1.2), (2, 1, 1.2), (6, 1, 1.2), (11, 1, 1.2), (11, 5, 1.2), (11, 9, 1.2)]
+    vmap, sensor = map_scene(scene, points)
+    return scene, vmap, sensor
+
+
+def test_executes_path_with_scans_and_events(corridor):
+    scene, vmap, sensor = corridor
+    ctx = make_ctx(vmap, sensor)
+    goal = np.array([11.0, 8.0, 1.2])
+    events, out = run(navigate(ctx, goal))
+    assert out.result is NavResult.EXECUTED, out.message
+    assert np.linalg.norm(ctx.drone.position - goal) < 1e-6
+    kinds = {type(e) for e in events}
+    assert {PlanEvent, MoveEvent, ScanEvent, MapUpdateEvent} <= kinds
+    assert out.stats.planner_calls == 1 and out.stats.scans == sum(isinstance(e, ScanEvent) for e in events)
+    # scans every speed / rate = 0.2 m of flight
+    assert out.stats.scans >= int(ctx.drone.path_length_m / 0.2)
+    assert ctx.clock.time_s == pytest.approx(ctx.drone.airborne_time_s)
+    assert out.stats.execution_time_s == pytest.approx(ctx.drone.flight_time_s)
+    assert mesh_distance(scene, densify(out.flown, 0.02)).min() >= RADIUS
+    assert ctx.stats.planner_calls == 1  # accumulated into the context
+
+
+def test_check_power_refuses_path_it_could_not_return_from(corridor):
+    _, vmap, sensor = corridor
+    goal = np.array([11.0, 8.0, 1.2])  # about 17 m out, as far back home
+    ctx = make_ctx(vmap, sensor, endurance_s=25.0, reserve_s=0.0)
+    _, out = run(navigate(ctx, goal))
+    assert out.result is NavResult.BATTERY_LIMIT and "home" in out.message
+    assert ctx.drone.path_length_m == 0.0  # nothing flown
+    ctx = make_ctx(vmap, sensor, endurance_s=60.0, reserve_s=5.0)
+    _, out = run(navigate(ctx, goal))
+    assert out.result is NavResult.EXECUTED
+
+
+def _wall_world(wall_y_max: float):
+    """A straight 16 x 4 x 2.4 m tunnel mapped without its wall at x = 8 (y from 0 to wall_y_max)."""
+    tunnel = boxes_mesh([((0, 0, 0), (16, 4, 2.4))])
+    open_scene = mesh_scene("open", tunnel, START)
+    vmap, _ = map_scene(open_scene, [(x, y, 1.2) for x in (1, 2, 5, 8, 11, 14) for y in (1.0, 3.0)])
+    wall = trimesh.creation.box(bounds=np.array([[7.9, 0.0, 0.0], [8.1, wall_y_max, 2.4]]))
+    walled = mesh_scene("walled", trimesh.util.concatenate([tunnel, wall]), START)
+    return walled, vmap, ToFSensor(walled, seed=2), wall
+
+
+def test_wall_discovered_in_flight_triggers_replan_and_is_never_crossed():
+    scene, vmap, sensor, wall = _wall_world(wall_y_max=2.5)  # leaves a 1.5 m gap at y > 2.5
+    ctx = make_ctx(vmap, sensor, start=(1.0, 1.0, 1.2))
+    goal = np.array([14.0, 1.0, 1.2])
+    assert ctx.planner.plan(ctx.drone.position, goal).message == "direct"  # the map believes it is open
+    events, out = run(navigate(ctx, goal))
+    assert out.result is NavResult.EXECUTED, out.message
+    assert out.stats.replans >= 1 and out.stats.planner_calls >= 2
+    assert sum(isinstance(e, PlanEvent) for e in events) == out.stats.planner_calls
+    samples = densify(out.flown, 0.02)
+    crossing = samples[np.abs(samples[:, 0] - 8.0) < 0.1]
+    assert len(crossing) and crossing[:, 1].min() > 2.5 + RADIUS, "went through the wall"
+    assert mesh_distance(scene, samples).min() >= RADIUS
+
+
+def test_wall_closing_the_tunnel_gives_path_not_found_before_it():
+    _, vmap, sensor, _ = _wall_world(wall_y_max=4.0)
+    ctx = make_ctx(vmap, sensor, start=(1.0, 1.0, 1.2), time_limit_s=0.2)
+    _, out = run(navigate(ctx, np.array([14.0, 1.0, 1.2])))
+    assert out.result is NavResult.PATH_NOT_FOUND
+    assert out.flown[:, 0].max() < 8.0 - RADIUS
+
+
+def test_goal_in_wall_moves_to_valid_state_goal_far_in_unknown_fails(corridor):
+    _, vmap, sensor = corridor
+    ctx = make_ctx(vmap, sensor)
+    _, out = run(navigate(ctx, np.array([6.0, 2.05, 1.2])))  # in the side wall
+    assert out.result is NavResult.EXECUTED, out.message
+    assert ctx.planner.is_valid(out.goal.position[None])[0]
+    assert np.linalg.norm(out.goal.position - [6, 2, 1.2]) < 1
+    _, out = run(navigate(ctx, np.array([6.0, 9.0, 1.2])))  # unknown, metres from any free voxel
+    assert out.result is NavResult.PATH_NOT_FOUND and out.goal is None
+
+
+def test_drifted_start_recovers_to_nearest_valid_state(corridor):
+    _, vmap, sensor = corridor
+    drifted = np.array([5.0, 0.3, 1.2])  # 0.3 m from the wall y = 0: too close
+    ctx = make_ctx(vmap, sensor, start=drifted)
+    assert not ctx.planner.is_valid(drifted[None])[0]
+    _, out = run(navigate(ctx, np.array([9.0, 1.0, 1.2])))
+    assert out.result is NavResult.EXECUTED, out.message
+    assert ctx.planner.is_valid(out.flown[1][None])[0] and np.linalg.norm(out.flown[1] - drifted) < 1.5
+
+
+def test_empty_map_and_timeout_are_typed_results():
+    empty = GridMap(np.zeros((30, 30, 10), np.int8))
+    _, out = run(navigate(make_ctx(empty, None, start=(1, 1, 1)), np.array([3.0, 3.0, 1.0])))
+    assert out.result is NavResult.PATH_NOT_FOUND
+    g = np.full((40, 20, 10), OCCUPIED, np.int8)
+    g[1:15, 1:-1, 1:-1] = FREE
+    g[25:39, 1:-1, 1:-1] = FREE
+    g[15:25] = UNKNOWN
+    ctx = make_ctx(GridMap(g), None, start=(1.5, 2.0, 1.0), time_limit_s=0.05)
+    events, out = run(navigate(ctx, np.array([6.5, 2.0, 1.0])))
+    assert out.result is NavResult.PATH_NOT_FOUND
+    assert out.message.startswith(("TIMEOUT", "NOT_FOUND"))
+    assert isinstance(events[-1], PlanEvent) and events[-1].status in ("TIMEOUT", "NOT_FOUND")
+
+
+def test_abort_flag_stops_flight(corridor):
+    _, vmap, sensor = corridor
+    ctx = make_ctx(vmap, sensor)
+    polls = iter(range(1000))
+    ctx.should_abort = lambda: next(polls) >= 5
+    _, out = run(navigate(ctx, np.array([11.0, 8.0, 1.2])))
+    assert out.result is NavResult.ABORTED
+    assert 0 < ctx.drone.path_length_m < 2.0
+
+
+def test_region_goal_uses_set_goal(corridor):
+    _, vmap, sensor = corridor
+    from plan_fixtures import cluster_at
+
+    clusters = [cluster_at(4, vmap, (11.0, 9.9, 1.2), 0.2), cluster_at(5, vmap, (3.0, 1.0, 1.2), 0.9)]
+    ctx = make_ctx(vmap, sensor)
+    _, out = run(navigate(ctx, NavGoal(region_type="branch", clusters=clusters)))
+    assert out.result is NavResult.EXECUTED and out.goal.cluster_id == 4
+    assert out.stats.frontier_time_s > 0
