@@ -7,16 +7,21 @@ obscurant loses range (the light is absorbed and scattered), returns spurious ne
 from droplets / particles) and drops returns (too little light or multipath). Vision is what makes the
 drone call a region foggy; a gas reading is what makes it call it flammable.
 
-The model, per ray, against the hazard boxes it meets before it reaches a wall:
-- `MEDIA[value].penetration_m`: a ray that travels more than this inside the medium is extinguished
-  there (it ends with `hit=False`, which only clears space the ray really crossed).
-- `MEDIA[value].backscatter_fraction`: that fraction of the rays meeting the medium return a spurious
-  hit at a uniformly random depth in `[0, min(BACKSCATTER_MAX_DEPTH_M, depth reached)]` past the entry
-  point (never nearer than `BACKSCATTER_MIN_RANGE_M` to the sensor, the camera's blind zone).
-- `MEDIA[value].drop_fraction`: that fraction comes back with nothing usable and is not reported.
-The first medium a ray enters decides its backscatter / drop draw; every medium it crosses can cut it.
-Boxes are not combined into one optical depth (overlapping media are rare in a scene file).
-Hazards never occlude walls for rays that pass through clear air, and a "clear" box changes nothing.
+The model, per ray, against the obscurant boxes it reaches before it hits a wall:
+- Range budget: in clear air the camera sees to `range_m`; inside an unbounded medium only to
+  `MEDIA[value].penetration_m` (its visibility). Every metre of medium spends range_m / penetration_m
+  metres of the budget (the two-way attenuation of the ToF range equation, linearised), so a ray that
+  crosses 2 m of fog still sees a wall a few metres beyond it. A ray whose budget runs out ends there
+  with `hit=False` (no return; the space up to there really is free of walls). Boxes on one ray add up.
+- `MEDIA[value].backscatter_fraction`: a ray that crossed at least `penetration_m` of the medium
+  returns a spurious hit with this probability (shallower rays proportionally less) at a uniformly
+  random depth in `[0, min(BACKSCATTER_MAX_DEPTH_M, depth reached)]` past its entry point, never nearer
+  than `BACKSCATTER_MIN_RANGE_M` to the sensor (the camera's blind zone).
+- `MEDIA[value].drop_fraction`: likewise the probability that the ray comes back with nothing usable:
+  it is left out of the scan.
+The first medium a ray enters decides its backscatter / drop draw. A "clear" box changes nothing, and
+no hazard occludes walls for rays that do not enter an obscurant.
+The vision value is perceived from the rays that reached a box (the camera sees the medium's effect).
 
 Gas: a laser methane detector style sensor reads along the same beam directions out to
 `DEFAULT_GAS_RANGE_M`; a beam that enters a gas box within that distance, before a wall, reads its gas.
@@ -88,11 +93,12 @@ def box_distance(point: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) ->
 class VisionEffect:
     """What the obscurants did to one scan's rays.
 
-    t_end:    (n,) float32, where each ray now ends (a wall, max range or where a medium ate it).
+    t_end:    (n,) float32, where each ray now ends (a wall, max range, where the medium used up its
+              range budget, or a spurious return).
     spurious: (n,) bool, rays replaced by a backscatter return at `t_end`.
     dropped:  (n,) bool, rays to leave out of the scan.
     met:      (n_boxes, n) bool, which kept ray reached which vision box before it ended.
-    t_enter:  (n_boxes, n) float32 entry distances.
+    t_enter:  (n_boxes, n) float32 entry distances (t_surface where the ray does not reach the box).
     """
 
     t_end: np.ndarray
@@ -112,55 +118,90 @@ def gas_hazards(hazards: Sequence[Hazard]) -> tuple[Hazard, ...]:
     return tuple(h for h in hazards if h.gas is not None)
 
 
+def _budget_spent(p: np.ndarray, enter: np.ndarray, exit_: np.ndarray, extra: np.ndarray) -> np.ndarray:
+    """Range budget (metres) spent by travelling to distance `p` (m, n): p plus `extra` (k,) metres per
+    metre inside each box, whose clipped extents along each ray are `enter`, `exit_` (k, n)."""
+    spent = p.copy()
+    for b in range(len(extra)):
+        spent += extra[b] * np.clip(p - enter[b], 0.0, exit_[b] - enter[b])
+    return spent
+
+
+def _budget_end(
+    t_surface: np.ndarray, enter: np.ndarray, exit_: np.ndarray, extra: np.ndarray, range_m: float
+) -> np.ndarray:
+    """(n,) float32: where each ray's range budget runs out, or `t_surface` if it lasts. The spent
+    budget is piecewise linear between the box boundaries: find the segment where it crosses range_m
+    and interpolate."""
+    budget = np.float32(range_m)
+    t_end = t_surface.copy()
+    total = _budget_spent(t_surface[None, :], enter, exit_, extra)[0]
+    idx = np.flatnonzero(total > budget * (1 + 1e-6))
+    if idx.size == 0:
+        return t_end
+    e, x = enter[:, idx], exit_[:, idx]
+    breaks = np.concatenate([np.zeros((1, idx.size), np.float32), np.sort(np.concatenate([e, x]), axis=0),
+                             t_surface[None, idx]])
+    spent = np.stack([_budget_spent(row[None, :], e, x, extra)[0] for row in breaks])
+    j = np.argmax(spent > budget, axis=0)  # >= 1: nothing is spent at 0
+    cols = np.arange(idx.size)
+    p0, p1 = breaks[j - 1, cols], breaks[j, cols]
+    s0, s1 = spent[j - 1, cols], spent[j, cols]
+    t_end[idx] = p0 + (budget - s0) * (p1 - p0) / np.maximum(s1 - s0, np.float32(1e-12))
+    return t_end
+
+
 def apply_vision(
     origin: np.ndarray,
     inv_dirs: np.ndarray,
     t_surface: np.ndarray,
+    range_m: float,
     boxes: Sequence[Hazard],
     rng: np.random.Generator,
 ) -> VisionEffect:
     """Degrade rays that cross obscurant boxes. `t_surface` (n,) float32: distance to the wall hit, or
-    max range for rays that hit nothing. Only boxes reached before the wall take effect."""
-    n = t_surface.shape[0]
-    t_end = t_surface.copy()
-    t_enter_all = np.full((len(boxes), n), np.inf, dtype=np.float32)
-    cut_depth = np.zeros((len(boxes), n), dtype=np.float32)
-    for k, hazard in enumerate(boxes):
-        t_enter, t_exit = slab_intersect(origin, inv_dirs, hazard.box.min, hazard.box.max)
-        reaches = (t_enter < t_exit) & (t_enter < t_surface)
-        t_enter_all[k] = np.where(reaches, t_enter, np.inf)
-        depth = np.minimum(t_exit, t_surface) - t_enter
-        pen = np.float32(MEDIA[hazard.vision].penetration_m)
-        eaten = reaches & (depth > pen)
-        np.minimum(t_end, np.where(eaten, t_enter + pen, np.inf), out=t_end)
-        cut_depth[k] = np.where(reaches, np.minimum(depth, pen), 0.0)
-    met = t_enter_all < t_end[None, :]
+    `range_m` for rays that hit nothing. Only the part of a box before the wall takes effect."""
+    n, k = t_surface.shape[0], len(boxes)
+    enter = np.empty((k, n), dtype=np.float32)
+    exit_ = np.empty((k, n), dtype=np.float32)
+    media = [MEDIA[h.vision] for h in boxes]
+    for b, hazard in enumerate(boxes):
+        t_in, t_out = slab_intersect(origin, inv_dirs, hazard.box.min, hazard.box.max)
+        reaches = (t_in < t_out) & (t_in < t_surface)
+        enter[b] = np.where(reaches, t_in, t_surface)
+        exit_[b] = np.where(reaches, np.minimum(t_out, t_surface), t_surface)
+    extra = np.array([range_m / m.penetration_m - 1.0 for m in media], dtype=np.float32)
+    t_end = _budget_end(t_surface, enter, exit_, extra, range_m)
+    met = enter < t_end[None, :]
     any_met = met.any(axis=0)
     spurious = np.zeros(n, dtype=bool)
     dropped = np.zeros(n, dtype=bool)
-    if any_met.any():
-        if len(boxes) == 1:
-            first = np.zeros(n, dtype=np.intp)
+    idx = np.flatnonzero(any_met)
+    if idx.size:
+        if k == 1:
+            first = np.zeros(idx.size, dtype=np.intp)
         else:
-            first = np.argmin(np.where(met, t_enter_all, np.inf), axis=0)
-        backscatter = np.array([MEDIA[h.vision].backscatter_fraction for h in boxes], dtype=np.float32)
-        drop = np.array([MEDIA[h.vision].drop_fraction for h in boxes], dtype=np.float32)
-        draw = rng.random(n, dtype=np.float32)
-        p_bs = backscatter[first]
-        spurious = any_met & (draw < p_bs)
-        dropped = any_met & ~spurious & (draw < p_bs + drop[first])
-        idx = np.flatnonzero(spurious)
-        if idx.size:
-            entry = t_enter_all[first[idx], idx]
-            reach = np.minimum(cut_depth[first[idx], idx], np.float32(BACKSCATTER_MAX_DEPTH_M))
-            t_fake = entry + rng.random(idx.size, dtype=np.float32) * reach
-            t_fake = np.maximum(t_fake, np.float32(BACKSCATTER_MIN_RANGE_M))
-            t_end[idx] = np.minimum(t_fake, t_end[idx])
-            # a spurious return ends the ray: later boxes on it were never reached
-            met[:, idx] &= t_enter_all[:, idx] < t_end[idx][None, :]
-            met[first[idx], idx] = True
+            first = np.argmin(np.where(met[:, idx], enter[:, idx], np.inf), axis=0)
+        entry = enter[first, idx]
+        depth = np.minimum(exit_[first, idx], t_end[idx]) - entry
+        pen = np.array([m.penetration_m for m in media], dtype=np.float32)[first]
+        weight = np.minimum(depth / pen, np.float32(1.0))
+        p_bs = np.array([m.backscatter_fraction for m in media], dtype=np.float32)[first] * weight
+        p_drop = np.array([m.drop_fraction for m in media], dtype=np.float32)[first] * weight
+        draw = rng.random(idx.size, dtype=np.float32)
+        is_bs = draw < p_bs
+        dropped[idx] = ~is_bs & (draw < p_bs + p_drop)
+        bs = idx[is_bs]
+        if bs.size:
+            reach = np.minimum(depth[is_bs], np.float32(BACKSCATTER_MAX_DEPTH_M))
+            t_fake = entry[is_bs] + rng.random(bs.size, dtype=np.float32) * reach
+            t_end[bs] = np.minimum(np.maximum(t_fake, np.float32(BACKSCATTER_MIN_RANGE_M)), t_end[bs])
+            spurious[bs] = True
+            # a spurious return ends the ray: boxes behind it were never reached
+            met[:, bs] &= enter[:, bs] < t_end[bs][None, :]
+            met[first[is_bs], bs] = True
     met &= ~dropped[None, :]
-    return VisionEffect(t_end=t_end, spurious=spurious, dropped=dropped, met=met, t_enter=t_enter_all)
+    return VisionEffect(t_end=t_end, spurious=spurious, dropped=dropped, met=met, t_enter=enter)
 
 
 def _observation(

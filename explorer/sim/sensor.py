@@ -140,7 +140,7 @@ class ToFSensor:
         vision = "clear"
         keep = None
         if vision_boxes:
-            effect = apply_vision(origin, self._inv_dirs, t_surface, vision_boxes, rng)
+            effect = apply_vision(origin, self._inv_dirs, t_surface, self.spec.range_m, vision_boxes, rng)
             cut = effect.t_end < t_surface
             t = np.where(cut, effect.t_end, t)
             hit = (hit & ~cut) | effect.spurious

@@ -10,7 +10,7 @@ import pytest
 import trimesh
 
 from explorer.scene.model import Box, Hazard, Scene, SensorSpec
-from explorer.sim import MEDIA, ToFSensor, ray_directions
+from explorer.sim import MEDIA, Medium, Scan, ToFSensor, ray_directions
 
 NOISE = 0.01
 
@@ -190,3 +190,53 @@ def test_custom_spec_and_bad_spec():
         ray_directions(dataclasses.replace(spec, h_res_deg=0.0))
     with pytest.raises(ValueError):
         ToFSensor(tunnel(), SensorSpec(range_m=0.0))
+
+
+@pytest.fixture
+def no_scatter(monkeypatch):
+    """Obscurants that only shorten the range (no backscatter, no drops): deterministic geometry."""
+    for value, medium in list(MEDIA.items()):
+        monkeypatch.setitem(MEDIA, value, Medium(medium.penetration_m, 0.0, 0.0))
+
+
+def along_x(scan: Scan, spec: SensorSpec) -> np.ndarray:
+    """The endpoint of the horizontal ray towards +x."""
+    return scan.endpoints[np.argmax(ray_directions(spec)[:, 0])]
+
+
+def test_range_budget_in_a_deep_fog_bank(no_scatter):
+    spec = SensorSpec(noise_std_m=0.0)
+    scan = ToFSensor(tunnel([fog_box(3.0, 20.0)]), spec).scan(np.array([0.0, 0.0, 1.5]))
+    assert len(scan.hit) == len(ray_directions(spec))
+    dirs = ray_directions(spec)
+    # entry distance into the fog (its face x=3) for rays heading +x, and where the budget runs out
+    fwd = dirs[:, 0] > 0.05
+    entry = 3.0 / dirs[fwd, 0]
+    limit = entry + (10.0 - entry) * MEDIA["fog"].penetration_m / 10.0
+    ranges, hit = scan.ranges_m[fwd], scan.hit[fwd]
+    reached = entry < 10.0
+    assert np.all(ranges <= np.where(reached, limit, 10.0) + 1e-3)
+    np.testing.assert_allclose(ranges[~hit & reached], limit[~hit & reached], atol=1e-3)
+    assert along_x(scan, spec)[0] == pytest.approx(3.0 + 7.0 * 0.3, abs=1e-3)
+
+
+def test_thin_fog_hides_less_than_thick_fog(no_scatter):
+    spec = SensorSpec(noise_std_m=0.0)
+    wall = trimesh.creation.box(extents=[0.1, 4.0, 3.0])
+    wall.apply_translation([6.05, 0.0, 1.5])  # its face at x=6
+    origin = np.array([0.0, 0.0, 1.5])
+    thin = ToFSensor(tunnel([fog_box(3.0, 4.0)], extra=wall), spec).scan(origin)
+    end = along_x(thin, spec)  # budget at the wall: 6 + 1 m of fog x (10/3 - 1) = 8.33 < 10
+    assert end[0] == pytest.approx(6.0, abs=1e-3) and thin.hit[np.argmax(ray_directions(spec)[:, 0])]
+    thick = ToFSensor(tunnel([fog_box(3.0, 6.0)], extra=wall), spec).scan(origin)
+    end = along_x(thick, spec)  # 3 m of fog: the budget ends at 3 + 7 x 0.3 = 5.1, before the wall
+    assert end[0] == pytest.approx(5.1, abs=1e-3) and not thick.hit[np.argmax(ray_directions(spec)[:, 0])]
+
+
+def test_media_on_one_ray_add_up(no_scatter):
+    spec = SensorSpec(noise_std_m=0.0)
+    scene = tunnel([fog_box(3.0, 4.0), fog_box(5.0, 6.0, value="dust")])
+    scan = ToFSensor(scene, spec).scan(np.array([0.0, 0.0, 1.5]))
+    # spent: 4 + 7/3 at x=4, +1 at x=5, then 4 per metre of dust: 10 is reached at x = 5 + (10 - 22/3) / 4
+    assert along_x(scan, spec)[0] == pytest.approx(5.0 + (10.0 - 22.0 / 3.0) / 4.0, abs=1e-3)
+    assert {o.value for o in scan.observations} == {"fog", "dust"}
