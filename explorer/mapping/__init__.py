@@ -1,0 +1,18 @@
+"""The robot's picture of the world: the occupancy map, its clearance, and frontier clusters.
+
+Public API (other layers import from here):
+"""
+
+from explorer.mapping.frontiers import FrontierCluster, FrontierTracker
+from explorer.mapping.voxel_map import FREE, OCCUPIED, UNKNOWN, MapUpdate, OccupancyParams, VoxelMap
+
+__all__ = [
+    "FREE",
+    "OCCUPIED",
+    "UNKNOWN",
+    "FrontierCluster",
+    "FrontierTracker",
+    "MapUpdate",
+    "OccupancyParams",
+    "VoxelMap",
+]

@@ -1,0 +1,279 @@
+"""FindFrontier (Algorithm 2): frontier voxels and their clusters, kept up to date incrementally.
+
+A frontier voxel is a free voxel with at least one unknown 6-neighbour inside the grid (outside the grid
+is not unknown: there is nothing to explore there). After an insertion whose state changes lie in the
+index box [lo, hi], only voxels in [lo - 1, hi + 1] can change frontier status; the tracker re-checks
+that box and re-clusters only the clusters that touch it (found through a coarse spatial hash), as FUEL
+does, so an update costs what the scan changed, not what the map holds.
+
+Clusters are 26-connected components of frontier voxels, split in two along their main PCA axis while
+their extent exceeds `max_cluster_extent_m`; clusters under `min_cluster_voxels` are kept (they may
+grow) but not reported. Ids persist where a new cluster overlaps an old one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from explorer.log import get_logger
+from explorer.mapping import _kernels as K
+from explorer.mapping.voxel_map import FREE, OCCUPIED, UNKNOWN, MapUpdate, VoxelMap
+
+log = get_logger(__name__)
+
+_OUTSIDE = 3  # padding state for voxels outside the grid: not unknown, not free
+_HASH_CELL = 16  # voxels per spatial-hash cell edge
+_SIX = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.int64)
+
+
+@dataclass(frozen=True)
+class FrontierCluster:
+    """A frontier region. voxels (k, 3) int64 indices; centroid (3,) float64 metres; size = k;
+    opening_width_m: extent of the cluster across its main spread in the plane perpendicular to
+    `direction`, sqrt(12 * largest eigenvalue of the in-plane covariance) + one voxel (the length of a
+    uniform strip with that variance), the entrance size fSize compares with the robot's diameter;
+    minor_width_m: the same along the other in-plane axis (the narrow side of the opening);
+    direction (3,) unit: mean of the offsets from the voxels to their unknown 6-neighbours (towards the
+    unknown); obstacle_distance_m: centroid voxel to nearest occupied voxel centre, capped at the map's
+    clearance cap; lo, hi (3,) int64 inclusive index bounding box."""
+
+    id: int
+    voxels: np.ndarray
+    centroid: np.ndarray
+    size: int
+    opening_width_m: float
+    direction: np.ndarray
+    obstacle_distance_m: float
+    minor_width_m: float = 0.0
+    lo: np.ndarray = field(default_factory=lambda: np.zeros(3, np.int64))
+    hi: np.ndarray = field(default_factory=lambda: np.zeros(3, np.int64))
+
+
+def frontier_voxels_in_box(vmap: VoxelMap, lo, hi) -> np.ndarray:
+    """(k, 3) int64 indices of the frontier voxels in the inclusive index box [lo, hi] (clipped)."""
+    lo, hi = vmap._clip_box(lo, hi)
+    if np.any(hi < lo):
+        return np.zeros((0, 3), np.int64)
+    st = np.full(tuple(int(n) for n in hi - lo + 3), _OUTSIDE, np.int8)
+    clo, chi = vmap._clip_box(lo - 1, hi + 1)
+    sub = vmap.dense_states(clo, chi)
+    o = clo - (lo - 1)
+    st[o[0] : o[0] + sub.shape[0], o[1] : o[1] + sub.shape[1], o[2] : o[2] + sub.shape[2]] = sub
+    unk = st == UNKNOWN
+    near_unknown = (
+        unk[:-2, 1:-1, 1:-1] | unk[2:, 1:-1, 1:-1] | unk[1:-1, :-2, 1:-1]
+        | unk[1:-1, 2:, 1:-1] | unk[1:-1, 1:-1, :-2] | unk[1:-1, 1:-1, 2:]
+    )
+    mask = (st[1:-1, 1:-1, 1:-1] == FREE) & near_unknown
+    return np.argwhere(mask).astype(np.int64) + lo
+
+
+def _components(voxels: np.ndarray) -> list[np.ndarray]:
+    """26-connected components of a set of (k, 3) voxel indices."""
+    if len(voxels) == 0:
+        return []
+    lo = voxels.min(axis=0)
+    rel = voxels - lo
+    grid = np.zeros(tuple(int(n) for n in rel.max(axis=0) + 1), bool)
+    grid[rel[:, 0], rel[:, 1], rel[:, 2]] = True
+    labels, _ = ndimage.label(grid, structure=np.ones((3, 3, 3), bool))
+    lab = labels[rel[:, 0], rel[:, 1], rel[:, 2]]
+    order = np.argsort(lab, kind="stable")
+    cuts = np.flatnonzero(np.diff(lab[order])) + 1
+    return np.split(voxels[order], cuts)
+
+
+def _split(voxels: np.ndarray, max_extent_vox: float) -> list[np.ndarray]:
+    """Halve along the main PCA axis until every piece's bounding-box extent is within the limit."""
+    pieces, out = [voxels], []
+    while pieces:
+        v = pieces.pop()
+        if len(v) < 2 or float(np.max(v.max(axis=0) - v.min(axis=0))) + 1 <= max_extent_vox:
+            out.append(v)
+            continue
+        c = v - v.mean(axis=0)
+        _, vecs = np.linalg.eigh(c.T @ c)
+        side = c @ vecs[:, -1] >= 0
+        if side.all() or not side.any():
+            out.append(v)
+            continue
+        pieces += [v[side], v[~side]]
+    return out
+
+
+class FrontierTracker:
+    """Frontier voxels and clusters of a `VoxelMap`, updated from each `MapUpdate`."""
+
+    def __init__(self, vmap: VoxelMap, min_cluster_voxels: int = 8, max_cluster_extent_m: float = 3.0,
+                 exclude_margin_m: float = 0.6) -> None:
+        self.vmap = vmap
+        self.min_cluster_voxels = int(min_cluster_voxels)
+        self.max_cluster_extent_m = float(max_cluster_extent_m)
+        self.exclude_margin_vox = int(np.ceil(exclude_margin_m / vmap.resolution_m))
+        self._voxels: dict[int, np.ndarray] = {}  # every cluster, small ones too
+        self._boxes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._info: dict[int, FrontierCluster] = {}  # reported ones (>= min_cluster_voxels)
+        self._hash: dict[tuple[int, int, int], set[int]] = {}
+        self._excluded: set[int] = set()
+        self._next_id = 1
+
+    # ------------------------------------------------------------ public
+    @property
+    def all_clusters(self) -> list[FrontierCluster]:
+        """Every reported cluster, excluded ones included, by id."""
+        return [self._info[i] for i in sorted(self._info)]
+
+    @property
+    def clusters(self) -> list[FrontierCluster]:
+        """The reported clusters that are not excluded, by id."""
+        return [self._info[i] for i in sorted(self._info) if i not in self._excluded]
+
+    @property
+    def excluded_ids(self) -> set[int]:
+        return set(self._excluded)
+
+    def exclude(self, cluster_id: int) -> None:
+        """Leave this cluster out (PathNotFound) until the map changes within its box + margin."""
+        if cluster_id in self._voxels:
+            self._excluded.add(cluster_id)
+
+    def frontier_voxel_indices(self) -> np.ndarray:
+        """(k, 3) int64: every frontier voxel the tracker holds (sorted lexicographically)."""
+        if not self._voxels:
+            return np.zeros((0, 3), np.int64)
+        v = np.concatenate(list(self._voxels.values()))
+        return v[np.lexsort((v[:, 2], v[:, 1], v[:, 0]))]
+
+    def update(self, update: MapUpdate) -> list[FrontierCluster]:
+        """Re-check frontier voxels in the update box + 1 voxel; re-cluster the clusters touching it."""
+        if update.empty:
+            return self.clusters
+        lo, hi = self.vmap._clip_box(update.lo - 1, update.hi + 1)
+        self._readmit(update.lo, update.hi)
+        fresh = frontier_voxels_in_box(self.vmap, lo, hi)
+        touched = self._clusters_touching(lo - 1, hi + 1)
+        kept = []
+        for cid in touched:
+            v = self._voxels[cid]
+            outside = np.any((v < lo) | (v > hi), axis=1)
+            kept.append(v[outside])
+        pool = np.concatenate([fresh, *kept]) if kept else fresh
+        self._rebuild(touched, pool)
+        return self.clusters
+
+    def recompute_all(self) -> list[FrontierCluster]:
+        """Recompute every frontier voxel and cluster over the known box (reference; grows with the map).
+        Ids of overlapping clusters persist; exclusions of vanished clusters are dropped."""
+        lo, hi = self.vmap.known_index_box()
+        fresh = frontier_voxels_in_box(self.vmap, lo - 1, hi + 1)
+        self._rebuild(list(self._voxels), fresh)
+        return self.clusters
+
+    # ----------------------------------------------------------- internals
+    def _readmit(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        m = self.exclude_margin_vox
+        for cid in list(self._excluded):
+            blo, bhi = self._boxes.get(cid, (None, None))
+            if blo is None or (np.all(blo - m <= hi) and np.all(lo <= bhi + m)):
+                self._excluded.discard(cid)
+
+    def _cells(self, lo: np.ndarray, hi: np.ndarray):
+        a, b = lo // _HASH_CELL, hi // _HASH_CELL
+        for x in range(int(a[0]), int(b[0]) + 1):
+            for y in range(int(a[1]), int(b[1]) + 1):
+                for z in range(int(a[2]), int(b[2]) + 1):
+                    yield (x, y, z)
+
+    def _clusters_touching(self, lo: np.ndarray, hi: np.ndarray) -> list[int]:
+        found: set[int] = set()
+        for cell in self._cells(lo, hi):
+            found |= self._hash.get(cell, set())
+        return sorted(c for c in found if np.all(self._boxes[c][0] <= hi) and np.all(lo <= self._boxes[c][1]))
+
+    def _remove(self, cid: int) -> np.ndarray:
+        v = self._voxels.pop(cid)
+        blo, bhi = self._boxes.pop(cid)
+        self._info.pop(cid, None)
+        for cell in self._cells(blo, bhi):
+            ids = self._hash.get(cell)
+            if ids is not None:
+                ids.discard(cid)
+                if not ids:
+                    del self._hash[cell]
+        return v
+
+    def _rebuild(self, old_ids: list[int], pool: np.ndarray) -> None:
+        """Replace clusters `old_ids` with the clusters of the voxels in `pool`, keeping ids by overlap."""
+        shape = self.vmap.shape
+        old_keys, old_lab = [], []
+        for cid in old_ids:
+            v = self._remove(cid)
+            old_keys.append((v[:, 0] * shape[1] + v[:, 1]) * shape[2] + v[:, 2])
+            old_lab.append(np.full(len(v), cid, np.int64))
+        keys = np.concatenate(old_keys) if old_keys else np.zeros(0, np.int64)
+        labs = np.concatenate(old_lab) if old_lab else np.zeros(0, np.int64)
+        order = np.argsort(keys)
+        keys, labs = keys[order], labs[order]
+        max_vox = self.max_cluster_extent_m / self.vmap.resolution_m
+        pieces = [p for comp in _components(pool) for p in _split(comp, max_vox)]
+        candidates = []
+        for n, p in enumerate(pieces):
+            if len(keys):
+                k = (p[:, 0] * shape[1] + p[:, 1]) * shape[2] + p[:, 2]
+                pos = np.clip(np.searchsorted(keys, k), 0, len(keys) - 1)
+                hit = keys[pos] == k
+                if hit.any():
+                    ids, counts = np.unique(labs[pos[hit]], return_counts=True)
+                    candidates += [(-int(c), n, int(i)) for i, c in zip(ids, counts, strict=True)]
+        assigned: dict[int, int] = {}
+        used: set[int] = set()
+        for _, n, cid in sorted(candidates):
+            if n not in assigned and cid not in used:
+                assigned[n] = cid
+                used.add(cid)
+        for cid in set(old_ids) - used:
+            self._excluded.discard(cid)
+        for n, p in enumerate(pieces):
+            cid = assigned.get(n)
+            if cid is None:
+                cid = self._next_id
+                self._next_id += 1
+            self._add(cid, p)
+
+    def _add(self, cid: int, voxels: np.ndarray) -> None:
+        lo, hi = voxels.min(axis=0), voxels.max(axis=0)
+        self._voxels[cid] = voxels
+        self._boxes[cid] = (lo, hi)
+        for cell in self._cells(lo, hi):
+            self._hash.setdefault(cell, set()).add(cid)
+        if len(voxels) >= self.min_cluster_voxels:
+            self._info[cid] = self._describe(cid, voxels, lo, hi)
+
+    def _describe(self, cid: int, voxels: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> FrontierCluster:
+        vmap = self.vmap
+        res = vmap.resolution_m
+        nb = (voxels[:, None, :] + _SIX[None, :, :]).reshape(-1, 3)
+        inside = np.all((nb >= 0) & (nb < vmap.shape), axis=1)
+        unknown = (vmap.states(nb) == UNKNOWN) & inside
+        push = (unknown.reshape(-1, 6, 1) * _SIX[None, :, :]).sum(axis=1).mean(axis=0).astype(np.float64)
+        centered = voxels - voxels.mean(axis=0)
+        cov = centered.T @ centered / len(voxels)
+        norm = float(np.linalg.norm(push))
+        direction = push / norm if norm > 1e-9 else np.linalg.eigh(cov)[1][:, 0]
+        proj = np.eye(3) - np.outer(direction, direction)
+        evals = np.clip(np.linalg.eigvalsh(proj @ cov @ proj), 0.0, None)
+        width = (np.sqrt(12.0 * evals[-1]) + 1.0) * res
+        minor = (np.sqrt(12.0 * evals[-2]) + 1.0) * res
+        centroid = vmap.index_to_world(voxels.mean(axis=0)[None])[0]
+        cvox = np.floor((centroid - vmap.origin) / res).astype(np.int64)
+        cap_v = vmap.clearance.cap_voxels
+        d = K.nearest_state_distance(cvox, cap_v, vmap.shape, vmap._btab, vmap._state, np.int8(OCCUPIED))
+        obstacle = min(float(d) * res, vmap.params.clearance_cap_m)
+        return FrontierCluster(cid, voxels, centroid, len(voxels), float(width), direction, obstacle,
+                               float(minor), lo.copy(), hi.copy())
+
+
+__all__ = ["FREE", "FrontierCluster", "FrontierTracker", "frontier_voxels_in_box"]

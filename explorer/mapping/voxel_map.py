@@ -1,0 +1,313 @@
+"""The drone's 3D probabilistic occupancy map (the paper's OctoMap), stored in blocks allocated on demand.
+
+Why blocks: a dense grid over a 1 km mine's bounding box would not fit in memory, while the explored
+space (tunnels) is a small part of it. The grid is cut into 8^3-voxel blocks; a coarse int32 table
+over the bounds maps a block to a row of a growable pool, or -1 (never observed: all unknown). Memory
+is the table (4 bytes per 512 voxels) plus 12 bytes per voxel of the touched blocks.
+
+Voxel states: UNKNOWN (never observed), FREE, OCCUPIED (log-odds >= threshold). Log-odds updates and
+clamping follow OctoMap (hit 0.7, miss 0.4, clamp 0.12-0.97, threshold 0.5); each voxel gets at most
+one update per scan, occupied winning over free, as OctoMap's key sets do.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from explorer.log import get_logger
+from explorer.mapping import _kernels as K
+from explorer.mapping.clearance import ClearanceField
+from explorer.sim.scan import Scan
+
+log = get_logger(__name__)
+
+UNKNOWN, FREE, OCCUPIED = K.UNKNOWN, K.FREE, K.OCCUPIED
+
+
+def logodds(p: float) -> float:
+    return math.log(p / (1.0 - p))
+
+
+@dataclass(frozen=True)
+class OccupancyParams:
+    """Map parameters: resolution (metres), OctoMap's sensor model, and the clearance cap (metres)."""
+
+    resolution_m: float = 0.2
+    prob_hit: float = 0.7
+    prob_miss: float = 0.4
+    clamp_min: float = 0.12
+    clamp_max: float = 0.97
+    clearance_cap_m: float = 2.0
+
+
+@dataclass(frozen=True)
+class MapUpdate:
+    """What one insertion changed. `lo`, `hi`: (3,) int64 inclusive index box of the voxels whose state
+    changed (lo > hi when nothing did); `changed_voxels`: how many changed state; `newly_free`,
+    `newly_occupied`: how many of them became free / occupied."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    changed_voxels: int
+    newly_free: int
+    newly_occupied: int
+    rays: int = 0
+
+    @property
+    def empty(self) -> bool:
+        return self.changed_voxels == 0
+
+
+class VoxelMap:
+    """Occupancy grid over [bounds_min, bounds_max) at `params.resolution_m`.
+
+    Index (i, j, k) covers origin + [i, i+1) * resolution on each axis; index 0 is valid, an index is
+    inside when 0 <= idx < shape.
+    """
+
+    def __init__(self, bounds_min, bounds_max, params: OccupancyParams | None = None) -> None:
+        self.params = params or OccupancyParams()
+        self.resolution_m = float(self.params.resolution_m)
+        self.origin = np.asarray(bounds_min, dtype=np.float64).reshape(3).copy()
+        self.bounds_max = np.asarray(bounds_max, dtype=np.float64).reshape(3).copy()
+        if np.any(self.bounds_max <= self.origin):
+            raise ValueError(f"empty map bounds {self.origin} .. {self.bounds_max}")
+        self.shape = np.ceil((self.bounds_max - self.origin) / self.resolution_m - 1e-9).astype(np.int64)
+        nblocks = (self.shape + K.BLOCK - 1) // K.BLOCK
+        self._btab = np.full(tuple(int(n) for n in nblocks), -1, dtype=np.int32)
+        self._nalloc = np.zeros(1, dtype=np.int64)
+        self._cap = 0
+        self._logodds = np.zeros((0, K.BLOCK3), np.float32)
+        self._state = np.zeros((0, K.BLOCK3), np.int8)
+        self._stamp = np.zeros((0, K.BLOCK3), np.int32)
+        self._block_coords = np.zeros((0, 3), np.int32)
+        self._scan_stamp = 0
+        self._n_free = 0
+        self._n_occ = 0
+        self._known_lo = np.full(3, np.iinfo(np.int64).max, np.int64)
+        self._known_hi = np.full(3, -1, np.int64)
+        p = self.params
+        self._l_hit, self._l_miss = logodds(p.prob_hit), logodds(p.prob_miss)
+        self._l_min, self._l_max = logodds(p.clamp_min), logodds(p.clamp_max)
+        self.clearance = ClearanceField(self)
+        self._grow(64)
+
+    # ----------------------------------------------------------------- storage
+    @property
+    def block_count(self) -> int:
+        """Blocks allocated so far (each BLOCK^3 voxels): memory follows this, not the bounds."""
+        return int(self._nalloc[0])
+
+    @property
+    def memory_bytes(self) -> int:
+        """Bytes held by the table and the allocated pool rows (capacity included)."""
+        per_row = self._logodds[0].nbytes + self._state[0].nbytes + self._stamp[0].nbytes
+        per_row += self.clearance.row_nbytes + 12
+        return int(self._btab.nbytes + self._cap * per_row)
+
+    def _grow(self, need_rows: int) -> None:
+        """Make room for `need_rows` more blocks (the pool doubles, existing rows are copied)."""
+        want = int(self._nalloc[0]) + need_rows
+        if want <= self._cap:
+            return
+        cap = max(want, 2 * self._cap, 64)
+
+        def grown(a: np.ndarray) -> np.ndarray:
+            out = np.zeros((cap,) + a.shape[1:], a.dtype)
+            out[: a.shape[0]] = a
+            return out
+
+        self._logodds, self._state = grown(self._logodds), grown(self._state)
+        self._stamp, self._block_coords = grown(self._stamp), grown(self._block_coords)
+        self.clearance._grow(cap)
+        self._cap = cap
+
+    # ------------------------------------------------------------- transforms
+    def world_to_index(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """points (n, 3) metres -> (idx (n, 3) int64, in_bounds (n,) bool)."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        idx = np.floor((p - self.origin) / self.resolution_m).astype(np.int64)
+        inside = np.all((idx >= 0) & (idx < self.shape), axis=1)
+        return idx, inside
+
+    def index_to_world(self, idx) -> np.ndarray:
+        """idx (n, 3) int -> (n, 3) float64 voxel centres, metres."""
+        i = np.asarray(idx, dtype=np.float64).reshape(-1, 3)
+        return self.origin + (i + 0.5) * self.resolution_m
+
+    # ---------------------------------------------------------------- insert
+    def insert_scan(self, scan: Scan) -> MapUpdate:
+        """Fuse one scan (FusePC): free along each ray, occupied at returns, nothing at max-range ends.
+        Then refresh clearance near what changed."""
+        update = self.insert_rays(scan.origin, scan.endpoints, scan.hit)
+        if not update.empty:
+            self.clearance.update(update.lo, update.hi)
+        return update
+
+    def insert_rays(self, origin, endpoints, hit) -> MapUpdate:
+        """Occupancy part of `insert_scan` (no clearance refresh). origin (3,) metres; endpoints (n, 3)
+        metres; hit (n,) bool."""
+        origin = np.asarray(origin, dtype=np.float64).reshape(3)
+        ends = np.ascontiguousarray(endpoints, dtype=np.float32).reshape(-1, 3)
+        hit = np.ascontiguousarray(hit, dtype=np.bool_).reshape(-1)
+        if len(ends) == 0:
+            return self._empty_update()
+        self._ensure_capacity(origin, ends)
+        self._scan_stamp += 2
+        stats = np.zeros(K.N_STATS, np.int64)
+        stats[K.ST_LO : K.ST_LO + 3] = np.iinfo(np.int64).max
+        stats[K.ST_HI : K.ST_HI + 3] = -1
+        rays = K.insert_scan_kernel(
+            origin, ends, hit, self.origin, self.resolution_m, self.shape, self._btab, self._block_coords,
+            self._nalloc, self._logodds, self._state, self._stamp, self._scan_stamp,
+            self._l_hit, self._l_miss, self._l_min, self._l_max, stats,
+        )
+        self._n_free += int(stats[K.ST_D_FREE])
+        self._n_occ += int(stats[K.ST_D_OCC])
+        lo, hi = stats[K.ST_LO : K.ST_LO + 3].copy(), stats[K.ST_HI : K.ST_HI + 3].copy()
+        if stats[K.ST_CHANGED] == 0:
+            return self._empty_update(rays)
+        self._known_lo = np.minimum(self._known_lo, lo)
+        self._known_hi = np.maximum(self._known_hi, hi)
+        return MapUpdate(
+            lo, hi, int(stats[K.ST_CHANGED]), int(stats[K.ST_NEW_FREE]), int(stats[K.ST_NEW_OCC]), int(rays)
+        )
+
+    @staticmethod
+    def _empty_update(rays: int = 0) -> MapUpdate:
+        return MapUpdate(np.zeros(3, np.int64), np.full(3, -1, np.int64), 0, 0, 0, rays)
+
+    def _ensure_capacity(self, origin: np.ndarray, ends: np.ndarray) -> None:
+        """Every block a scan can touch lies in the block box of its origin and endpoints."""
+        pmin, pmax = K.bounds_kernel(ends, origin)
+        nb = np.asarray(self._btab.shape)
+        vlo = np.floor((pmin - self.origin) / self.resolution_m).astype(np.int64)
+        vhi = np.floor((pmax - self.origin) / self.resolution_m).astype(np.int64)
+        blo = np.clip(vlo >> K.BLOCK_SHIFT, 0, nb - 1)
+        bhi = np.clip(vhi >> K.BLOCK_SHIFT, 0, nb - 1)
+        self._grow(int(np.prod(bhi - blo + 1)))
+
+    # ---------------------------------------------------------------- queries
+    def states(self, idx) -> np.ndarray:
+        """(n,) int8 states of (n, 3) int indices; out of bounds = OCCUPIED (never fly there)."""
+        i = np.ascontiguousarray(idx, dtype=np.int64).reshape(-1, 3)
+        return K.lookup_kernel(i, self.shape, self._btab, self._state, np.int8(UNKNOWN), np.int8(OCCUPIED))
+
+    def states_at(self, points) -> np.ndarray:
+        """(n,) int8 states at (n, 3) world points (metres); out of bounds = OCCUPIED."""
+        idx, _ = self.world_to_index(points)
+        return self.states(idx)
+
+    def logodds_at_index(self, idx) -> np.ndarray:
+        """(n,) float32 log-odds at (n, 3) indices (0 where never observed or out of bounds)."""
+        i = np.ascontiguousarray(idx, dtype=np.int64).reshape(-1, 3)
+        return K.lookup_kernel(i, self.shape, self._btab, self._logodds, np.float32(0), np.float32(0))
+
+    def clearance_at(self, points) -> np.ndarray:
+        """(n,) float32 metres: distance from each point's voxel centre to the nearest occupied-or-unknown
+        voxel centre, capped at clearance_cap_m; 0 where the voxel is not free."""
+        return self.clearance.at(points)
+
+    def clearance_at_point(self, x: float, y: float, z: float) -> float:
+        """Fast path of `clearance_at` for one point (the planner's validity callback)."""
+        return self.clearance.at_point(x, y, z)
+
+    def _clip_box(self, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.maximum(np.asarray(lo, dtype=np.int64).reshape(3), 0)
+        hi = np.minimum(np.asarray(hi, dtype=np.int64).reshape(3), self.shape - 1)
+        return lo, hi
+
+    def dense(self, pool: np.ndarray, lo, hi, fill) -> np.ndarray:
+        """Dense copy of a pool array over the inclusive index box, clipped to the grid."""
+        lo, hi = self._clip_box(lo, hi)
+        out = np.empty(tuple(int(n) for n in np.maximum(hi - lo + 1, 0)), pool.dtype)
+        if out.size:
+            K.gather_kernel(lo, hi, self._btab, pool, pool.dtype.type(fill), out)
+        return out
+
+    def dense_states(self, lo, hi) -> np.ndarray:
+        """(nx, ny, nz) int8 states of the inclusive index box [lo, hi], clipped to the grid."""
+        return self.dense(self._state, lo, hi, UNKNOWN)
+
+    def dense_clearance(self, lo, hi) -> np.ndarray:
+        """(nx, ny, nz) float32 clearance (metres) of the inclusive index box, clipped to the grid."""
+        return self.clearance.dense(lo, hi)
+
+    def raycast(self, origin, directions, max_range_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """Cast unit rays in the map: (dist (n,) float32 metres to the first non-free voxel, its state
+        (n,) int8); (max_range_m, FREE) when free all the way. Out of bounds counts as OCCUPIED."""
+        o = np.asarray(origin, dtype=np.float64).reshape(3)
+        d = np.ascontiguousarray(directions, dtype=np.float64).reshape(-1, 3)
+        return K.raycast_kernel(o, d, float(max_range_m), self.origin, self.resolution_m, self.shape,
+                                self._btab, self._state)
+
+    @property
+    def voxel_volume_m3(self) -> float:
+        return self.resolution_m**3
+
+    @property
+    def free_volume_m3(self) -> float:
+        return self._n_free * self.voxel_volume_m3
+
+    @property
+    def occupied_volume_m3(self) -> float:
+        return self._n_occ * self.voxel_volume_m3
+
+    @property
+    def free_voxel_count(self) -> int:
+        return self._n_free
+
+    @property
+    def occupied_voxel_count(self) -> int:
+        return self._n_occ
+
+    def known_index_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Inclusive (lo, hi) index box of all known voxels; lo > hi when nothing is known."""
+        if self._known_hi[0] < 0:
+            return np.zeros(3, np.int64), np.full(3, -1, np.int64)
+        return self._known_lo.copy(), self._known_hi.copy()
+
+    def _indices_in_state(self, state: int) -> np.ndarray:
+        n = int(self._nalloc[0])
+        rows, loc = np.nonzero(self._state[:n] == state)
+        local = np.stack(
+            [loc >> (2 * K.BLOCK_SHIFT), (loc >> K.BLOCK_SHIFT) & K.BLOCK_MASK, loc & K.BLOCK_MASK], 1
+        )
+        return (self._block_coords[rows].astype(np.int64) << K.BLOCK_SHIFT) + local
+
+    def free_voxel_indices(self) -> np.ndarray:
+        """(k, 3) int64 indices of the free voxels."""
+        return self._indices_in_state(FREE)
+
+    def occupied_voxel_indices(self) -> np.ndarray:
+        """(k, 3) int64 indices of the occupied voxels."""
+        return self._indices_in_state(OCCUPIED)
+
+    def occupied_points(self) -> np.ndarray:
+        """(k, 3) float64 centres (metres) of the occupied voxels: the fused point cloud."""
+        return self.index_to_world(self.occupied_voxel_indices())
+
+    # ------------------------------------------------------------------- I/O
+    def set_voxels(self, idx, values_logodds) -> MapUpdate:
+        """Write log-odds into voxels directly (used by load_ply and tests); refreshes clearance."""
+        from explorer.mapping.ply_io import set_voxels
+
+        return set_voxels(self, idx, values_logodds)
+
+    def export_ply(self, path, include_free: bool = False) -> None:
+        """Occupied voxel centres (and free ones with include_free) as a binary PLY with a `state`
+        property and the map's resolution and bounds in header comments."""
+        from explorer.mapping.ply_io import export_ply
+
+        export_ply(self, Path(path), include_free)
+
+    @classmethod
+    def load_ply(cls, path) -> VoxelMap:
+        """A map equal in states (and log-odds) to the one exported to `path`."""
+        from explorer.mapping.ply_io import load_ply
+
+        return load_ply(cls, Path(path))
