@@ -1,8 +1,10 @@
 """The simulated world the drone lives in: its body (`Drone`), its 360 degree time-of-flight camera
 and gas detector (`ToFSensor`), how hazards degrade them (`hazards`), and what a snapshot gives
-(`Scan`, `HazardObservation`)."""
+(`Scan`, `HazardObservation`). `compute_ground_truth` / `GroundTruth` are for scoring only: nothing
+the drone decides may read them."""
 
 from explorer.sim.drone import Drone
+from explorer.sim.ground_truth import GroundTruth, compute_ground_truth
 from explorer.sim.hazards import (
     BACKSCATTER_MAX_DEPTH_M,
     BACKSCATTER_MIN_RANGE_M,
@@ -19,9 +21,11 @@ __all__ = [
     "DEFAULT_GAS_RANGE_M",
     "MEDIA",
     "Drone",
+    "GroundTruth",
     "HazardObservation",
     "Medium",
     "Scan",
     "ToFSensor",
+    "compute_ground_truth",
     "ray_directions",
 ]
