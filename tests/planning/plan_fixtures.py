@@ -156,3 +156,15 @@ class FakeCluster:
 def cluster_at(cid: int, vmap, point, obstacle_distance_m: float) -> FakeCluster:
     idx, _ = vmap.world_to_index(np.asarray(point, float)[None])
     return FakeCluster(cid, idx, vmap.index_to_world(idx)[0], obstacle_distance_m)
+
+
+def network_scan_points(scene: Scene, spacing_m: float = 2.0) -> list[np.ndarray]:
+    """Points every `spacing_m` along the tunnels of a procedural scene's network (test set-up only:
+    where to take the scans that build the map the planner is tested on)."""
+    nodes = {k: np.asarray(v, float) for k, v in scene.network.nodes.items()}
+    points = []
+    for t in scene.network.tunnels:
+        a, b = nodes[t.start], nodes[t.end]
+        n = max(int(np.ceil(np.linalg.norm(b - a) / spacing_m)), 1)
+        points += [a + (b - a) * i / n for i in range(n + 1)]
+    return points

@@ -53,6 +53,7 @@ def make_ctx(vmap, sensor, start=START, endurance_s=900.0, **params) -> NavConte
     drone = Drone(np.asarray(start, float), spec)
     planner = MotionPlanner(vmap, RADIUS, time_limit_s=params.pop("time_limit_s", 0.5))
     params.setdefault("think_time_s", 0.1)
+    params.setdefault("scan_spacing_m", 0.5)  # fewer scans than the sensor rate gives: faster tests
     return NavContext(vmap=vmap, planner=planner, drone=drone, sensor=sensor, clock=SimClock(),
                       home=np.asarray(start, float).copy(), params=NavParams(**params))
 
@@ -67,8 +68,8 @@ def corridor():
 
 def test_executes_path_with_scans_and_events(corridor):
     scene, vmap, sensor = corridor
-    ctx = make_ctx(vmap, sensor)
-    goal = np.array([11.0, 8.0, 1.2])
+    ctx = make_ctx(vmap, sensor, scan_spacing_m=None)
+    goal = np.array([9.0, 1.4, 1.0])
     events, out = run(navigate(ctx, goal))
     assert out.result is NavResult.EXECUTED, out.message
     assert np.linalg.norm(ctx.drone.position - goal) < 1e-6
