@@ -146,7 +146,7 @@ class SceneCatalog:
         scene = self.load(name)
         path = self.cache_dir / f"{name}-{self._digest(scene)}.preview.png"
         if not path.is_file():
-            from explorer.scene import render_preview
+            from explorer.scene.preview import render_preview
 
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_suffix(f".{uuid.uuid4().hex[:6]}.png")

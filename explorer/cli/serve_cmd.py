@@ -1,0 +1,69 @@
+"""`explorer serve`: the mission console in one process (uvicorn + the viser 3D server + the mission
+runner thread). Both servers bind to loopback by default; on any other address the mutating
+endpoints need a token (printed here, or taken from EXPLORER_TOKEN). The server packages are imported
+only when the command runs: the core never depends on them."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from explorer.errors import UserError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("serve", help="run the browser mission console (REST API, live 3D view)",
+                              description=__doc__)
+    p.add_argument("--host", default="127.0.0.1", help="address to bind both servers to (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8000, help="console / REST API port (default 8000)")
+    p.add_argument("--viser-port", type=int, default=8080, help="3D view port (default 8080)")
+    p.add_argument("--scene", default="mine", help="the scene shown first (default mine)")
+    p.add_argument("--data-dir", type=Path, default=Path("out/console"),
+                   help="records, mission files and uploaded scenes (default out/console)")
+    p.set_defaults(handler=run_serve)
+
+
+def run_serve(args: argparse.Namespace) -> int:
+    import socket
+
+    import uvicorn
+    import viser
+    from pydantic import ValidationError
+
+    from server.app import create_app
+    from server.scene3d import Scene3D
+    from server.scene_catalog import SceneCatalog
+    from server.settings import make_settings
+
+    for label, port in (("--port", args.port), ("--viser-port", args.viser_port)):
+        with socket.socket() as probe:
+            try:
+                probe.bind((args.host, port))
+            except OSError as exc:
+                why = exc.strerror or exc
+                raise UserError(f"{label} {port}: cannot listen on {args.host}:{port} ({why})") from None
+    try:
+        settings = make_settings(host=args.host, port=args.port, viser_port=args.viser_port,
+                                 data_dir=args.data_dir, default_scene=args.scene)
+    except ValidationError as exc:
+        raise UserError("; ".join(e["msg"] for e in exc.errors())) from None
+    settings.ensure_dirs()
+    catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes)
+    scene = catalog.load(args.scene)  # a clear error now rather than a broken page later
+
+    viser_server = viser.ViserServer(host=settings.host, port=settings.viser_port, label="Mine Explorer",
+                                     verbose=False)
+    scene3d = Scene3D(viser_server)
+    scene3d.begin(scene)
+    app = create_app(settings, scene3d=scene3d, warm_scene=True)
+    shown_host = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
+    print(f"Mine Explorer console: http://{shown_host}:{settings.port}/  "
+          f"(3D view on port {settings.viser_port})")
+    if settings.token:
+        print(f"API token (mutating endpoints): {settings.token}")
+    print("Press Ctrl+C to stop.", flush=True)
+    try:
+        uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning")
+    finally:
+        viser_server.stop()
+    return 0

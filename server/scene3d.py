@@ -1,0 +1,383 @@
+"""The live 3D view (viser), driven by the mission's events.
+
+Layers, each a frame node whose visibility a viser GUI checkbox or the API switches: the mine mesh
+(translucent, off by default: the user sees what the drone knows), the fused point cloud coloured by
+height, occupied voxels, frontier clusters, regions coloured by state with labels, the semantic graph
+(nodes and edges), the planned path, the flown trajectory, the drone with its sensor range, and hazard
+boxes once a sensor reported them. Nodes are created once and their handles kept; events only update
+the pending data (cheap, in the runner thread) and a flush at most `flush_hz` times a second applies
+what changed inside `server.atomic()`. Heavy layers (cloud, voxels) are re-sent at most once a second.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import viser
+
+from explorer.log import get_logger
+from explorer.mission.events import Event, FrontiersEvent, MoveEvent, PlanEvent, ScanEvent
+from explorer.scene.model import Hazard, Scene
+
+from . import conversions as conv
+
+log = get_logger(__name__)
+
+LAYERS: tuple[tuple[str, str, str, bool], ...] = (  # (name, node path, label, visible by default)
+    ("mesh", "/mesh", "Mine mesh (ground truth)", False),
+    ("cloud", "/map/cloud", "Fused point cloud", True),
+    ("occupied", "/map/occupied", "Occupied voxels", True),
+    ("frontiers", "/map/frontiers", "Frontier clusters", True),
+    ("regions", "/regions", "Regions", True),
+    ("graph", "/graph", "Semantic graph", True),
+    ("plan", "/plan", "Planned path", True),
+    ("trajectory", "/trajectory", "Flown trajectory", True),
+    ("drone", "/drone", "Drone + sensor range", True),
+    ("hazards", "/hazards", "Known hazards", True),
+)
+CLOUD_VOXEL_M = 0.1
+CLOUD_MAX_POINTS = 250_000
+OCCUPIED_MAX_POINTS = 150_000
+HEAVY_PERIOD_S = 1.0
+HAZARD_COLOURS = {"gas": (235, 70, 70), "vision": (200, 170, 90)}
+_EMPTY_POINT = np.zeros((1, 3), np.float32)
+_EMPTY_SEGMENT = np.zeros((1, 2, 3), np.float32)
+
+
+@dataclass
+class _Pending:
+    """What the events told since the last flush (filled in the runner thread)."""
+
+    cloud_chunks: list[np.ndarray] = field(default_factory=list)
+    cloud: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
+    cloud_keys: set[int] = field(default_factory=set)
+    position: np.ndarray | None = None
+    trajectory: list[np.ndarray] = field(default_factory=list)
+    plan: np.ndarray | None = None
+    frontiers: np.ndarray | None = None
+    hazards_seen: list[Hazard] = field(default_factory=list)
+    dirty: set[str] = field(default_factory=set)
+
+
+class Scene3D:
+    """The viser scene of the console. Methods are called from the runner thread (begin, on_event,
+    end), from request threads (layers, set_layer_visible) and from viser's GUI callbacks."""
+
+    def __init__(self, server: viser.ViserServer, flush_hz: float = 8.0) -> None:
+        self.server = server
+        self.flush_period_s = 1.0 / flush_hz
+        self.flushes = 0
+        self._lock = threading.RLock()
+        self._visible = {name: default for name, _, _, default in LAYERS}
+        self._roots: dict[str, Any] = {}
+        self._handles: dict[str, Any] = {}
+        self._region_nodes: dict[str, tuple[Any, Any]] = {}
+        self._hazard_nodes: dict[str, Any] = {}
+        self._scene: Scene | None = None
+        self._pending = _Pending()
+        self._last_flush = 0.0
+        self._last_heavy = 0.0
+        self._checkboxes: dict[str, Any] = {}
+        server.scene.set_up_direction("+z")
+        server.gui.configure_theme(dark_mode=True, control_layout="collapsible", control_width="small",
+                                   show_logo=False, show_share_button=False, brand_color=(255, 176, 32))
+        self._build_gui()
+
+    # -- layers ---------------------------------------------------------------------------------------
+
+    def _build_gui(self) -> None:
+        with self.server.gui.add_folder("Layers"):
+            for name, _, label, default in LAYERS:
+                box = self.server.gui.add_checkbox(label, initial_value=default)
+                box.on_update(lambda ev, n=name: self.set_layer_visible(n, bool(ev.target.value)))
+                self._checkboxes[name] = box
+        self._status = self.server.gui.add_markdown("*No mission yet.*")
+
+    def layers(self) -> list[dict[str, Any]]:
+        return [{"name": n, "label": label, "visible": self._visible[n]} for n, _, label, _ in LAYERS]
+
+    def set_layer_visible(self, name: str, visible: bool) -> dict[str, Any]:
+        with self._lock:
+            self._visible[name] = visible
+            root = self._roots.get(name)
+            if root is not None:
+                root.visible = visible
+            box = self._checkboxes.get(name)
+            if box is not None and box.value != visible:
+                box.value = visible
+        return next(layer for layer in self.layers() if layer["name"] == name)
+
+    # -- the scene ------------------------------------------------------------------------------------
+
+    def begin(self, scene: Scene) -> None:
+        """A new mission (or the scene shown at start): clear everything and draw the static parts."""
+        with self._lock:
+            self._scene = scene
+            self._pending = _Pending(position=np.asarray(scene.start, np.float32))
+            for box, label in self._region_nodes.values():
+                box.remove()
+                label.remove()
+            for node in self._hazard_nodes.values():
+                node.remove()
+            self._region_nodes.clear()
+            self._hazard_nodes.clear()
+            self.server.scene.reset()
+            self._create_nodes(scene)
+            self._status.content = f"**{scene.name}**: ready"
+            self._last_flush = self._last_heavy = 0.0
+
+    def _create_nodes(self, scene: Scene) -> None:
+        sc = self.server.scene
+        for name, path, _, _ in LAYERS:
+            self._roots[name] = sc.add_frame(path, show_axes=False, visible=self._visible[name])
+        h = self._handles
+        h["mesh"] = sc.add_mesh_simple("/mesh/walls", scene.vertices.astype(np.float32),
+                                       scene.faces.astype(np.uint32), color=(150, 150, 160), opacity=0.18,
+                                       side="double", cast_shadow=False, receive_shadow=False)
+        h["cloud"] = sc.add_point_cloud("/map/cloud/points", _EMPTY_POINT, (0, 0, 0), point_size=0.06,
+                                        precision="float32", visible=False)
+        h["occupied"] = sc.add_point_cloud("/map/occupied/voxels", _EMPTY_POINT, (0, 0, 0), point_size=0.2,
+                                           point_shape="square", precision="float32", visible=False)
+        h["frontiers"] = sc.add_point_cloud("/map/frontiers/centroids", _EMPTY_POINT, (230, 60, 230),
+                                            point_size=0.5, point_shape="circle", precision="float32",
+                                            visible=False)
+        h["graph_nodes"] = sc.add_point_cloud("/graph/nodes", _EMPTY_POINT, (255, 255, 255), point_size=0.7,
+                                              point_shape="circle", precision="float32", visible=False)
+        h["graph_edges"] = sc.add_line_segments("/graph/edges", _EMPTY_SEGMENT, (230, 230, 230),
+                                                thickness=3.0, thickness_units="screen", visible=False)
+        h["plan"] = sc.add_line_segments("/plan/path", _EMPTY_SEGMENT, (255, 150, 30), thickness=4.0,
+                                         thickness_units="screen", visible=False)
+        h["trajectory"] = sc.add_line_segments("/trajectory/line", _EMPTY_SEGMENT, (60, 220, 255),
+                                               thickness=3.0, thickness_units="screen", visible=False)
+        start = tuple(float(v) for v in scene.start)
+        h["drone"] = sc.add_icosphere("/drone/body", radius=max(scene.robot.radius_m, 0.15),
+                                      color=(255, 90, 40), position=start)
+        h["range"] = sc.add_icosphere("/drone/range", radius=scene.sensor.range_m, color=(255, 140, 60),
+                                      wireframe=True, opacity=0.12, subdivisions=2, position=start)
+        sc.add_icosphere("/home", radius=0.25, color=(80, 255, 120), position=start)
+        sc.add_label("/home/label", "home", position=start, anchor="bottom-center")
+        centre = (np.asarray(scene.bounds_min) + np.asarray(scene.bounds_max)) / 2
+        size = np.asarray(scene.bounds_max) - np.asarray(scene.bounds_min)
+        sc.add_grid("/ground", width=float(size[0]), height=float(size[1]), cell_size=1.0, section_size=5.0,
+                    position=(float(centre[0]), float(centre[1]), float(scene.bounds_min[2])),
+                    cell_color=(60, 60, 70), section_color=(90, 90, 110))
+        cam = self.server.initial_camera
+        cam.look_at = _tuple(centre)
+        reach = float(max(size[:2]))
+        cam.position = (float(centre[0]), float(centre[1]) - 0.9 * reach, float(centre[2]) + reach)
+        cam.up = (0.0, 0.0, 1.0)
+
+    # -- events (runner thread) -----------------------------------------------------------------------
+
+    def on_event(self, event: Event, mission: Any) -> None:
+        p = self._pending
+        if isinstance(event, ScanEvent):
+            if len(event.points):
+                p.cloud_chunks.append(np.asarray(event.points, np.float32))
+            self._reveal_hazards(event)
+        elif isinstance(event, MoveEvent):
+            p.position = np.asarray(event.position, np.float32)
+            if not p.trajectory or np.linalg.norm(p.trajectory[-1] - p.position) > 0.05:
+                p.trajectory.append(p.position.copy())
+            p.dirty.update(("drone", "trajectory"))
+        elif isinstance(event, PlanEvent):
+            p.plan = np.asarray(event.path, np.float32).reshape(-1, 3)
+            p.dirty.add("plan")
+        elif isinstance(event, FrontiersEvent):
+            cents = [c.get("centroid") for c in event.clusters if c.get("centroid") is not None]
+            p.frontiers = np.asarray(cents, np.float32).reshape(-1, 3)
+            p.dirty.add("frontiers")
+        elif event.kind in ("region", "decision", "status"):
+            p.dirty.add("graph")
+        now = time.monotonic()
+        if event.kind == "end" or now - self._last_flush >= self.flush_period_s:
+            self.flush(mission, force_heavy=event.kind == "end")
+
+    def end(self, mission: Any) -> None:
+        self.flush(mission, force_heavy=True)
+
+    def _reveal_hazards(self, event: ScanEvent) -> None:
+        """A hazard box is drawn once a scan reported its kind near it (what the drone sensed)."""
+        if self._scene is None or (event.vision == "clear" and event.gas != "flammable"):
+            return
+        reach = self._scene.sensor.range_m
+        origin = np.asarray(event.origin, float)
+        for hz in self._scene.hazards:
+            if hz.name in self._hazard_nodes or hz in self._pending.hazards_seen:
+                continue
+            matches = (hz.vision is not None and hz.vision == event.vision) or \
+                (hz.gas == "flammable" and event.gas == "flammable")
+            nearest = np.clip(origin, hz.box.min, hz.box.max)
+            if matches and np.linalg.norm(nearest - origin) <= reach:
+                self._pending.hazards_seen.append(hz)
+                self._pending.dirty.add("hazards")
+
+    # -- flush ----------------------------------------------------------------------------------------
+
+    def flush(self, mission: Any, force_heavy: bool = False) -> None:
+        """Apply what changed since the last flush, in one atomic batch."""
+        now = time.monotonic()
+        heavy = force_heavy or now - self._last_heavy >= HEAVY_PERIOD_S
+        with self._lock:
+            self._last_flush = now
+            p = self._pending
+            cloud = self._merge_cloud() if heavy else None
+            occupied = self._occupied(mission) if heavy else None
+            view = conv.graph_view(mission.graph, None, 0.0) if "graph" in p.dirty else None
+            regions = self._region_boxes(mission) if view is not None else {}
+            with self.server.atomic():
+                if cloud is not None:
+                    self._set_points("cloud", cloud, conv.colours_by_height(cloud))
+                if occupied is not None:
+                    shade = (conv.colours_by_height(occupied) * 0.35 + 90).astype(np.uint8)
+                    self._set_points("occupied", occupied, shade)
+                self._apply_light(p)
+                if view is not None:
+                    self._apply_graph(view, regions)
+            p.dirty.clear()
+            if heavy:
+                self._last_heavy = now
+            self.flushes += 1
+            self._update_status(mission)
+
+    def _apply_light(self, p: _Pending) -> None:
+        h = self._handles
+        if "drone" in p.dirty and p.position is not None:
+            pos = tuple(float(v) for v in p.position)
+            h["drone"].position = pos
+            h["range"].position = pos
+        if "trajectory" in p.dirty and len(p.trajectory) >= 2:
+            self._set_segments("trajectory", conv.polyline_segments(np.asarray(p.trajectory)), (60, 220, 255))
+        if "plan" in p.dirty and p.plan is not None:
+            self._set_segments("plan", conv.polyline_segments(p.plan), (255, 150, 30))
+        if "frontiers" in p.dirty and p.frontiers is not None:
+            self._set_points("frontiers", p.frontiers, np.tile(np.array([[230, 60, 230]], np.uint8),
+                                                               (len(p.frontiers), 1)))
+        for hz in p.hazards_seen:
+            self._add_hazard(hz)
+        p.hazards_seen.clear()
+
+    def _set_points(self, key: str, points: np.ndarray, colours: np.ndarray) -> None:
+        handle = self._handles[key]
+        if len(points) == 0:
+            handle.visible = False
+            return
+        handle.points = points.astype(np.float32)
+        handle.colors = colours.astype(np.uint8)
+        handle.visible = True
+
+    def _set_segments(self, key: str, segments: np.ndarray, colour: tuple[int, int, int]) -> None:
+        handle = self._handles[key]
+        if len(segments) == 0:
+            handle.visible = False
+            return
+        handle.points = segments.astype(np.float32)
+        handle.colors = np.broadcast_to(np.asarray(colour, np.uint8), segments.shape).copy()
+        handle.visible = True
+
+    def _merge_cloud(self) -> np.ndarray | None:
+        p = self._pending
+        if not p.cloud_chunks:
+            return None
+        new = conv.voxel_downsample(np.concatenate(p.cloud_chunks), CLOUD_VOXEL_M)
+        p.cloud_chunks.clear()
+        room = CLOUD_MAX_POINTS - len(p.cloud)
+        if room <= 0:
+            return None
+        cells = np.floor(new / CLOUD_VOXEL_M).astype(np.int64) + (1 << 20)
+        keys = (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
+        fresh = np.fromiter((int(k) not in p.cloud_keys for k in keys), bool, len(keys))
+        if not fresh.any():
+            return None
+        p.cloud_keys.update(int(k) for k in keys[fresh][:room])
+        p.cloud = np.concatenate([p.cloud, new[fresh][:room]])
+        return p.cloud
+
+    def _occupied(self, mission: Any) -> np.ndarray | None:
+        try:
+            points = np.asarray(mission.map.occupied_points(), np.float32)
+        except Exception:
+            return None
+        if len(points) > OCCUPIED_MAX_POINTS:
+            points = points[:: int(np.ceil(len(points) / OCCUPIED_MAX_POINTS))]
+        self._handles["occupied"].point_size = float(getattr(mission.map, "resolution_m", 0.2))
+        return points
+
+    def _region_boxes(self, mission: Any) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Region id -> (bbox_min, bbox_max) from the region tracker, when the mission exposes one."""
+        tracker = getattr(mission, "regions", None)
+        regions = getattr(tracker, "regions", tracker)
+        out = {}
+        if isinstance(regions, dict):
+            for rid, region in regions.items():
+                lo, hi = getattr(region, "bbox_min", None), getattr(region, "bbox_max", None)
+                if lo is not None and hi is not None:
+                    out[rid] = (np.asarray(lo, float), np.asarray(hi, float))
+        return out
+
+    def _apply_graph(self, view: dict[str, Any], boxes: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+        nodes = view["nodes"]
+        if nodes:
+            where = np.asarray([n["position"] for n in nodes], np.float32)
+            colours = np.asarray([conv.REGION_COLOURS[n["state"]] for n in nodes], np.uint8)
+            self._set_points("graph_nodes", where, colours)
+        self._set_segments("graph_edges", conv.edge_segments(view), (220, 220, 230))
+        seen = set()
+        for n in nodes:
+            seen.add(n["id"])
+            self._update_region(n, boxes.get(n["id"]))
+        for rid in list(self._region_nodes):
+            if rid not in seen:
+                box, label = self._region_nodes.pop(rid)
+                box.remove()
+                label.remove()
+
+    def _update_region(self, node: dict[str, Any], bbox: tuple[np.ndarray, np.ndarray] | None) -> None:
+        colour = conv.REGION_COLOURS[node["state"]]
+        centre = np.asarray(node["position"], float)
+        dims = np.array([1.0, 1.0, 1.0])
+        if bbox is not None:
+            centre, dims = (bbox[0] + bbox[1]) / 2, np.maximum(bbox[1] - bbox[0], 0.2)
+        rid = node["id"]
+        text = node["label"]
+        if rid not in self._region_nodes:
+            sc = self.server.scene
+            box = sc.add_box(f"/regions/{rid}/box", color=colour, dimensions=_tuple(dims), wireframe=True,
+                             position=_tuple(centre))
+            label = sc.add_label(f"/regions/{rid}/label", text, position=_tuple(node["position"]),
+                                 anchor="bottom-center")
+            self._region_nodes[rid] = (box, label)
+            return
+        box, label = self._region_nodes[rid]
+        box.color, box.dimensions, box.position = colour, _tuple(dims), _tuple(centre)
+        label.text, label.position = text, _tuple(node["position"])
+
+    def _add_hazard(self, hz: Hazard) -> None:
+        kind = "gas" if hz.gas == "flammable" else "vision"
+        centre = tuple(float(v) for v in (hz.box.min + hz.box.max) / 2)
+        sc = self.server.scene
+        box = sc.add_box(f"/hazards/{hz.name}", color=HAZARD_COLOURS[kind], dimensions=_tuple(hz.box.size),
+                         opacity=0.25, position=centre, cast_shadow=False, receive_shadow=False)
+        sc.add_label(f"/hazards/{hz.name}/label", f"{hz.name}: {hz.gas or hz.vision}", position=centre,
+                     anchor="center-center")
+        self._hazard_nodes[hz.name] = box
+
+    def _update_status(self, mission: Any) -> None:
+        state = getattr(mission, "state", None)
+        if state is None:
+            return
+        s = conv.state_to_status(state)
+        cov = "–" if s["coverage"] is None else f"{100 * s['coverage']:.0f} %"
+        bat = "–" if s["battery_remaining_s"] is None else f"{s['battery_remaining_s']:.0f} s"
+        self._status.content = (f"**{s['phase'] or 'mission'}** · t = {s['time_s']:.0f} s · battery {bat} · "
+                                f"coverage {cov} · region {s['current_region'] or '–'}")
+
+
+def _tuple(values: Any) -> tuple[float, float, float]:
+    """viser wants plain floats (msgpack cannot pack numpy scalars)."""
+    x, y, z = (float(v) for v in np.asarray(values, float).reshape(3))
+    return (x, y, z)

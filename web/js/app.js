@@ -1,0 +1,383 @@
+// The mission console: wires the panels to the REST API and the live event stream.
+import { api, getToken, setToken } from "./api.js";
+import { drawCoverage } from "./chart.js";
+import { GraphMap } from "./graphmap.js";
+
+const $ = (id) => document.getElementById(id);
+const state = {
+  online: false, health: null, scenes: [], scene: null, followed: null, detail: null, graph: null,
+  stream: null, graphDirty: true, polling: null, viserSet: false, selectedRegion: null,
+};
+
+const FORMULAS = {
+  phi2: "φ2 · best: the nearest candidate region",
+  phi3: "φ3 · bestNeigh: through visited regions to the nearest candidate",
+  phi4: "φ4 · bestHome: the cheapest way home",
+  none: "nothing left that φ1 allows",
+};
+const TABLE_LABELS = {
+  frontier_time_s: "Frontier time", planning_time_s: "Planning (MP) time", execution_time_s: "Execution time",
+  regions_explored: "Regions explored", regions_infeasible: "Regions infeasible", volume_free_m3: "Free volume",
+  volume_occupied_m3: "Occupied volume", volume_total_m3: "Total volume", exploration_time_s: "Exploration time",
+};
+
+// -- small helpers ------------------------------------------------------------------------------------
+function esc(text) {
+  return String(text ?? "").replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" }[c]));
+}
+function fmtTime(s) {
+  if (s === null || s === undefined) return "–";
+  const m = Math.floor(s / 60), r = Math.floor(s % 60);
+  return `${m}:${String(r).padStart(2, "0")}`;
+}
+function fmtNum(v, unit = "", digits = 0) {
+  if (v === null || v === undefined || Number.isNaN(v)) return "–";
+  if (typeof v === "boolean") return v ? "yes" : "no";
+  if (typeof v !== "number") return esc(v);
+  return `${v.toFixed(digits)}${unit ? " " + unit : ""}`;
+}
+function fmtMetric(key, v) {
+  if (key.endsWith("_m3")) return fmtNum(v, "m³", 1);
+  if (key.endsWith("_s")) return fmtNum(v, "s", 1);
+  if (key === "coverage") return v === null || v === undefined ? "–" : `${(100 * v).toFixed(1)} %`;
+  return fmtNum(v);
+}
+export function toast(message, kind = "info") {
+  const node = document.createElement("div");
+  node.className = `toast ${kind}`;
+  node.textContent = message;
+  $("toasts").appendChild(node);
+  setTimeout(() => node.remove(), kind === "error" ? 8000 : 4000);
+}
+function fail(err) { toast(err.message || String(err), "error"); }
+
+// -- server health ---------------------------------------------------------------------------------
+async function checkHealth() {
+  try {
+    const h = await api.health();
+    const wasOffline = !state.online;
+    state.online = true;
+    state.health = h;
+    $("server-badge").textContent = "online";
+    $("server-badge").className = "badge online";
+    $("banner").classList.add("hidden");
+    $("token-box").classList.toggle("hidden", !h.token_required);
+    if (!state.viserSet) setViser(h.viser_url);
+    if (wasOffline) await onReconnect(h);
+  } catch (err) {
+    state.online = false;
+    $("server-badge").textContent = "offline";
+    $("server-badge").className = "badge offline";
+    const banner = $("banner");
+    banner.textContent = "The console server cannot be reached; retrying every 2 s. Everything here reloads when it is back.";
+    banner.classList.remove("hidden");
+  }
+}
+
+function setViser(url) {
+  const frame = $("viser");
+  if (!url) { $("viser-note").classList.remove("hidden"); return; }
+  const full = url.startsWith(":") ? `${location.protocol}//${location.hostname}${url}` : url;
+  frame.src = full;
+  state.viserSet = true;
+  $("viser-note").classList.add("hidden");
+}
+
+async function onReconnect(h) {
+  await loadScenes(h.default_scene);
+  await loadHistory();
+  const id = h.current_mission || (state.followed && state.followed);
+  if (id) follow(id, h.mission_running);
+}
+
+// -- scenes -----------------------------------------------------------------------------------------
+async function loadScenes(preferred) {
+  try {
+    state.scenes = await api.scenes();
+  } catch (err) { return fail(err); }
+  const sel = $("scene-select");
+  const keep = sel.value || preferred;
+  sel.replaceChildren();
+  for (const origin of ["bundled", "uploaded"]) {
+    const group = document.createElement("optgroup");
+    group.label = origin === "bundled" ? "Bundled scenes" : "Uploaded scenes";
+    for (const s of state.scenes.filter((x) => x.origin === origin)) {
+      const opt = document.createElement("option");
+      opt.value = s.name;
+      opt.textContent = s.name;
+      group.appendChild(opt);
+    }
+    if (group.children.length) sel.appendChild(group);
+  }
+  const names = state.scenes.map((s) => s.name);
+  sel.value = names.includes(keep) ? keep : (names.includes(preferred) ? preferred : names[0] || "");
+  await selectScene(sel.value);
+}
+
+async function selectScene(name) {
+  if (!name) return;
+  const summary = state.scenes.find((s) => s.name === name);
+  renderPresets(summary ? summary.presets : []);
+  $("scene-description").textContent = summary ? summary.description : "";
+  const img = $("scene-preview");
+  img.classList.add("hidden");
+  $("preview-note").textContent = "loading preview…";
+  $("preview-note").classList.remove("hidden");
+  img.onload = () => { img.classList.remove("hidden"); $("preview-note").classList.add("hidden"); };
+  img.onerror = () => { $("preview-note").textContent = "no preview available"; };
+  img.src = `/api/scenes/${encodeURIComponent(name)}/preview.png`;
+  $("scene-facts").innerHTML = "<dt>ground truth</dt><dd class='muted'>computing…</dd>";
+  try {
+    const d = await api.scene(name);
+    if ($("scene-select").value !== name) return;
+    state.scene = d;
+    const size = d.bounds_max.map((v, i) => (v - d.bounds_min[i]).toFixed(0)).join(" × ");
+    $("scene-facts").innerHTML = `
+      <dt>extent</dt><dd>${size} m</dd>
+      <dt>reachable free</dt><dd>${fmtNum(d.reachable_free_volume_m3, "m³")}</dd>
+      <dt>feasible free</dt><dd>${fmtNum(d.feasible_free_volume_m3, "m³")}</dd>
+      <dt>hazards</dt><dd>${d.hazards.length ? d.hazards.map((h) => esc(h.gas || h.vision)).join(", ") : "none"}</dd>
+      <dt>endurance</dt><dd>${fmtNum(d.robot.endurance_s, "s")}</dd>`;
+  } catch (err) {
+    $("scene-facts").innerHTML = "";
+    fail(err);
+  }
+}
+
+function renderPresets(presets) {
+  const sel = $("preset");
+  sel.replaceChildren();
+  for (const p of presets) {
+    const opt = document.createElement("option");
+    opt.value = p.name;
+    opt.textContent = `${p.name} (${p.budget_s ? p.budget_s + " s" : "unlimited"})`;
+    sel.appendChild(opt);
+  }
+  const battery = new Option("battery only (no budget)", "");
+  const custom = new Option("custom budget…", "__custom");
+  sel.append(battery, custom);
+  $("budget-row").classList.toggle("hidden", sel.value !== "__custom");
+}
+
+async function uploadScene(files) {
+  if (!files.length) return;
+  try {
+    const s = await api.uploadScene(files);
+    toast(`scene ${s.name} uploaded`, "ok");
+    await loadScenes(s.name);
+    $("scene-select").value = s.name;
+    await selectScene(s.name);
+  } catch (err) { fail(err); }
+  $("scene-upload").value = "";
+}
+
+// -- missions ---------------------------------------------------------------------------------------
+async function startMission(ev) {
+  ev.preventDefault();
+  const preset = $("preset").value;
+  const body = {
+    scene: $("scene-select").value, strategy: $("strategy").value, seed: Number($("seed").value || 0),
+    speed: Number($("speed").value),
+  };
+  if (preset === "__custom") body.budget_s = Number($("budget").value);
+  else if (preset) body.preset = preset;
+  $("start").disabled = true;
+  try {
+    const created = await api.start(body);
+    toast(`mission ${created.id} started`, "ok");
+    follow(created.id, true);
+    loadHistory();
+  } catch (err) {
+    fail(err);
+    updateButtons();
+  }
+}
+
+async function control(action) {
+  const id = state.followed;
+  if (!id) return;
+  try {
+    const out = await api[action](id);
+    toast(out.message, out.accepted ? "ok" : "info");
+  } catch (err) { fail(err); }
+}
+
+function follow(id, running) {
+  state.followed = id;
+  state.graphDirty = true;
+  state.selectedRegion = null;
+  $("mission-id").textContent = id;
+  if (state.stream) state.stream.close();
+  state.stream = null;
+  if (running) openStream(id);
+  poll();
+}
+
+function openStream(id) {
+  const stream = new EventSource(`/api/missions/${encodeURIComponent(id)}/events`);
+  state.stream = stream;
+  const dirty = () => { state.graphDirty = true; };
+  for (const kind of ["region", "decision"]) stream.addEventListener(kind, dirty);
+  stream.addEventListener("end", () => { state.graphDirty = true; setTimeout(poll, 300); });
+  stream.addEventListener("close", () => { stream.close(); if (state.stream === stream) state.stream = null; poll(); });
+}
+
+async function poll() {
+  clearTimeout(state.polling);
+  const id = state.followed;
+  if (!id) return;
+  let running = false;
+  try {
+    const d = await api.mission(id);
+    if (id !== state.followed) return;
+    state.detail = d;
+    running = d.state === "running";
+    renderStatus(d);
+    renderDecision(d.last_decision);
+    drawCoverage($("coverage-chart"), d.coverage_curve);
+    if (state.graphDirty || !running) {
+      state.graphDirty = false;
+      state.graph = await api.graph(id);
+      drawGraph();
+    }
+    if (!running) { renderReport(d); loadHistory(); }
+  } catch (err) {
+    if (err.status === 404) { state.followed = null; fail(err); }
+  }
+  updateButtons();
+  if (running) state.polling = setTimeout(poll, 500);
+}
+
+function drawGraph() {
+  const scene = state.scene && state.detail && state.scene.name === state.detail.scene ? state.scene : null;
+  graphMap.draw(state.graph, scene);
+  if (state.selectedRegion) {
+    const n = state.graph && state.graph.nodes.find((x) => x.id === state.selectedRegion);
+    if (n) renderRegion(n);
+  }
+}
+
+function updateButtons() {
+  const running = !!(state.detail && state.detail.state === "running" && state.detail.id === state.followed);
+  const busy = state.health && state.health.mission_running;
+  $("start").disabled = running || (busy && !state.detail) || !state.online;
+  $("abort").disabled = !running;
+  $("recall").disabled = !running;
+  const badge = $("mission-badge");
+  badge.textContent = running ? `flying · ${state.followed}` : "no mission flying";
+  badge.className = `badge ${running ? "running" : "idle"}`;
+}
+
+// -- rendering --------------------------------------------------------------------------------------
+function renderStatus(d) {
+  const s = d.status || {};
+  $("st-phase").textContent = d.state === "running" ? (s.phase || "starting") : d.state;
+  $("st-phase").title = d.end_reason ? `ended: ${d.end_reason}` : "";
+  $("st-time").textContent = fmtTime(s.time_s);
+  const endurance = state.scene ? state.scene.robot.endurance_s : null;
+  $("st-battery").textContent = fmtNum(s.battery_remaining_s, "s");
+  $("bar-battery").style.width = endurance && s.battery_remaining_s != null ? `${Math.max(0, Math.min(100, 100 * s.battery_remaining_s / endurance))}%` : "0";
+  $("st-coverage").textContent = s.coverage == null ? "–" : `${(100 * s.coverage).toFixed(1)} %`;
+  $("bar-coverage").style.width = s.coverage == null ? "0" : `${Math.min(100, 100 * s.coverage)}%`;
+  $("st-volume").textContent = fmtNum(s.free_volume_m3, "m³");
+  $("st-region").textContent = s.current_region || "–";
+  const ended = d.state !== "running" && d.end_reason ? `ended: ${d.end_reason}. ` : "";
+  $("st-message").textContent = d.error ? `${ended}error: ${d.error}` : `${ended}${s.message || ""}`;
+}
+
+function regionWhy(decision, id) {
+  const regions = decision && decision.explanation && (decision.explanation.regions || decision.explanation);
+  return regions && typeof regions === "object" ? regions[id] : null;
+}
+
+function renderDecision(dec) {
+  const box = $("decision");
+  if (!dec) { box.className = "decision muted"; box.textContent = "No decision yet."; return; }
+  box.className = "decision";
+  const why = regionWhy(dec, dec.chosen);
+  const route = (dec.route || []).map((r) => `<span class="chip">${esc(r)}</span>`).join("→");
+  const cost = dec.explanation && dec.explanation.cost_m != null ? ` · cost ${dec.explanation.cost_m.toFixed(1)} m` : "";
+  box.innerHTML = `
+    <div class="head"><span class="formula">${esc(dec.formula || "–")}</span>
+      <span>${dec.chosen ? "chose <b>" + esc(dec.chosen) + "</b>" : "no region chosen"}</span>
+      <span class="muted small">t = ${fmtTime(dec.time_s)}${cost}</span></div>
+    <div class="muted small">${esc(FORMULAS[dec.formula] || "")}</div>
+    ${route ? `<div>${route}</div>` : ""}
+    ${why && why.sentence ? `<p class="why">${esc(why.sentence)}</p>` : ""}`;
+}
+
+function renderRegion(n) {
+  state.selectedRegion = n.id;
+  const p = n.predicates || {};
+  const why = n.explanation || regionWhy(state.graph && state.graph.decision, n.id);
+  const reasons = why && (why.reasons || (Array.isArray(why) ? why : null));
+  const sentence = why && why.sentence;
+  const chosen = n.chosen ? '<span class="chip ok">chosen</span>' : "";
+  const rejected = reasons && reasons.some((r) => String(r).startsWith("rejected")) ? '<span class="chip bad">rejected</span>' : "";
+  $("region-detail").className = "";
+  $("region-detail").innerHTML = `
+    <div class="head"><b>${esc(n.id)}</b> <span class="chip">${esc(n.type)}</span>
+      <span class="chip" style="color:var(--${n.state})">${esc(n.state)}</span>${chosen}${rejected}</div>
+    ${sentence ? `<p class="why">${esc(sentence)}</p>` : '<p class="muted small">The last decision says nothing about this region.</p>'}
+    ${reasons && reasons.length ? `<ul class="reasons">${reasons.map((r) => `<li>${esc(r)}</li>`).join("")}</ul>` : ""}
+    <dl class="kv">
+      <dt>exp</dt><dd>${esc(p.exp)}</dd><dt>vis</dt><dd>${esc(p.vis)}</dd><dt>gas</dt><dd>${esc(p.gas)}</dd>
+      <dt>entrance</dt><dd>${fmtNum(p.entrance_width_m, "m", 2)}</dd><dt>volume</dt><dd>${fmtNum(p.volume_m3, "m³", 1)}</dd>
+      <dt>conn</dt><dd>${(p.conn || []).map(esc).join(", ") || "–"}</dd>
+      <dt>discovered</dt><dd>${fmtTime(p.discovered_time_s)}</dd><dt>explored</dt><dd>${p.explored_time_s == null ? "–" : fmtTime(p.explored_time_s)}</dd>
+      ${p.derived && p.derived.length ? `<dt>derived</dt><dd class="mono">${p.derived.map(esc).join(" ")}</dd>` : ""}
+    </dl>`;
+}
+
+function renderReport(d) {
+  const box = $("report");
+  const m = d.metrics || {};
+  const keys = Object.keys(TABLE_LABELS).filter((k) => m[k] !== undefined);
+  const extra = ["coverage", "path_length_m", "planner_calls", "returned_home", "battery_left_s"].filter((k) => m[k] !== undefined);
+  const links = Object.entries(d.downloads || {}).map(([name, url]) => `<a href="${esc(url)}" download>${esc(name)}</a>`).join("");
+  box.className = "";
+  box.innerHTML = `
+    <div class="head"><span class="state ${esc(d.state)}">${esc(d.state)}</span> <span class="muted">${esc(d.end_reason || "")}</span></div>
+    <dl class="kv">${[...keys, ...extra].map((k) => `<dt>${esc(TABLE_LABELS[k] || k.replaceAll("_", " "))}</dt><dd>${fmtMetric(k, m[k])}</dd>`).join("")}</dl>
+    ${d.error ? `<p class="why" style="color:var(--bad)">${esc(d.error)}</p>` : ""}
+    <div class="downloads">${links || '<span class="muted small">no files</span>'}</div>`;
+}
+
+async function loadHistory() {
+  let rows;
+  try { rows = await api.missions(); } catch (err) { return; }
+  const body = $("history").querySelector("tbody");
+  body.replaceChildren();
+  for (const r of rows) {
+    const tr = document.createElement("tr");
+    tr.dataset.id = r.id;
+    if (r.id === state.followed) tr.classList.add("selected");
+    const cov = r.metrics && r.metrics.coverage != null ? `${Math.round(100 * r.metrics.coverage)}%` : "–";
+    const started = new Date(r.created_at * 1000).toLocaleTimeString([], { hour: "2-digit", minute: "2-digit" });
+    tr.title = `${r.id} · seed ${r.seed} · ${r.preset || (r.budget_s ? r.budget_s + " s budget" : "no budget")}`;
+    tr.innerHTML = `<td class="mono">${esc(started)}</td><td>${esc(r.scene)}</td><td>${esc(r.strategy)}</td>
+      <td><span class="state ${esc(r.state)}">${esc(r.state)}</span></td><td class="num">${cov}</td>`;
+    tr.addEventListener("click", () => follow(r.id, r.state === "running"));
+    body.appendChild(tr);
+  }
+  if (!rows.length) body.innerHTML = '<tr><td colspan="5" class="muted">No missions yet.</td></tr>';
+}
+
+// -- wiring -----------------------------------------------------------------------------------------
+const graphMap = new GraphMap($("graph-map"), (n) => renderRegion(n));
+
+$("scene-select").addEventListener("change", (e) => selectScene(e.target.value));
+$("scene-upload").addEventListener("change", (e) => uploadScene([...e.target.files]));
+$("preset").addEventListener("change", (e) => $("budget-row").classList.toggle("hidden", e.target.value !== "__custom"));
+$("mission-form").addEventListener("submit", startMission);
+$("abort").addEventListener("click", () => control("abort"));
+$("recall").addEventListener("click", () => control("recall"));
+$("history-refresh").addEventListener("click", loadHistory);
+$("token").value = getToken();
+$("token").addEventListener("change", (e) => setToken(e.target.value.trim()));
+window.addEventListener("resize", () => { drawGraph(); drawCoverage($("coverage-chart"), state.detail ? state.detail.coverage_curve : []); });
+
+drawCoverage($("coverage-chart"), []);
+graphMap.draw(null);
+checkHealth();
+setInterval(checkHealth, 2000);
