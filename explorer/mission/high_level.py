@@ -1,0 +1,168 @@
+"""The high-level reasoner (Algorithm 3 of the paper) and the way home (BestRgnHome, GoHome).
+
+FusePC / GetInitMap: the first 360 degree scans at the start; InitGraph: the start region. Then, while
+the mission is on: Explore the current region; when it is explored, NextBestRgn (phi2, else phi3)
+picks the next region and Navigate takes the drone to its entrance; when nothing is left, or the
+battery says so, BestRgnHome (phi4) gives the cheapest chain of regions home and GoHome flies it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Generator
+
+import numpy as np
+
+from explorer.knowledge import Decision
+from explorer.log import get_logger
+from explorer.mapping.region_types import RegionType
+from explorer.mission.context import MissionContext, MissionStop
+from explorer.mission.events import DecisionEvent, Event, StatusEvent
+from explorer.mission.explore import ExploreResult, explore, note_failure
+from explorer.mission.knowledge_sync import region_costs, update_regions
+from explorer.planning import NavGoal, NavParams, NavResult, navigate
+from explorer.planning.navigate import _move_and_scan
+
+log = get_logger(__name__)
+
+
+def initial_scans(ctx: MissionContext) -> Generator[Event, None, None]:
+    """FusePC + GetInitMap: scan at the start (the camera sees 360 degrees at once)."""
+    yield from _move_and_scan(ctx.nav, ctx.drone.position.copy(), ctx.nav.stats, [])
+
+
+def decide(ctx: MissionContext, home: bool = False) -> Generator[Event, None, Decision]:
+    """NextBestRgn (or BestRgnHome when `home`) on the graph as it is now; yields the DecisionEvent."""
+    t0 = time.perf_counter()
+    assert ctx.graph is not None
+    costs = region_costs(ctx)
+    decision = (ctx.reasoner.best_region_home(ctx.graph, costs) if home
+                else ctx.reasoner.next_best_region(ctx.graph, costs))
+    ctx.graph.set_derived(decision.derived)
+    elapsed = time.perf_counter() - t0
+    ctx.reasoning_time_s += elapsed
+    ctx.decisions += 1
+    ctx.think(elapsed)
+    ctx.last_decision = decision.to_dict()
+    yield DecisionEvent(ctx.clock.time_s, formula=decision.formula, chosen=decision.chosen,
+                        route=list(decision.route), explanation=ctx.last_decision)
+    return decision
+
+
+def go_to_region(ctx: MissionContext, region_id: str) -> Generator[Event, None, NavResult]:
+    """Navigate to the entrance of the chosen region (SetGoal for an entry: its middle)."""
+    region = ctx.regions.regions[region_id]
+    clusters = ctx.regions.frontiers_of(region_id)
+    entrance = None
+    if region.entrance_ids:
+        entrances = [ctx.regions.entrances[e] for e in region.entrance_ids if e in ctx.regions.entrances]
+        if entrances:
+            entrance = min(entrances, key=lambda e: float(np.linalg.norm(e.position - ctx.drone.position)))
+    if region.known and not entrance:
+        return NavResult.EXECUTED
+    goal = NavGoal(region_type=RegionType.ENTRY, clusters=clusters, entrance=entrance, region_id=region_id)
+    ctx.phase = "navigating"
+    yield StatusEvent(ctx.clock.time_s, phase="navigating", message=f"to {region_id}", current_region=region_id)
+    outcome = yield from navigate(ctx.nav, goal)
+    if outcome.result is NavResult.PATH_NOT_FOUND:
+        note_failure(ctx, outcome, clusters)
+    return outcome.result
+
+
+def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
+    """Algorithm 3 with Explore (Algorithm 2); returns the reason exploration ended."""
+    yield from initial_scans(ctx)
+    yield from update_regions(ctx)  # InitGraph
+    if ctx.graph is None:
+        return "nothing_reachable"
+    region_id = ctx.graph.robot_region
+    failures: dict[str, int] = {}
+    while True:
+        ctx.checkpoint()
+        if region_id is not None and region_id in ctx.regions.regions:
+            res = yield from explore(ctx, region_id)
+            if res is ExploreResult.BATTERY_LIMIT:
+                return "budget"
+        yield from update_regions(ctx)
+        decision = yield from decide(ctx)
+        if decision.chosen is None:
+            return "explored"
+        target = decision.chosen
+        result = yield from go_to_region(ctx, target)
+        if result is NavResult.BATTERY_LIMIT:
+            return "budget"
+        if result is NavResult.ABORTED:
+            ctx.checkpoint()
+            raise MissionStop("abort")
+        if result is NavResult.PATH_NOT_FOUND:
+            failures[target] = failures.get(target, 0) + 1
+            if failures[target] >= 2 and ctx.graph is not None:
+                # A goal that fails twice is excluded: the operator sees it as unreachable.
+                ctx.explored.add(target)
+                ctx.graph.set_explored(target, ctx.clock.time_s)
+                log.info("%s unreachable twice: given up", target)
+            region_id = None
+            continue
+        yield from update_regions(ctx)
+        region_id = target if target in ctx.regions.regions else ctx.current_region
+
+
+def go_home(ctx: MissionContext, reason: str) -> Generator[Event, None, bool]:
+    """BestRgnHome + GoHome: the cheapest chain of regions home, flown with the motion planner. Falls
+    back to the entrances of that chain one by one, then to the flown trajectory in reverse (space
+    the drone has already flown through). Returns whether the drone is home."""
+    ctx.returning = True
+    ctx.phase = "returning"
+    yield StatusEvent(ctx.clock.time_s, phase="returning", message=f"going home ({reason})",
+                      current_region=ctx.current_region)
+    route_points: list[np.ndarray] = []
+    if ctx.graph is not None and ctx.config.strategy == "semantic":
+        yield from update_regions(ctx)
+        decision = yield from decide(ctx, home=True)
+        for rid in decision.route[1:]:
+            region = ctx.regions.regions.get(rid)
+            if region is None:
+                continue
+            for e in region.entrance_ids:
+                ent = ctx.regions.entrances.get(e)
+                if ent is not None and set(ent.regions) & set(decision.route):
+                    route_points.append(np.asarray(ent.position))
+                    break
+    saved = ctx.nav.params
+    ctx.nav.params = NavParams(**{**saved.__dict__, "check_power": False, "planning_time_s": 2.0})
+    try:
+        for attempt in (lambda: [ctx.home], lambda: [*route_points, ctx.home], lambda: _retrace_points(ctx)):
+            if ctx.drone.at_home(0.5):
+                break
+            if ctx.abort_event.is_set():
+                return False
+            ok = yield from _fly_through(ctx, attempt())
+            if ok:
+                break
+    finally:
+        ctx.nav.params = saved
+    home = ctx.drone.at_home(0.5)
+    ctx.phase = "home" if home else "stranded"
+    yield StatusEvent(ctx.clock.time_s, phase=ctx.phase, message="home" if home else "could not reach home")
+    return home
+
+
+def _fly_through(ctx: MissionContext, points: list[np.ndarray]) -> Generator[Event, None, bool]:
+    for p in points:
+        outcome = yield from navigate(ctx.nav, NavGoal.point(np.asarray(p, dtype=np.float64)))
+        if outcome.result is NavResult.ABORTED and ctx.abort_event.is_set():
+            return False
+        if outcome.result is not NavResult.EXECUTED:
+            return False
+    return True
+
+
+def _retrace_points(ctx: MissionContext, spacing_m: float = 3.0) -> list[np.ndarray]:
+    """The flown trajectory backwards, thinned to one point every `spacing_m`, ending at home."""
+    pts = [np.asarray(p[1:]) for p in reversed(ctx.trajectory)]
+    out: list[np.ndarray] = []
+    for p in pts:
+        if not out or np.linalg.norm(p - out[-1]) >= spacing_m:
+            out.append(p)
+    out.append(ctx.home)
+    return out

@@ -1,0 +1,192 @@
+"""Keeps the semantic network in step with what the map, the regions and the sensors say (the
+paper's AddNode / AddEdge / UpdateGraph), and computes the geometric functions the rules need
+(fMinDist, fMinCost) as RegionCosts.
+
+Hazard values come only from the hazard memory (what the sensors reported) and are attributed to the
+region where they were sensed. A region's vision is `clear` once its opening was seen without a
+vision hazard; its gas is `notFlammable` once the gas detector came within range of its opening
+without a reading; until then both stay `unknown`, which the rules reject.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from explorer.knowledge import RegionCosts, RegionNode, SemanticGraph
+from explorer.mapping.region_types import Region, RegionType
+from explorer.mission.context import MissionContext
+from explorer.mission.events import RegionEvent
+from explorer.planning import GeodesicField
+
+ATTRIBUTION_RADIUS_M = 3.0
+
+
+def region_anchor_points(ctx: MissionContext, region: Region) -> np.ndarray:
+    """(k, 3): the points that stand for a region when costs and sensing ranges are measured: its
+    entrances and, for a known region, its centroid."""
+    pts = [ctx.regions.entrances[e].position for e in region.entrance_ids if e in ctx.regions.entrances]
+    if region.known or not pts:
+        pts.append(region.centroid)
+    return np.asarray(pts, dtype=np.float64).reshape(-1, 3)
+
+
+def entrance_width(ctx: MissionContext, region: Region) -> float:
+    """fSize: the widest entrance of the region (the way in the robot would take)."""
+    widths = [ctx.regions.entrances[e].width_m for e in region.entrance_ids if e in ctx.regions.entrances]
+    if widths:
+        return float(max(widths))
+    return 2.0 * float(max(np.min(region.bbox_max - region.bbox_min), 0.0)) if region.known else 0.0
+
+
+def attribute_hazards(ctx: MissionContext) -> dict[str, dict[str, str]]:
+    """region id -> {"vision": value, "gas": value} for the hazards sensed in or at it."""
+    cells, labels = ctx.hazards.cells()
+    out: dict[str, dict[str, str]] = {}
+    if not len(cells):
+        return out
+    anchors = {rid: region_anchor_points(ctx, r) for rid, r in ctx.regions.regions.items()}
+    for point, (kind, value) in zip(cells, labels, strict=True):
+        rid = ctx.regions.region_at(point)
+        if rid is None or rid not in ctx.regions.regions:
+            best, best_d = None, ATTRIBUTION_RADIUS_M
+            for other, pts in anchors.items():
+                d = float(np.min(np.linalg.norm(pts - point, axis=1)))
+                if d < best_d:
+                    best, best_d = other, d
+            rid = best
+        if rid is not None:
+            out.setdefault(rid, {}).setdefault(kind, value)
+    return out
+
+
+def note_sensing(ctx: MissionContext) -> None:
+    """Remember how close the drone's gas detector has come to each region's anchor points."""
+    p = ctx.drone.position
+    for rid, region in ctx.regions.regions.items():
+        d = float(np.min(np.linalg.norm(region_anchor_points(ctx, region) - p, axis=1)))
+        if d < ctx.entrance_seen_from.get(rid, math.inf):
+            ctx.entrance_seen_from[rid] = d
+
+
+def region_node(ctx: MissionContext, region: Region, hazards: dict[str, str], home_id: str | None) -> RegionNode:
+    seen_from = ctx.entrance_seen_from.get(region.id, math.inf)
+    vision = hazards.get("vision", "clear" if seen_from <= ctx.sensor.spec.range_m else "unknown")
+    gas = hazards.get("gas", "notFlammable" if seen_from <= ctx.sensor.gas_range_m + 0.5 else "unknown")
+    rtype = region.type.value if isinstance(region.type, RegionType) else str(region.type)
+    return RegionNode(id=region.id, type=rtype, entrance_width_m=entrance_width(ctx, region),
+                      centroid=tuple(float(c) for c in region.centroid), volume_m3=float(region.volume_m3),
+                      discovered_time_s=float(region.discovered_time_s), home=region.id == home_id,
+                      vision=vision, gas=gas)
+
+
+def sync_graph(ctx: MissionContext, merged: list[tuple[str, str]] | None = None) -> list[RegionEvent]:
+    """Bring the semantic graph up to date; returns the region events for what changed."""
+    tracker = ctx.regions
+    now = ctx.clock.time_s
+    for old, kept in merged or []:
+        if old in ctx.explored:
+            ctx.explored.discard(old)
+            ctx.explored.add(kept)
+    note_sensing(ctx)
+    home_id = tracker.region_at(ctx.home)
+    if ctx.graph is not None and ctx.graph.home_region in tracker.regions:
+        home_id = ctx.graph.home_region
+    hazards = attribute_hazards(ctx)
+    events: list[RegionEvent] = []
+    graph = ctx.graph
+    if graph is None:
+        if home_id is None:
+            return events
+        graph = SemanticGraph.init_graph(region_node(ctx, tracker.regions[home_id], {}, home_id),
+                                         2.0 * ctx.scene.robot.radius_m)
+        ctx.graph = graph
+    for rid in [r for r in graph.regions if r not in tracker.regions]:
+        graph.remove_node(rid)
+        events.append(RegionEvent(now, change="merged", region={"id": rid}))
+    for rid, region in tracker.regions.items():
+        node = region_node(ctx, region, hazards.get(rid, {}), home_id)
+        old = graph.regions.get(rid)
+        if rid in ctx.explored:
+            node.exp = "explored"  # type: ignore[assignment]
+            node.explored_time_s = old.explored_time_s if old and old.explored_time_s is not None else now
+            node.__post_init__()
+        if old is None:
+            graph.add_node(node)
+            events.append(RegionEvent(now, change="added", region=region_dict(ctx, node)))
+        elif _differs(old, node):
+            graph.add_node(node)
+            events.append(RegionEvent(now, change="updated", region=region_dict(ctx, node)))
+    for pair in tracker.connections:
+        a, b = sorted(pair)
+        if a in graph.regions and b in graph.regions and pair not in graph.connections:
+            graph.add_edge(a, b)
+    here = tracker.region_at(ctx.drone.position)
+    if here is not None and here in graph.regions:
+        graph.set_robot_location(here)
+    elif graph.robot_region not in graph.regions and home_id in graph.regions:
+        graph.set_robot_location(home_id)
+    ctx.current_region = graph.robot_region
+    return events
+
+
+def _differs(a: RegionNode, b: RegionNode) -> bool:
+    return (a.type, a.exp, a.vision, a.gas, round(a.entrance_width_m, 2), round(a.volume_m3)) != (
+        b.type, b.exp, b.vision, b.gas, round(b.entrance_width_m, 2), round(b.volume_m3))
+
+
+def region_dict(ctx: MissionContext, node: RegionNode) -> dict:
+    """The region as the console shows it: the graph node plus its geometry."""
+    region = ctx.regions.regions.get(node.id)
+    out = {"id": node.id, "type": node.type, "exp": str(node.exp.value), "vision": str(node.vision.value),
+           "gas": str(node.gas.value), "entrance_width_m": node.entrance_width_m,
+           "centroid": list(node.centroid), "volume_m3": node.volume_m3, "home": node.home}
+    if region is not None:
+        out.update(bbox_min=region.bbox_min.tolist(), bbox_max=region.bbox_max.tolist(), known=region.known,
+                   shape=getattr(region.shape, "value", str(region.shape)))
+    return out
+
+
+def region_costs(ctx: MissionContext) -> RegionCosts:
+    """fMinDist (robot to each region through known free space) and fMinCost (between connected
+    regions: centroid to shared entrance to centroid)."""
+    graph = ctx.graph
+    assert graph is not None
+    field = GeodesicField(ctx.planner.validity, ctx.drone.position, coarsen=2, snap_radius_m=1.5)
+    robot_to_region: dict[str, float] = {}
+    for rid, region in ctx.regions.regions.items():
+        if rid not in graph.regions:
+            continue
+        d = field.distance_at(region_anchor_points(ctx, region))
+        robot_to_region[rid] = float(np.min(d)) if len(d) else math.inf
+    here = graph.robot_region
+    if here in robot_to_region:
+        robot_to_region[here] = 0.0
+    edges: dict[tuple[str, str], float] = {}
+    for a, b in graph.edges():
+        ra, rb = ctx.regions.regions.get(a), ctx.regions.regions.get(b)
+        if ra is None or rb is None:
+            continue
+        shared = [ctx.regions.entrances[e].position for e in ra.entrance_ids
+                  if e in rb.entrance_ids and e in ctx.regions.entrances]
+        if shared:
+            e = np.asarray(shared[0])
+            edges[(a, b)] = float(np.linalg.norm(ra.centroid - e) + np.linalg.norm(e - rb.centroid))
+    battery_pct = 100.0 * ctx.drone.battery_remaining_s / max(ctx.drone.spec.endurance_s, 1e-9)
+    return RegionCosts(robot_to_region_m=robot_to_region, edge_cost_m=edges, battery_pct=battery_pct)
+
+
+def update_regions(ctx: MissionContext, charge: bool = True) -> list[RegionEvent]:
+    """NewEntry: re-segment regions from the map and frontiers, then AddNode / AddEdge. `charge`: the
+    drone thinks while it does this (False for the baselines, which track regions only for display
+    and scoring, not to decide)."""
+    t0 = time.perf_counter()
+    upd = ctx.regions.update(ctx.drone.position, ctx.frontiers.all_clusters, ctx.clock.time_s)
+    events = sync_graph(ctx, upd.merged)
+    elapsed = time.perf_counter() - t0
+    if charge:
+        ctx.region_time_s += elapsed
+        ctx.think(elapsed)
+    return events
