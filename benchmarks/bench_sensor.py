@@ -1,8 +1,10 @@
 """Time scans of the default ToF sensor (360 x 90 at 1 degree, about 32,000 rays) inside a mine tunnel.
 
-Prints, side by side: the raw open3d `cast_rays` call, a full scan in clear air (noise, endpoints), and a
-full scan next to obscurant and gas hazards (slab tests, backscatter, drops, observations): median and
-p90 milliseconds per scan, and rays per second.
+Prints, side by side: the raw open3d `cast_rays` call, a full scan in clear air (noise, endpoints), a
+full scan with the scene's own hazards, and a worst case with fog, dust and gas right next to the
+sensor (slab tests, range budget, backscatter, drops, observations): median and p90 milliseconds per
+scan, and rays per second. The scans cycle over the tunnel network's nodes (junctions, dead ends, the
+chamber, the hazard branches), so they see the mix of short and long rays a mission sees.
 
     .venv/bin/python benchmarks/bench_sensor.py [--scans 200] [--scene mine]
 
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import time
 from collections.abc import Callable
 
@@ -55,15 +58,30 @@ def with_nearby_hazards(scene: Scene, origin: np.ndarray) -> Scene:
     return dataclasses.replace(scene, hazards=scene.hazards + (fog, gas, dust))
 
 
-def time_ms(fn: Callable[[], object], n: int) -> np.ndarray:
-    for _ in range(5):
-        fn()
+def scan_points(scene: Scene) -> np.ndarray:
+    """(k, 3) sensor positions: the start and the network's nodes inside the bounds."""
+    points = [np.asarray(scene.start, dtype=np.float64)]
+    if scene.network is not None:
+        points += [np.asarray(p, dtype=np.float64) for p in scene.network.nodes.values()]
+    points = np.array(points)
+    inside = np.all((points > scene.bounds_min + 0.5) & (points < scene.bounds_max - 0.5), axis=1)
+    return points[inside]
+
+
+def time_ms(fn: Callable[[np.ndarray], object], points: np.ndarray, n: int) -> tuple[np.ndarray, float]:
+    """Wall-clock milliseconds of each of `n` calls of `fn(point)`, cycling over `points` (after a
+    warm-up), and the mean process CPU milliseconds per call (all threads: on a shared machine the
+    wall clock also counts time spent waiting for a core)."""
+    for p in points[:5]:
+        fn(p)
     out = np.empty(n)
+    cpu_started = time.process_time()
     for i in range(n):
+        p = points[i % len(points)]
         started = time.perf_counter()
-        fn()
+        fn(p)
         out[i] = (time.perf_counter() - started) * 1e3
-    return out
+    return out, (time.process_time() - cpu_started) * 1e3 / n
 
 
 def main() -> None:
@@ -74,26 +92,32 @@ def main() -> None:
 
     scene = load_bench_scene(args.scene)
     origin = np.asarray(scene.start, dtype=np.float64)
+    points = scan_points(scene)
     clear_scene = dataclasses.replace(scene, hazards=())
     clear = ToFSensor(clear_scene)
-    hazardous = ToFSensor(with_nearby_hazards(clear_scene, origin))
+    own = ToFSensor(scene)
+    nearby = ToFSensor(with_nearby_hazards(clear_scene, origin))
     n_rays = clear.n_rays
-    print(f"scene {scene.name}: {len(scene.faces)} triangles; sensor {n_rays} rays,"
-          f" range {clear.spec.range_m} m; {args.scans} scans from {origin.round(2).tolist()}")
+    print(f"scene {scene.name}: {len(scene.faces)} triangles, {len(scene.hazards)} hazards;"
+          f" sensor {n_rays} rays, range {clear.spec.range_m} m;"
+          f" {args.scans} scans over {len(points)} positions;"
+          f" load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     rows = [
-        ("open3d cast_rays only", time_ms(lambda: clear.distances(origin), args.scans)),
-        ("scan, clear air", time_ms(lambda: clear.scan(origin), args.scans)),
-        ("scan, fog+dust+gas nearby", time_ms(lambda: hazardous.scan(origin), args.scans)),
+        ("open3d cast_rays only", time_ms(clear.distances, points, args.scans)),
+        ("scan, clear air", time_ms(clear.scan, points, args.scans)),
+        ("scan, the scene's hazards", time_ms(own.scan, points, args.scans)),
+        ("scan, fog+dust+gas at 2 m", time_ms(nearby.scan, origin[None, :], args.scans)),
     ]
-    sample = hazardous.scan(origin)
-    print(f"  (hazard scan: vision {sample.vision}, gas {sample.gas},"
+    sample = nearby.scan(origin)
+    print(f"  (worst case: vision {sample.vision}, gas {sample.gas},"
           f" {len(sample.observations)} observations, {len(sample.hit)} rays kept)")
-    base = np.median(rows[0][1])
-    print(f"{'':28s} {'median ms':>10s} {'p90 ms':>8s} {'Mrays/s':>8s} {'x cast':>7s}")
-    for label, ms in rows:
+    base = np.median(rows[0][1][0])
+    header = ("median ms", "p90 ms", "min ms", "cpu ms", "Mrays/s", "x cast")
+    print(f"{'':28s} " + " ".join(f"{h:>{max(7, len(h))}s}" for h in header))
+    for label, (ms, cpu_ms) in rows:
         median = float(np.median(ms))
-        print(f"{label:28s} {median:10.2f} {np.percentile(ms, 90):8.2f} {n_rays / median / 1e3:8.2f}"
-              f" {median / base:7.2f}")
+        print(f"{label:28s} {median:9.2f} {np.percentile(ms, 90):7.2f} {ms.min():7.2f} {cpu_ms:7.2f}"
+              f" {n_rays / median / 1e3:7.2f} {median / base:7.2f}")
 
 
 if __name__ == "__main__":

@@ -36,6 +36,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from explorer.scene.model import Hazard
 from explorer.sim.scan import HazardObservation
@@ -118,37 +119,74 @@ def gas_hazards(hazards: Sequence[Hazard]) -> tuple[Hazard, ...]:
     return tuple(h for h in hazards if h.gas is not None)
 
 
-def _budget_spent(p: np.ndarray, enter: np.ndarray, exit_: np.ndarray, extra: np.ndarray) -> np.ndarray:
-    """Range budget (metres) spent by travelling to distance `p` (m, n): p plus `extra` (k,) metres per
-    metre inside each box, whose clipped extents along each ray are `enter`, `exit_` (k, n)."""
-    spent = p.copy()
-    for b in range(len(extra)):
-        spent += extra[b] * np.clip(p - enter[b], 0.0, exit_[b] - enter[b])
-    return spent
-
-
-def _budget_end(
-    t_surface: np.ndarray, enter: np.ndarray, exit_: np.ndarray, extra: np.ndarray, range_m: float
-) -> np.ndarray:
-    """(n,) float32: where each ray's range budget runs out, or `t_surface` if it lasts. The spent
-    budget is piecewise linear between the box boundaries: find the segment where it crosses range_m
-    and interpolate."""
-    budget = np.float32(range_m)
-    t_end = t_surface.copy()
-    total = _budget_spent(t_surface[None, :], enter, exit_, extra)[0]
-    idx = np.flatnonzero(total > budget * (1 + 1e-6))
-    if idx.size == 0:
-        return t_end
-    e, x = enter[:, idx], exit_[:, idx]
-    breaks = np.concatenate([np.zeros((1, idx.size), np.float32), np.sort(np.concatenate([e, x]), axis=0),
-                             t_surface[None, idx]])
-    spent = np.stack([_budget_spent(row[None, :], e, x, extra)[0] for row in breaks])
-    j = np.argmax(spent > budget, axis=0)  # >= 1: nothing is spent at 0
-    cols = np.arange(idx.size)
-    p0, p1 = breaks[j - 1, cols], breaks[j, cols]
-    s0, s1 = spent[j - 1, cols], spent[j, cols]
-    t_end[idx] = p0 + (budget - s0) * (p1 - p0) / np.maximum(s1 - s0, np.float32(1e-12))
-    return t_end
+@njit(cache=True, nogil=True)
+def _vision_kernel(  # noqa: C901 - one fused pass per ray keeps a scan in the millisecond range
+    inv_dirs, t_surface, range_m, box_lo, box_hi, penetration, backscatter, drop, u_event, u_depth,
+    t_end, spurious, dropped, met, enter,
+):
+    """Per ray i (inv_dirs (3, n) float32: inverse directions, finite) against the k obscurant boxes
+    (box_lo/box_hi (k, 3) float32, relative to the sensor; penetration/backscatter/drop (k,) float32):
+    slab entry/exit clipped to t_surface[i], the range budget end, then the backscatter / drop event
+    from uniform draws u_event/u_depth (n,) float32.
+    Writes t_end (n,), spurious (n,), dropped (n,), met (k, n), enter (k, n)."""
+    n = inv_dirs.shape[1]
+    k = box_lo.shape[0]
+    exit_ = np.empty(k, dtype=np.float32)
+    extra = range_m / penetration - np.float32(1.0)  # budget metres per metre of medium, beyond 1
+    zero, inf = np.float32(0.0), np.float32(np.inf)
+    for i in range(n):
+        ts = t_surface[i]
+        for b in range(k):
+            t_in, t_out = zero, inf
+            for a in range(3):
+                t1, t2 = box_lo[b, a] * inv_dirs[a, i], box_hi[b, a] * inv_dirs[a, i]
+                t_in = max(t_in, min(t1, t2))
+                t_out = min(t_out, max(t1, t2))
+            if t_in < t_out and t_in < ts:
+                enter[b, i], exit_[b] = t_in, min(t_out, ts)
+            else:
+                enter[b, i], exit_[b] = ts, ts
+        # range budget: spent(t) = t + sum_b extra_b * clip(t - enter_b, 0, exit_b - enter_b), monotone
+        # and piecewise linear; bracket range_m between two box boundaries and interpolate
+        end = ts
+        spent_end = ts
+        for b in range(k):
+            spent_end += extra[b] * (exit_[b] - enter[b, i])
+        if spent_end > range_m * (1.0 + 1e-6):
+            p_lo, s_lo, p_hi, s_hi = np.float32(0.0), np.float32(0.0), ts, spent_end
+            for c in range(2 * k):
+                p = enter[c // 2, i] if c % 2 == 0 else exit_[c // 2]
+                spent = p
+                for b in range(k):
+                    spent += extra[b] * min(max(p - enter[b, i], 0.0), exit_[b] - enter[b, i])
+                if spent <= range_m and p > p_lo:
+                    p_lo, s_lo = p, spent
+                elif spent > range_m and p < p_hi:
+                    p_hi, s_hi = p, spent
+            end = p_lo + (range_m - s_lo) * (p_hi - p_lo) / max(s_hi - s_lo, 1e-12)
+        first = -1
+        for b in range(k):
+            met[b, i] = enter[b, i] < end
+            if met[b, i] and (first < 0 or enter[b, i] < enter[first, i]):
+                first = b
+        spurious[i] = False
+        dropped[i] = False
+        if first >= 0:
+            depth = min(exit_[first], end) - enter[first, i]
+            weight = min(depth / penetration[first], 1.0)
+            p_bs = backscatter[first] * weight
+            if u_event[i] < p_bs:
+                spurious[i] = True
+                fake = enter[first, i] + u_depth[i] * min(depth, BACKSCATTER_MAX_DEPTH_M)
+                end = min(max(fake, BACKSCATTER_MIN_RANGE_M), end)
+                for b in range(k):
+                    met[b, i] = enter[b, i] < end
+                met[first, i] = True
+            elif u_event[i] < p_bs + drop[first] * weight:
+                dropped[i] = True
+                for b in range(k):
+                    met[b, i] = False
+        t_end[i] = end
 
 
 def apply_vision(
@@ -159,49 +197,38 @@ def apply_vision(
     boxes: Sequence[Hazard],
     rng: np.random.Generator,
 ) -> VisionEffect:
-    """Degrade rays that cross obscurant boxes. `t_surface` (n,) float32: distance to the wall hit, or
-    `range_m` for rays that hit nothing. Only the part of a box before the wall takes effect."""
+    """Degrade rays that cross obscurant boxes. `inv_dirs` (3, n) float32: the rays' inverse directions
+    (finite: near-zero components clamped), axis-major, as for `slab_intersect`; `t_surface` (n,)
+    float32: distance to the wall hit, or `range_m` for rays that hit nothing. Only the part of a box
+    before the wall takes effect. One compiled pass over the rays (see `_vision_kernel`)."""
     n, k = t_surface.shape[0], len(boxes)
-    enter = np.empty((k, n), dtype=np.float32)
-    exit_ = np.empty((k, n), dtype=np.float32)
     media = [MEDIA[h.vision] for h in boxes]
-    for b, hazard in enumerate(boxes):
-        t_in, t_out = slab_intersect(origin, inv_dirs, hazard.box.min, hazard.box.max)
-        reaches = (t_in < t_out) & (t_in < t_surface)
-        enter[b] = np.where(reaches, t_in, t_surface)
-        exit_[b] = np.where(reaches, np.minimum(t_out, t_surface), t_surface)
-    extra = np.array([range_m / m.penetration_m - 1.0 for m in media], dtype=np.float32)
-    t_end = _budget_end(t_surface, enter, exit_, extra, range_m)
-    met = enter < t_end[None, :]
-    any_met = met.any(axis=0)
-    spurious = np.zeros(n, dtype=bool)
-    dropped = np.zeros(n, dtype=bool)
-    idx = np.flatnonzero(any_met)
-    if idx.size:
-        if k == 1:
-            first = np.zeros(idx.size, dtype=np.intp)
-        else:
-            first = np.argmin(np.where(met[:, idx], enter[:, idx], np.inf), axis=0)
-        entry = enter[first, idx]
-        depth = np.minimum(exit_[first, idx], t_end[idx]) - entry
-        pen = np.array([m.penetration_m for m in media], dtype=np.float32)[first]
-        weight = np.minimum(depth / pen, np.float32(1.0))
-        p_bs = np.array([m.backscatter_fraction for m in media], dtype=np.float32)[first] * weight
-        p_drop = np.array([m.drop_fraction for m in media], dtype=np.float32)[first] * weight
-        draw = rng.random(idx.size, dtype=np.float32)
-        is_bs = draw < p_bs
-        dropped[idx] = ~is_bs & (draw < p_bs + p_drop)
-        bs = idx[is_bs]
-        if bs.size:
-            reach = np.minimum(depth[is_bs], np.float32(BACKSCATTER_MAX_DEPTH_M))
-            t_fake = entry[is_bs] + rng.random(bs.size, dtype=np.float32) * reach
-            t_end[bs] = np.minimum(np.maximum(t_fake, np.float32(BACKSCATTER_MIN_RANGE_M)), t_end[bs])
-            spurious[bs] = True
-            # a spurious return ends the ray: boxes behind it were never reached
-            met[:, bs] &= enter[:, bs] < t_end[bs][None, :]
-            met[first[is_bs], bs] = True
-    met &= ~dropped[None, :]
-    return VisionEffect(t_end=t_end, spurious=spurious, dropped=dropped, met=met, t_enter=enter)
+    effect = VisionEffect(
+        t_end=np.empty(n, dtype=np.float32),
+        spurious=np.empty(n, dtype=bool),
+        dropped=np.empty(n, dtype=bool),
+        met=np.empty((k, n), dtype=bool),
+        t_enter=np.empty((k, n), dtype=np.float32),
+    )
+    origin = np.asarray(origin, dtype=np.float64)
+    _vision_kernel(
+        inv_dirs,
+        t_surface.astype(np.float32, copy=False),
+        np.float32(range_m),
+        np.array([h.box.min - origin for h in boxes], dtype=np.float32),
+        np.array([h.box.max - origin for h in boxes], dtype=np.float32),
+        np.array([m.penetration_m for m in media], dtype=np.float32),
+        np.array([m.backscatter_fraction for m in media], dtype=np.float32),
+        np.array([m.drop_fraction for m in media], dtype=np.float32),
+        rng.random(n, dtype=np.float32),
+        rng.random(n, dtype=np.float32),
+        effect.t_end,
+        effect.spurious,
+        effect.dropped,
+        effect.met,
+        effect.t_enter,
+    )
+    return effect
 
 
 def _observation(
