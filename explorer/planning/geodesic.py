@@ -40,16 +40,15 @@ class GeodesicField:
         self.snap_radius_m = float(snap_radius_m)
         self.cell_m = float(vmap.resolution_m) * self.coarsen
         lo, hi = vmap.known_index_box()
-        lo, hi = np.asarray(lo, np.int64), np.asarray(hi, np.int64)
-        self.empty = bool(np.any(hi < lo))
+        self.empty = bool(np.any(np.asarray(hi) < np.asarray(lo)))
         if self.empty:
             self.corner = np.asarray(vmap.origin, dtype=np.float64).copy()
             self.passable = np.zeros((1, 1, 1), bool)
             self.distance = np.full((1, 1, 1), np.inf)
         else:
-            fine = validity.valid_box(lo, hi)
-            self.passable = _coarsen_any(fine, self.coarsen)
-            self.corner = np.asarray(vmap.origin, dtype=np.float64) + lo * float(vmap.resolution_m)
+            snap = validity.snapshot()  # shared with the planner: no second gather of the map
+            self.passable = _coarsen_any(snap.mask, self.coarsen).copy()
+            self.corner = snap.corner.copy()
             seeds, seed_dist = self._snap(self.source[None])[0]
             self.distance = grid_dijkstra(self.passable, seeds, seed_dist, self.cell_m, max_distance_m)
         self.compute_time_s = time.perf_counter() - t0

@@ -332,6 +332,7 @@ def _move_and_scan(ctx: NavContext, q: np.ndarray, stats: NavStats, flown: list)
                     battery_remaining_s=ctx.drone.battery_remaining_s, path_length_m=ctx.drone.path_length_m)
     scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s)
     update = ctx.vmap.insert_scan(scan)
+    ctx.planner.validity.note_update(update)
     stats.scans += 1
     points = scan.points
     step = max(1, len(points) // max(ctx.params.display_points, 1))

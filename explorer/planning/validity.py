@@ -54,7 +54,8 @@ class ValiditySnapshot:
 
     lo: (3,) int64 first voxel index of the box; shape: (3,) its size in voxels;
     corner: (3,) float64 world position of the box's lower corner; resolution_m: voxel edge;
-    mask: (nx, ny, nz) bool valid voxels; data: the same bits as C-ordered bytes (0/1).
+    data: the valid bits as C-ordered bytes (0/1); mask: (nx, ny, nz) bool view of the same memory.
+    The checker refreshes a snapshot in place when told of map updates, so read it, don't keep it.
     """
 
     lo: np.ndarray
@@ -62,7 +63,7 @@ class ValiditySnapshot:
     corner: np.ndarray
     resolution_m: float
     mask: np.ndarray
-    data: bytes
+    data: bytearray
 
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -123,6 +124,10 @@ class ValidityChecker:
         # An epsilon so that a clearance stored as float16 equal to the bound counts as enough.
         self.required_clearance_m = self.robot_radius_m + self.safety_margin_m + allowance - 1e-3
         self.checks = 0
+        self.full_rebuilds = 0
+        self._snap: ValiditySnapshot | None = None
+        self._snap_key: tuple | None = None
+        self._dirty: list[tuple[np.ndarray, np.ndarray]] = []
 
     @property
     def resolution_m(self) -> float:
@@ -132,9 +137,7 @@ class ValidityChecker:
         """(n,) bool: which of the (n, 3) world points are valid drone positions now."""
         p = np.atleast_2d(np.asarray(points, dtype=np.float64))
         self.checks += len(p)
-        clearance = np.asarray(self.vmap.clearance_at(p), dtype=np.float64)
-        states = np.asarray(self.vmap.states_at(p))
-        return (states == FREE) & (clearance >= self.required_clearance_m)
+        return np.asarray(self.vmap.clearance_at(p), dtype=np.float64) >= self.required_clearance_m
 
     def first_invalid(self, path: np.ndarray, step_m: float | None = None) -> int | None:
         """Index into `densify(path, step_m)` of the first invalid sample, None if all are valid.
@@ -150,21 +153,62 @@ class ValidityChecker:
         return self.first_invalid(path, step_m) is None
 
     def valid_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """(nx, ny, nz) bool valid voxels of the inclusive index box lo..hi (clipped to the grid)."""
-        lo, hi = self._clip(lo, hi)
-        states = np.asarray(self.vmap.dense_states(lo, hi))
-        clearance = np.asarray(self.vmap.dense_clearance(lo, hi))
-        return (states == FREE) & (clearance >= self.required_clearance_m)
+        """(nx, ny, nz) bool valid voxels of the inclusive index box lo..hi (clipped to the grid).
 
-    def snapshot(self, pad_vox: int = 1) -> ValiditySnapshot:
-        """Freeze the valid bits of the known part of the map (plus `pad_vox`) for planning."""
+        The map's clearance is 0 wherever a voxel is not free (the contract), so one array suffices.
+        """
+        lo, hi = self._clip(lo, hi)
+        return np.asarray(self.vmap.dense_clearance(lo, hi)) >= self.required_clearance_m
+
+    def note_update(self, update) -> None:
+        """Tell the checker what a map insertion changed (a MapUpdate with inclusive `lo`, `hi`
+        index boxes), so the next snapshot refreshes only around it. Navigate does this for its own
+        scans; whoever else inserts scans should too (unnoticed changes are caught by the map's
+        voxel counts, at the price of a full rebuild)."""
+        if getattr(update, "changed_voxels", 1) == 0:
+            return
+        grow = int(np.ceil(self.required_clearance_m / self.resolution_m)) + 1
+        self._dirty.append((np.asarray(update.lo, np.int64) - grow, np.asarray(update.hi, np.int64) + grow))
+
+    def _map_key(self) -> tuple:
         lo, hi = self.vmap.known_index_box()
-        lo, hi = self._clip(np.asarray(lo) - pad_vox, np.asarray(hi) + pad_vox)
-        mask = np.ascontiguousarray(self.valid_box(lo, hi))
-        res = self.resolution_m
-        corner = np.asarray(self.vmap.origin, dtype=np.float64) + lo * res
-        return ValiditySnapshot(lo=lo, shape=np.array(mask.shape, dtype=np.int64), corner=corner,
-                                resolution_m=res, mask=mask, data=mask.astype(np.uint8).tobytes())
+        counts = (getattr(self.vmap, "free_volume_m3", 0.0), getattr(self.vmap, "occupied_volume_m3", 0.0))
+        version = getattr(self.vmap, "version", None)
+        return (*counts, *np.asarray(lo).tolist(), *np.asarray(hi).tolist(), version)
+
+    def snapshot(self, pad_vox: int = 16) -> ValiditySnapshot:
+        """The valid bits of the known part of the map (plus `pad_vox` for growth) for planning.
+
+        Kept between calls and refreshed in place around noted updates; rebuilt in full when the known
+        space outgrows it or the map changed in a way nobody noted.
+        """
+        key = self._map_key()
+        snap = self._snap
+        lo, hi = self.vmap.known_index_box()
+        lo, hi = np.asarray(lo, np.int64), np.asarray(hi, np.int64)
+        outgrown = snap is None or np.any(lo < snap.lo) or np.any(hi >= snap.lo + snap.shape)
+        if outgrown or (key != self._snap_key and not self._dirty):
+            snap = self._build_snapshot(lo - pad_vox, hi + pad_vox)
+        else:
+            for dlo, dhi in self._dirty:
+                a = np.maximum(dlo, snap.lo)
+                b = np.minimum(dhi, snap.lo + snap.shape - 1)
+                if np.all(b >= a):
+                    la, lb = a - snap.lo, b - snap.lo + 1
+                    snap.mask[la[0]:lb[0], la[1]:lb[1], la[2]:lb[2]] = self.valid_box(a, b)
+        self._dirty.clear()
+        self._snap, self._snap_key = snap, key
+        return snap
+
+    def _build_snapshot(self, lo: np.ndarray, hi: np.ndarray) -> ValiditySnapshot:
+        self.full_rebuilds += 1
+        lo, hi = self._clip(lo, hi)
+        valid = self.valid_box(lo, hi)
+        data = bytearray(valid.astype(np.uint8).tobytes())
+        mask = np.frombuffer(data, dtype=np.uint8).reshape(valid.shape).view(np.bool_)
+        corner = np.asarray(self.vmap.origin, dtype=np.float64) + lo * self.resolution_m
+        return ValiditySnapshot(lo=lo, shape=np.array(valid.shape, dtype=np.int64), corner=corner,
+                                resolution_m=self.resolution_m, mask=mask, data=data)
 
     def nearest_valid_state(
         self, point: np.ndarray, toward: np.ndarray | None = None, max_radius_m: float = 3.0,
