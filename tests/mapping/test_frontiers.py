@@ -1,0 +1,119 @@
+"""Frontiers: incremental updates equal a full recomputation, clusters split, exclusion and re-admission,
+stable ids, and the cluster attributes on a tunnel end with a known opening."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from explorer.mapping import FrontierTracker, OccupancyParams, VoxelMap
+from explorer.mapping.frontiers import frontier_voxels_in_box
+from explorer.sim.scan import Scan
+
+T_MIN, T_MAX = np.array([0.0, 0.0, 0.0]), np.array([30.0, 3.0, 2.4])
+
+
+def tunnel_scan(origin, max_range=5.0, n=6000) -> Scan:
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    phi = np.pi * (1 + 5**0.5) * k
+    d = np.stack([np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z], 1)
+    o = np.asarray(origin, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_far = np.maximum((T_MIN - o) / d, (T_MAX - o) / d)
+    t = np.nanmin(np.where(t_far > 0, t_far, np.inf), axis=1)
+    hit = t <= max_range
+    t = np.minimum(t, max_range)
+    return Scan(origin=o, endpoints=(o + d * t[:, None]).astype(np.float32), hit=hit)
+
+
+def new_map() -> VoxelMap:
+    return VoxelMap(T_MIN - 0.3, T_MAX + 0.3, OccupancyParams(clearance_cap_m=1.0))
+
+
+def full_frontier_set(vmap: VoxelMap) -> np.ndarray:
+    v = frontier_voxels_in_box(vmap, np.zeros(3, np.int64), vmap.shape - 1)
+    return v[np.lexsort((v[:, 2], v[:, 1], v[:, 0]))]
+
+
+def test_incremental_frontiers_equal_full_recomputation():
+    vmap = new_map()
+    tracker = FrontierTracker(vmap, min_cluster_voxels=4)
+    for x in (2.0, 3.5, 6.0, 5.0, 9.0, 12.5):
+        tracker.update(vmap.insert_scan(tunnel_scan((x, 1.5, 1.2))))
+        assert np.array_equal(tracker.frontier_voxel_indices(), full_frontier_set(vmap))
+    reference = FrontierTracker(vmap, min_cluster_voxels=4)
+    reference.recompute_all()
+    assert np.array_equal(reference.frontier_voxel_indices(), tracker.frontier_voxel_indices())
+    assert len(tracker.clusters) >= 1
+
+
+def test_tunnel_end_frontier_attributes():
+    """After one scan in the middle of a 3.0 x 2.4 m tunnel with 5 m range, the frontier at the far end
+    faces +x, spans the tunnel's cross-section, and touches the walls."""
+    vmap = new_map()
+    tracker = FrontierTracker(vmap, min_cluster_voxels=10, max_cluster_extent_m=4.0)
+    clusters = tracker.update(vmap.insert_scan(tunnel_scan((15.0, 1.5, 1.2))))
+    ahead = [c for c in clusters if c.centroid[0] > 17.0]
+    behind = [c for c in clusters if c.centroid[0] < 13.0]
+    assert ahead and behind
+    big = max(ahead, key=lambda c: c.size)
+    assert big.direction[0] > 0.9
+    assert max(c.direction[0] for c in behind) < -0.9
+    assert 2.0 <= big.opening_width_m <= 3.6
+    assert big.minor_width_m <= big.opening_width_m
+    assert big.obstacle_distance_m <= 1.0
+    assert np.isclose(np.linalg.norm(big.direction), 1.0)
+    assert big.size == len(big.voxels)
+
+
+def test_clusters_split_when_larger_than_extent():
+    vmap = new_map()
+    wide = FrontierTracker(vmap, min_cluster_voxels=1, max_cluster_extent_m=10.0)
+    narrow = FrontierTracker(vmap, min_cluster_voxels=1, max_cluster_extent_m=1.0)
+    update = vmap.insert_scan(tunnel_scan((15.0, 1.5, 1.2)))
+    wide.update(update)
+    narrow.update(update)
+    res = vmap.resolution_m
+    for c in narrow.all_clusters:
+        assert (np.max(c.voxels.max(axis=0) - c.voxels.min(axis=0)) + 1) * res <= 1.0 + 1e-9
+    assert len(narrow.all_clusters) > len(wide.all_clusters)
+    assert sum(c.size for c in narrow.all_clusters) == sum(c.size for c in wide.all_clusters)
+
+
+def test_exclusion_until_the_map_changes_nearby():
+    vmap = new_map()
+    tracker = FrontierTracker(vmap, min_cluster_voxels=10)
+    tracker.update(vmap.insert_scan(tunnel_scan((15.0, 1.5, 1.2))))
+    ahead = max((c for c in tracker.clusters if c.centroid[0] > 17.0), key=lambda c: c.size)
+    back = [c for c in tracker.clusters if c.centroid[0] < 13.0]
+    tracker.exclude(ahead.id)
+    assert ahead.id not in [c.id for c in tracker.clusters]
+    assert ahead.id in [c.id for c in tracker.all_clusters]
+    # a change far away (the other end of the tunnel) keeps it excluded; the one behind keeps its id
+    tracker.update(vmap.insert_scan(tunnel_scan((11.5, 1.5, 1.2), max_range=4.0)))
+    assert ahead.id in tracker.excluded_ids
+    assert ahead.id not in [c.id for c in tracker.clusters]
+    assert all(c.id != back[0].id or c.centroid[0] < 13.0 for c in tracker.all_clusters)
+    # flying towards it changes the map around it: re-admitted (its id may move on with the frontier)
+    tracker.update(vmap.insert_scan(tunnel_scan((17.0, 1.5, 1.2))))
+    assert ahead.id not in tracker.excluded_ids
+
+
+def test_ids_persist_when_the_map_does_not_touch_a_cluster():
+    vmap = new_map()
+    tracker = FrontierTracker(vmap, min_cluster_voxels=10)
+    tracker.update(vmap.insert_scan(tunnel_scan((15.0, 1.5, 1.2))))
+    before = {c.id: c.size for c in tracker.clusters if c.centroid[0] > 17.0}
+    tracker.update(vmap.insert_scan(tunnel_scan((12.0, 1.5, 1.2), max_range=2.5)))
+    after = {c.id: c.size for c in tracker.clusters if c.centroid[0] > 17.0}
+    assert before == after
+
+
+@pytest.mark.parametrize("shift", [0.0, 0.1])
+def test_out_of_bounds_is_not_unknown(shift):
+    """A free voxel on the grid border with no unknown neighbour inside the grid is no frontier."""
+    vmap = VoxelMap([0.0 + shift, 0, 0], [2.0 + shift, 2.0, 2.0])
+    idx = np.argwhere(np.ones(tuple(vmap.shape), bool))
+    vmap.set_voxels(idx, np.full(len(idx), -1.0))
+    assert len(full_frontier_set(vmap)) == 0
