@@ -82,7 +82,7 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
                   description="Start, watch and inspect autonomous drone missions in mine scenes.")
     app.state.console = console
     _install_error_handlers(app)
-    for module in (routes_system, routes_scenes, routes_missions, routes_stream):
+    for module in (routes_system, routes_scenes, routes_stream, routes_missions):  # stream before {filename}
         app.include_router(module.router)
     if WEB_DIR.is_dir():
         app.mount("/", StaticFiles(directory=WEB_DIR, html=True), name="web")

@@ -109,15 +109,15 @@ class DecisionOut(BaseModel):
 
 
 class LiveStatus(BaseModel):
-    phase: str
-    message: str
-    time_s: float
-    position: Vector3 | None
-    battery_remaining_s: float | None
-    coverage: float | None
-    free_volume_m3: float | None
-    current_region: str | None
-    path_length_m: float | None
+    phase: str = ""
+    message: str = ""
+    time_s: float = 0.0
+    position: Vector3 | None = None
+    battery_remaining_s: float | None = None
+    coverage: float | None = None
+    free_volume_m3: float | None = None
+    current_region: str | None = None
+    path_length_m: float | None = None
 
 
 class MissionSummary(BaseModel):
