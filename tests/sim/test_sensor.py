@@ -8,9 +8,13 @@ import dataclasses
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from explorer.scene.model import Box, Hazard, Scene, SensorSpec
 from explorer.sim import MEDIA, Medium, Scan, ToFSensor, ray_directions
+from explorer.sim.hazards import slab_intersect
 
 NOISE = 0.01
 
@@ -240,3 +244,26 @@ def test_media_on_one_ray_add_up(no_scatter):
     # spent: 4 + 7/3 at x=4, +1 at x=5, then 4 per metre of dust: 10 is reached at x = 5 + (10 - 22/3) / 4
     assert along_x(scan, spec)[0] == pytest.approx(5.0 + (10.0 - 22.0 / 3.0) / 4.0, abs=1e-3)
     assert {o.value for o in scan.observations} == {"fog", "dust"}
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    origin=arrays(np.float64, 3, elements=st.floats(-5, 5)),
+    corner=arrays(np.float64, 3, elements=st.floats(-4, 4)),
+    size=arrays(np.float64, 3, elements=st.floats(0.2, 4)),
+)
+def test_slab_intersection_matches_sampling(origin, corner, size):
+    dirs = ray_directions(SensorSpec(h_res_deg=15.0, v_res_deg=15.0, v_fov_deg=180.0))
+    safe = np.where(np.abs(dirs) < 1e-12, 1e-12, dirs)
+    t_enter, t_exit = slab_intersect(origin, np.ascontiguousarray((1.0 / safe).T, np.float32), corner, corner + size)
+    samples = np.linspace(0.0, 20.0, 401)  # every 5 cm
+    pts = origin + samples[None, :, None] * dirs.astype(np.float64)[:, None, :]  # (rays, samples, 3)
+    lo, hi = corner, corner + size
+    inside = np.all((pts >= lo - 1e-4) & (pts <= hi + 1e-4), axis=2)
+    deep = np.all((pts > lo + 0.02) & (pts < hi - 0.02), axis=2)
+    meets = (t_enter < t_exit)[:, None]
+    within = (samples[None, :] >= t_enter[:, None] + 0.02) & (samples[None, :] <= t_exit[:, None] - 0.02)
+    outside = (samples[None, :] < t_enter[:, None] - 0.02) | (samples[None, :] > t_exit[:, None] + 0.02)
+    assert inside[meets & within].all()
+    assert not inside[meets & outside].any()
+    assert not deep[~meets[:, 0]].any()
