@@ -205,7 +205,10 @@ def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -
         if not plan.ok:
             return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, f"{plan.status.name}: {plan.message}")
         if ctx.params.check_power:
+            geodesic0 = stats.geodesic_time_s
             ok, message = _check_power(ctx, plan, stats)
+            if ctx.params.think_time_s is None:  # the way-home estimate is thinking time too
+                yield from _think(ctx, stats, stats.geodesic_time_s - geodesic0)
             if not ok:
                 return _outcome(ctx, NavResult.BATTERY_LIMIT, goal, message)
         how = yield from _execute(ctx, plan.path, stats, flown)

@@ -13,8 +13,9 @@ import time
 import numpy as np
 from ompl import base as ob
 
+from explorer.errors import UserError
 from explorer.planning.geodesic import GeodesicField
-from explorer.planning.motion_planner import MotionPlanner
+from explorer.planning.motion_planner import MotionPlanner, planner_class
 
 
 def _network_points(scene, spacing_m: float, min_width_m: float) -> np.ndarray:
@@ -66,21 +67,37 @@ def _callback_rate(planner: MotionPlanner, points: np.ndarray, repeats: int = 20
     return n / (time.perf_counter() - t0)
 
 
+def _full_rebuild_ms(scene, vmap, repeats: int = 3) -> float:
+    """Median milliseconds of building the planning snapshot from scratch (the known box outgrew it)."""
+    times = []
+    for _ in range(repeats):
+        fresh = MotionPlanner(vmap, scene.robot.radius_m)
+        t0 = time.perf_counter()
+        fresh.validity.snapshot()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
 def run_plan_bench(scene_name: str = "mine", queries: int = 30, planner: str = "RRTConnect",
                    seed: int = 0) -> dict:
     """Medians over `queries` random queries between connected mapped tunnel points >= 10 m apart."""
+    planner_class(planner)  # an unknown name fails before the map is built
     scene, vmap, points, build_s = build_mine_map(scene_name)
     mp = MotionPlanner(vmap, scene.robot.radius_m, planner=planner, time_limit_s=1.0, seed=seed)
     valid_pts = points[mp.is_valid(points)]
     # only pairs the map connects (beyond the narrow passage is mapped but unreachable: no query there)
+    if len(valid_pts) < 2:
+        raise UserError(f"plan-bench: scene {scene_name!r} has fewer than two valid mapped tunnel points")
     reachable = np.isfinite(GeodesicField(mp.validity, valid_pts[0]).distance_at(valid_pts))
     valid_pts = valid_pts[reachable]
+    spread = float(np.linalg.norm(valid_pts.max(axis=0) - valid_pts.min(axis=0)))
+    min_separation_m = min(10.0, 0.5 * spread)
     rng = np.random.default_rng(seed)
     times, checks, lengths, statuses, direct = [], [], [], [], 0
     snap_times = []
     while len(times) < queries:
         a, b = valid_pts[rng.choice(len(valid_pts), 2, replace=False)]
-        if np.linalg.norm(a - b) < 10.0:
+        if np.linalg.norm(a - b) < min_separation_m:
             continue
         t0 = time.perf_counter()
         mp.validity.snapshot()
@@ -117,6 +134,8 @@ def run_plan_bench(scene_name: str = "mine", queries: int = 30, planner: str = "
                         "max": round(1e3 * max(times), 2),
                         "snapshot_median": round(1e3 * statistics.median(snap_times), 2)},
         "target_median_ms": 50.0,
+        "min_separation_m": round(min_separation_m, 2),
+        "snapshot_full_rebuild_ms": round(_full_rebuild_ms(scene, vmap), 2),
         "success": sum(s == "EXACT" for s in statuses) / len(statuses),
         "direct_paths": direct,
         "median_path_m": round(statistics.median(lengths), 2) if lengths else None,
