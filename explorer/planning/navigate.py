@@ -191,16 +191,9 @@ def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -
     for attempt in range(ctx.params.max_replans + 1):
         if attempt:
             stats.replans += 1
-        if not validity.is_valid(ctx.drone.position[None])[0]:
-            ok = yield from _recover_start(ctx, goal, stats, flown)
-            if not ok:
-                return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, "start not valid (too close to a wall "
-                                "or unknown) and no valid state nearby")
-        if not validity.is_valid(goal.position[None])[0]:
-            moved = validity.nearest_valid_state(goal.position, toward=ctx.drone.position)
-            if moved is None:
-                return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, "goal no longer valid in the map")
-            goal.position = moved
+        problem = yield from _prepare_start_and_goal(ctx, goal, stats, flown)
+        if problem:
+            return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, problem)
         plan = yield from _call_mp(ctx, goal, stats)
         if not plan.ok:
             return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, f"{plan.status.name}: {plan.message}")
@@ -218,6 +211,23 @@ def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -
             return _outcome(ctx, NavResult.ABORTED, goal, "aborted during flight")
         yield StatusEvent(ctx.clock.time_s, phase="navigating", message=f"re-planning: {how}")
     return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, f"gave up after {ctx.params.max_replans} re-plans")
+
+
+def _prepare_start_and_goal(ctx: NavContext, goal: Goal, stats: NavStats,
+                            flown: list) -> Generator[Event, None, str]:
+    """Before each (re-)plan: a drifted start is moved to a valid state, a goal the map now rejects is
+    moved to the nearest valid state. Returns "" or what went wrong."""
+    validity = ctx.planner.validity
+    if not validity.is_valid(ctx.drone.position[None])[0]:
+        ok = yield from _recover_start(ctx, goal, stats, flown)
+        if not ok:
+            return "start not valid (too close to a wall or unknown) and no valid state nearby"
+    if not validity.is_valid(goal.position[None])[0]:
+        moved = validity.nearest_valid_state(goal.position, toward=ctx.drone.position)
+        if moved is None:
+            return "goal no longer valid in the map"
+        goal.position = moved
+    return ""
 
 
 def _resolve_goal(ctx: NavContext, request: NavGoal, stats: NavStats) -> Goal | None:
