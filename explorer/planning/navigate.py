@@ -187,7 +187,6 @@ def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -
     if goal is None:
         return _outcome(ctx, NavResult.PATH_NOT_FOUND, None, "no valid goal (unknown or occupied space, or "
                         "no frontier with a valid state nearby)")
-    validity = ctx.planner.validity
     for attempt in range(ctx.params.max_replans + 1):
         if attempt:
             stats.replans += 1
