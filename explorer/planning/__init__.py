@@ -20,6 +20,8 @@ from explorer.planning.navigate import (
     NavResult,
     NavStats,
     SimClock,
+    expand_map,
+    move_to_conf,
     navigate,
 )
 from explorer.planning.power import PowerEstimate, check_power, estimate_power
@@ -29,6 +31,6 @@ __all__ = [
     "PLANNERS", "GeodesicField", "Goal", "MPQuery", "MotionPlanner", "NavContext", "NavGoal", "NavOutcome",
     "NavParams", "NavResult", "NavStats", "PlanResult", "PlanStatus", "PowerEstimate", "SimClock",
     "ValidityChecker", "ValiditySnapshot", "check_power", "cluster_target", "cost_matrix", "densify",
-    "estimate_power", "navigate", "path_costs", "path_length", "planner_class", "region_type_name",
-    "set_goal", "set_mp_query",
+    "estimate_power", "expand_map", "move_to_conf", "navigate", "path_costs", "path_length",
+    "planner_class", "region_type_name", "set_goal", "set_mp_query",
 ]

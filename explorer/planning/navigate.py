@@ -335,13 +335,29 @@ def _execute(ctx: NavContext, path: np.ndarray, stats: NavStats, flown: list) ->
 
 
 def _move_and_scan(ctx: NavContext, q: np.ndarray, stats: NavStats, flown: list) -> NavGen:
-    """MoveToConf(q) then ExpandMap: scan, fuse, update frontiers; yields the events."""
+    """MoveToConf(q) then ExpandMap; yields the events."""
+    yield from move_to_conf(ctx, q, stats)
+    flown.append(np.asarray(ctx.drone.position, dtype=np.float64).copy())
+    yield from expand_map(ctx, stats)
+
+
+def move_to_conf(ctx: NavContext, q: np.ndarray, stats: NavStats | None = None) -> Generator[Event, None, float]:
+    """MoveToConf: fly straight to q (3,) at max speed; the clock advances by the flight time.
+    Yields the MoveEvent, returns the seconds flown. The caller has checked the segment."""
     seconds = ctx.drone.move_to(q)
     ctx.clock.advance(seconds)
-    stats.execution_time_s += seconds
-    flown.append(np.asarray(ctx.drone.position, dtype=np.float64).copy())
+    (stats or ctx.stats).execution_time_s += seconds
     yield MoveEvent(ctx.clock.time_s, position=ctx.drone.position.copy(),
                     battery_remaining_s=ctx.drone.battery_remaining_s, path_length_m=ctx.drone.path_length_m)
+    return seconds
+
+
+def expand_map(ctx: NavContext, stats: NavStats | None = None) -> Generator[Event, None, Any]:
+    """ExpandMap: one scan at the drone's position, fused into the map (the planner's validity is told
+    what changed), frontiers updated, `on_map_update` called. Yields Scan/MapUpdate/Frontiers events
+    (and the callback's), returns the MapUpdate. Use it for scans outside Navigate too (the first
+    scan at the start), so that the planner's snapshot stays in step with the map."""
+    stats = stats or ctx.stats
     scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s)
     update = ctx.vmap.insert_scan(scan)
     ctx.planner.validity.note_update(update)
@@ -362,6 +378,7 @@ def _move_and_scan(ctx: NavContext, q: np.ndarray, stats: NavStats, flown: list)
         yield FrontiersEvent(ctx.clock.time_s, clusters=[_cluster_dict(c) for c in clusters])
     if ctx.on_map_update is not None:
         yield from ctx.on_map_update(scan, update) or ()
+    return update
 
 
 def _cluster_dict(cluster: Any) -> dict[str, Any]:

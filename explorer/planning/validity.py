@@ -127,6 +127,7 @@ class ValidityChecker:
         self.full_rebuilds = 0
         self._snap: ValiditySnapshot | None = None
         self._snap_key: tuple | None = None
+        self._snap_token: object = None
         self._dirty: list[tuple[np.ndarray, np.ndarray]] = []
 
     @property
@@ -170,6 +171,14 @@ class ValidityChecker:
         grow = int(np.ceil(self.required_clearance_m / self.resolution_m)) + 1
         self._dirty.append((np.asarray(update.lo, np.int64) - grow, np.asarray(update.hi, np.int64) + grow))
 
+    def cache_token(self) -> object:
+        """Something that changes whenever validity changes for a reason other than the map (e.g. new
+        no-fly zones). A subclass that adds conditions in `valid_box` should override this (return a
+        version number); if it does not, snapshots are rebuilt in full every time, which is safe."""
+        if type(self).valid_box is not ValidityChecker.valid_box:
+            return object()  # equal to nothing: never reuse a snapshot of unknown extra conditions
+        return None
+
     def _map_key(self) -> tuple:
         lo, hi = self.vmap.known_index_box()
         counts = (getattr(self.vmap, "free_volume_m3", 0.0), getattr(self.vmap, "occupied_volume_m3", 0.0))
@@ -182,12 +191,12 @@ class ValidityChecker:
         Kept between calls and refreshed in place around noted updates; rebuilt in full when the known
         space outgrows it or the map changed in a way nobody noted.
         """
-        key = self._map_key()
+        key, token = self._map_key(), self.cache_token()
         snap = self._snap
         lo, hi = self.vmap.known_index_box()
         lo, hi = np.asarray(lo, np.int64), np.asarray(hi, np.int64)
         outgrown = snap is None or np.any(lo < snap.lo) or np.any(hi >= snap.lo + snap.shape)
-        if outgrown or (key != self._snap_key and not self._dirty):
+        if outgrown or token != self._snap_token or (key != self._snap_key and not self._dirty):
             snap = self._build_snapshot(lo - pad_vox, hi + pad_vox)
         else:
             for dlo, dhi in self._dirty:
@@ -197,7 +206,7 @@ class ValidityChecker:
                     la, lb = a - snap.lo, b - snap.lo + 1
                     snap.mask[la[0]:lb[0], la[1]:lb[1], la[2]:lb[2]] = self.valid_box(a, b)
         self._dirty.clear()
-        self._snap, self._snap_key = snap, key
+        self._snap, self._snap_key, self._snap_token = snap, key, token
         return snap
 
     def _build_snapshot(self, lo: np.ndarray, hi: np.ndarray) -> ValiditySnapshot:

@@ -184,3 +184,15 @@ def test_region_goal_uses_set_goal(corridor):
     _, out = run(navigate(ctx, NavGoal(region_type="branch", clusters=clusters)))
     assert out.result is NavResult.EXECUTED and out.goal.cluster_id == 4
     assert out.stats.frontier_time_s > 0
+
+
+def test_expand_map_scans_in_place_and_keeps_the_snapshot_in_step(corridor):
+    from explorer.planning import expand_map
+
+    _, vmap, sensor = corridor
+    ctx = make_ctx(vmap, sensor)
+    ctx.planner.validity.snapshot()
+    events, update = run(expand_map(ctx))
+    assert [type(e) for e in events][:2] == [ScanEvent, MapUpdateEvent]
+    assert ctx.stats.scans == 1 and ctx.drone.path_length_m == 0.0
+    assert update.changed_voxels == 0 or ctx.planner.validity._dirty  # noted for the next snapshot

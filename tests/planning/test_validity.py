@@ -50,3 +50,22 @@ def test_nearest_valid_state_stays_in_free_space_and_densify():
     assert np.allclose(d[0], path[0]) and np.allclose(d[-1], path[-1])
     assert np.linalg.norm(np.diff(d, axis=0), axis=1).max() <= 0.3 + 1e-9
     assert path_length(d) == np.float64(3.0)
+
+
+def test_subclass_with_extra_conditions_gets_fresh_snapshots():
+    class NoFlyBox(ValidityChecker):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.banned = False
+
+        def valid_box(self, lo, hi):
+            mask = super().valid_box(lo, hi)
+            if self.banned:
+                mask[:] = False
+            return mask
+
+    checker = NoFlyBox(room_grid(), 0.3)
+    p = np.array([[6.0, 4.0, 1.5]])
+    assert checker.snapshot().is_valid(p)[0]
+    checker.banned = True  # no map change: only the subclass knows
+    assert not checker.snapshot().is_valid(p)[0]
