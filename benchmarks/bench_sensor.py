@@ -60,10 +60,10 @@ def with_nearby_hazards(scene: Scene, origin: np.ndarray) -> Scene:
 
 def scan_points(scene: Scene) -> np.ndarray:
     """(k, 3) sensor positions: the start and the network's nodes inside the bounds."""
-    points = [np.asarray(scene.start, dtype=np.float64)]
+    candidates = [np.asarray(scene.start, dtype=np.float64)]
     if scene.network is not None:
-        points += [np.asarray(p, dtype=np.float64) for p in scene.network.nodes.values()]
-    points = np.array(points)
+        candidates += [np.asarray(p, dtype=np.float64) for p in scene.network.nodes.values()]
+    points = np.array(candidates)
     inside = np.all((points > scene.bounds_min + 0.5) & (points < scene.bounds_max - 0.5), axis=1)
     return points[inside]
 

@@ -78,7 +78,7 @@ def write_cloud(points: np.ndarray, path: Path) -> None:
     if not path.parent.is_dir():
         raise UserError(f"-o: folder {str(path.parent)!r} does not exist")
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(np.float64)))
-    if not o3d.io.write_point_cloud(str(path), cloud):
+    if not o3d.io.write_point_cloud(path, cloud):
         raise UserError(f"-o: could not write {str(path)!r}")
 
 

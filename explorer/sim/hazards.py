@@ -202,7 +202,7 @@ def apply_vision(
     float32: distance to the wall hit, or `range_m` for rays that hit nothing. Only the part of a box
     before the wall takes effect. One compiled pass over the rays (see `_vision_kernel`)."""
     n, k = t_surface.shape[0], len(boxes)
-    media = [MEDIA[h.vision] for h in boxes]
+    media = [MEDIA[str(h.vision)] for h in boxes]
     effect = VisionEffect(
         t_end=np.empty(n, dtype=np.float32),
         spurious=np.empty(n, dtype=bool),
@@ -255,10 +255,11 @@ def vision_observations(
     observations = []
     rays_by_value: dict[str, int] = {}
     for k, hazard in enumerate(boxes):
-        obs = _observation("vision", hazard.vision, origin, dirs64, effect.t_enter[k], effect.met[k])
+        value = str(hazard.vision)
+        obs = _observation("vision", value, origin, dirs64, effect.t_enter[k], effect.met[k])
         if obs is not None:
             observations.append(obs)
-            rays_by_value[hazard.vision] = rays_by_value.get(hazard.vision, 0) + obs.rays
+            rays_by_value[value] = rays_by_value.get(value, 0) + obs.rays
     vision = max(rays_by_value, key=rays_by_value.__getitem__) if rays_by_value else "clear"
     return tuple(observations), vision
 
@@ -279,7 +280,7 @@ def gas_observations(
         if box_distance(origin, hazard.box.min, hazard.box.max) >= gas_range_m:
             continue
         t_enter, t_exit = slab_intersect(origin, inv_dirs, hazard.box.min, hazard.box.max)
-        obs = _observation("gas", hazard.gas, origin, dirs64, t_enter, (t_enter < t_exit) & (t_enter < reach))
+        obs = _observation("gas", str(hazard.gas), origin, dirs64, t_enter, (t_enter < t_exit) & (t_enter < reach))
         if obs is not None:
             observations.append(obs)
     gas = "flammable" if any(o.value == "flammable" for o in observations) else "notFlammable"

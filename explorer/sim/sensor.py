@@ -86,9 +86,9 @@ class ToFSensor:
         vertices = np.ascontiguousarray(scene.vertices, dtype=np.float32)
         faces = np.ascontiguousarray(scene.faces, dtype=np.uint32)
         if len(faces):
-            self._raycaster.add_triangles(o3d.core.Tensor(vertices), o3d.core.Tensor(faces))
+            self._raycaster.add_triangles(o3d.core.Tensor.from_numpy(vertices), o3d.core.Tensor.from_numpy(faces))
         # open3d builds its BVH on the first query: pay for it here, not in the first scan
-        self._raycaster.cast_rays(o3d.core.Tensor(np.array([[0, 0, 0, 0, 0, 1]], dtype=np.float32)))
+        self._raycaster.cast_rays(o3d.core.Tensor.from_numpy(np.array([[0, 0, 0, 0, 0, 1]], dtype=np.float32)))
         self._vision_boxes = vision_hazards(scene.hazards)
         self._gas_boxes = gas_hazards(scene.hazards)
         self.directions = ray_directions(self.spec)

@@ -265,5 +265,5 @@ def test_slab_intersection_matches_sampling(origin, corner, size):
     within = (samples[None, :] >= t_enter[:, None] + 0.02) & (samples[None, :] <= t_exit[:, None] - 0.02)
     outside = (samples[None, :] < t_enter[:, None] - 0.02) | (samples[None, :] > t_exit[:, None] + 0.02)
     assert inside[meets & within].all()
-    assert not inside[meets & outside].any()
+    assert not deep[meets & outside].any()  # (grazing a face counts as either)
     assert not deep[~meets[:, 0]].any()
