@@ -44,13 +44,13 @@ class EventSink(Protocol):
     def end(self, mission: Any) -> None: ...
 
 
-MissionFactory = Callable[[Scene, MissionConfig], Any]
+MissionFactory = Callable[..., Any]  # (scene, config, preset=...) -> a Mission
 
 
-def real_mission(scene: Scene, config: MissionConfig) -> Any:
+def real_mission(scene: Scene, config: MissionConfig, preset: str | None = None) -> Any:
     from explorer.mission import Mission
 
-    return Mission(scene, config)
+    return Mission(scene, config, preset=preset)
 
 
 class MissionBusy(Exception):
@@ -202,7 +202,7 @@ class MissionRunner:
         mission: Any = None
         try:
             with (folder / "events.jsonl").open("w") as event_log:
-                mission = self.factory(live.request.scene, live.request.config)
+                mission = self.factory(live.request.scene, live.request.config, preset=live.request.preset)
                 for sink in self.sinks:
                     _safely(sink.begin, live.request.scene)
                 self._fly(live, mission, event_log)

@@ -20,7 +20,7 @@ import numpy as np
 import viser
 
 from explorer.log import get_logger
-from explorer.mission.events import Event, FrontiersEvent, MoveEvent, PlanEvent, ScanEvent
+from explorer.mission.events import Event, FrontiersEvent, MoveEvent, PlanEvent, RegionEvent, ScanEvent
 from explorer.scene.model import Hazard, Scene
 
 from . import conversions as conv
@@ -60,6 +60,7 @@ class _Pending:
     plan: np.ndarray | None = None
     frontiers: np.ndarray | None = None
     hazards_seen: list[Hazard] = field(default_factory=list)
+    region_boxes: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     dirty: set[str] = field(default_factory=set)
 
 
@@ -157,7 +158,7 @@ class Scene3D:
         h["drone"] = sc.add_icosphere("/drone/body", radius=max(scene.robot.radius_m, 0.15),
                                       color=(255, 90, 40), position=start)
         h["range"] = sc.add_icosphere("/drone/range", radius=scene.sensor.range_m, color=(255, 140, 60),
-                                      wireframe=True, opacity=0.12, subdivisions=2, position=start)
+                                      wireframe=True, opacity=0.06, subdivisions=2, position=start)
         sc.add_icosphere("/home", radius=0.25, color=(80, 255, 120), position=start)
         sc.add_label("/home/label", "home", position=start, anchor="bottom-center")
         centre = (np.asarray(scene.bounds_min) + np.asarray(scene.bounds_max)) / 2
@@ -191,7 +192,10 @@ class Scene3D:
             cents = [c.get("centroid") for c in event.clusters if c.get("centroid") is not None]
             p.frontiers = np.asarray(cents, np.float32).reshape(-1, 3)
             p.dirty.add("frontiers")
-        elif event.kind in ("region", "decision", "status"):
+        elif isinstance(event, RegionEvent):
+            self._note_region(event.region)
+            p.dirty.add("graph")
+        elif event.kind in ("decision", "status"):
             p.dirty.add("graph")
         now = time.monotonic()
         if event.kind == "end" or now - self._last_flush >= self.flush_period_s:
@@ -228,7 +232,7 @@ class Scene3D:
             cloud = self._merge_cloud() if heavy else None
             occupied = self._occupied(mission) if heavy else None
             view = conv.graph_view(mission.graph, None, 0.0) if "graph" in p.dirty else None
-            regions = self._region_boxes(mission) if view is not None else {}
+            regions = dict(p.region_boxes) if view is not None else {}
             with self.server.atomic():
                 if cloud is not None:
                     self._set_points("cloud", cloud, conv.colours_by_height(cloud))
@@ -307,17 +311,11 @@ class Scene3D:
         self._handles["occupied"].point_size = float(getattr(mission.map, "resolution_m", 0.2))
         return points
 
-    def _region_boxes(self, mission: Any) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """Region id -> (bbox_min, bbox_max) from the region tracker, when the mission exposes one."""
-        tracker = getattr(mission, "regions", None)
-        regions = getattr(tracker, "regions", tracker)
-        out = {}
-        if isinstance(regions, dict):
-            for rid, region in regions.items():
-                lo, hi = getattr(region, "bbox_min", None), getattr(region, "bbox_max", None)
-                if lo is not None and hi is not None:
-                    out[rid] = (np.asarray(lo, float), np.asarray(hi, float))
-        return out
+    def _note_region(self, region: dict[str, Any]) -> None:
+        """Keep a region's box (bbox_min/bbox_max, metres) as its events report it."""
+        rid, lo, hi = region.get("id"), region.get("bbox_min"), region.get("bbox_max")
+        if rid is not None and lo is not None and hi is not None:
+            self._pending.region_boxes[str(rid)] = (np.asarray(lo, float), np.asarray(hi, float))
 
     def _apply_graph(self, view: dict[str, Any], boxes: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
         nodes = view["nodes"]

@@ -67,8 +67,8 @@ class _Metrics:
 class ScriptedMission:
     """`steps` moves of `step_m` metres out and back; `step_time_s` simulated seconds each."""
 
-    def __init__(self, scene: Any, config: Any, steps: int = 40, step_m: float = 0.5,
-                 step_time_s: float = 0.5) -> None:
+    def __init__(self, scene: Any, config: Any, preset: str | None = None, steps: int = 40,
+                 step_m: float = 0.5, step_time_s: float = 0.5) -> None:
         self.scene, self.config = scene, config
         self.steps, self.step_m, self.step_time_s = steps, step_m, step_time_s
         self.state = ScriptedState(position=np.asarray(scene.start, float).copy())

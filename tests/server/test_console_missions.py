@@ -155,7 +155,7 @@ def test_downloads_after_the_end(client):  # noqa: F811
 
 
 def test_a_failing_mission_is_recorded_without_a_traceback(make_client):  # noqa: F811
-    def broken(scene, config):
+    def broken(scene, config, preset=None):
         raise RuntimeError("sensor exploded")
 
     c = make_client(factory=broken)

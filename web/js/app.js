@@ -353,7 +353,7 @@ async function loadHistory() {
     tr.dataset.id = r.id;
     if (r.id === state.followed) tr.classList.add("selected");
     const cov = r.metrics && r.metrics.coverage != null ? `${Math.round(100 * r.metrics.coverage)}%` : "–";
-    const started = new Date(r.created_at * 1000).toLocaleTimeString([], { hour: "2-digit", minute: "2-digit" });
+    const started = new Date(r.created_at * 1000).toLocaleTimeString([], { hour: "2-digit", minute: "2-digit", hour12: false });
     tr.title = `${r.id} · seed ${r.seed} · ${r.preset || (r.budget_s ? r.budget_s + " s budget" : "no budget")}`;
     tr.innerHTML = `<td class="mono">${esc(started)}</td><td>${esc(r.scene)}</td><td>${esc(r.strategy)}</td>
       <td><span class="state ${esc(r.state)}">${esc(r.state)}</span></td><td class="num">${cov}</td>`;
