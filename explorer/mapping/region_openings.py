@@ -71,14 +71,18 @@ def opening_geometry(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray,
 
 def find_openings(clusters: list[ClusterLike], fine: np.ndarray, lo: np.ndarray, resolution_m: float,
                   origin: np.ndarray, labels_of, state_at, min_width_m: float, merge_m: float,
-                  probe_m: float) -> list[Opening]:
+                  probe_m: float, max_vertical: float = 0.7, axis_of=None) -> list[Opening]:
     """Openings among `clusters`.
 
     fine/lo: dense fine states of the known box and its map index offset; origin: (3,) world
     position of map index 0's corner; `labels_of(points (n,3))
     -> (n,) int` the segmentation label at world points (0 if none); `state_at(points) -> (n,) int8`
     map states. Clusters narrower than `min_width_m` or whose probe (`probe_m` behind the centroid)
-    is not unknown are not openings; openings closer than `merge_m` in the same label are merged."""
+    is not unknown are not openings, nor those looking up or down (|direction z| > `max_vertical`:
+    the sensor's blind cones above and below the drone, not passages); openings closer than `merge_m`
+    in the same label are merged. `axis_of(point (3,)) -> (3,) unit | None`: the local passage axis
+    (None where the space is not elongated); in a passage only openings looking along it count, a
+    frontier on a side wall is a patch the sensor missed, not an exit."""
     margin = int(np.ceil(1.5 / resolution_m))
     found: list[Opening] = []
     for c in clusters:
@@ -86,9 +90,12 @@ def find_openings(clusters: list[ClusterLike], fine: np.ndarray, lo: np.ndarray,
         if len(vox) == 0:
             continue
         direction, width = opening_geometry(fine, lo, vox, resolution_m, margin)
-        if width < min_width_m or not direction.any():
+        if width < min_width_m or not direction.any() or abs(direction[2]) > max_vertical:
             continue
         centre = (vox.mean(axis=0) + 0.5) * resolution_m + origin
+        axis = axis_of(centre) if axis_of is not None else None
+        if axis is not None and abs(float(direction @ axis)) < 0.6:
+            continue
         probe = centre + direction * probe_m
         if state_at(probe[None])[0] != UNKNOWN:
             continue

@@ -1,7 +1,7 @@
 """Split known free space into regions at their entrances: pure functions on dense voxel grids.
 
 Pipeline (all on one dense `states` grid, int8 UNKNOWN/FREE/OCCUPIED):
-1. clearance = distance from each free voxel to the nearest non-free one (scipy EDT);
+1. clearance = distance from each free voxel to the nearest occupied one (scipy EDT);
 2. ridge voxels = local maxima of the clearance (the medial axis, the tunnel centre lines);
 3. each ridge voxel is classified by a horizontal ray ring (`region_types.classify_rings`): dead end,
    tunnel, junction or chamber;
@@ -33,6 +33,7 @@ from explorer.mapping.region_types import (
 
 _CONN18 = ndimage.generate_binary_structure(3, 2)
 _CONN6 = ndimage.generate_binary_structure(3, 1)
+_CONN26 = np.ones((3, 3, 3), bool)
 
 
 @dataclass(frozen=True)
@@ -41,16 +42,23 @@ class SegmentParams:
     smaller passage fragments join their largest neighbour; `half_width_window_m`: the local half-width
     of a ridge voxel is the widest clearance within this distance; `core_grow_m`: cores grow this far
     into free space so that they cut the whole cross-section (not only its inscribed disc);
-    `min_ridge_clear_m`: ridge voxels closer to a wall are not classified; `width_search_m`: how far
-    from an interface the narrowest cross-section is searched."""
+    `min_ridge_clear_m`: ridge voxels closer to a wall are not classified, nor those with less than
+    `ridge_share` of the widest clearance around them; passages split at throats, where the widest
+    clearance within `half_width_window_m` is under `throat_half_m` (a squeeze; 0 = off, the default:
+    on chamber corners it splits off alcoves);
+    `alcove_m3`: smaller passage pieces that touch only a chamber are part of it;
+    `width_search_m`: how far from an interface the narrowest cross-section is searched."""
 
     ring: RingParams = field(default_factory=RingParams)
     min_core_m3: float = 1.5
     min_region_m3: float = 0.5
     min_ridge_clear_m: float = 0.3
-    width_search_m: float = 2.0
+    width_search_m: float = 1.5
     half_width_window_m: float = 1.0
     core_grow_m: float = 0.4
+    ridge_share: float = 0.6
+    throat_half_m: float = 0.0
+    alcove_m3: float = 15.0
 
 
 @dataclass
@@ -104,11 +112,13 @@ def coarsen_states(states: np.ndarray, factor: int) -> np.ndarray:
     return out
 
 
-def clearance_grid(free: np.ndarray, resolution_m: float) -> np.ndarray:
-    """(nx, ny, nz) float32 metres from each free voxel centre to the nearest non-free voxel centre
-    (outside the grid counts as non-free); 0 where not free."""
-    padded = np.pad(free, 1, constant_values=False)
+def clearance_grid(states: np.ndarray, resolution_m: float) -> np.ndarray:
+    """(nx, ny, nz) float32 metres from each free voxel centre to the nearest occupied voxel centre; 0
+    where not free. Unknown space (and the outside of the grid) does not count as an obstacle: the
+    sensor's blind cones above and below the drone, and the unseen rest of a tunnel, are not walls."""
+    padded = np.pad(states != OCCUPIED, 1, constant_values=True)
     d = ndimage.distance_transform_edt(padded)[1:-1, 1:-1, 1:-1]
+    d[states[...] != FREE] = 0.0
     return (d * resolution_m).astype(np.float32)
 
 
@@ -145,9 +155,14 @@ def window_around(centre: np.ndarray, radius_m: float, resolution_m: float,
     return tuple(slice(int(x), int(y)) for x, y in zip(lo, hi, strict=True))
 
 
-def _ridge(clear: np.ndarray, free: np.ndarray, resolution_m: float, min_clear_m: float) -> np.ndarray:
+def _ridge(clear: np.ndarray, free: np.ndarray, resolution_m: float, params: SegmentParams) -> np.ndarray:
+    """Centre voxels: local clearance maxima that are also near the widest clearance within
+    `half_width_window_m` (which drops the medial branches into the corners of a cross-section)."""
     local_max = ndimage.maximum_filter(clear, size=3, mode="constant", cval=0.0)
-    return free & (clear >= local_max - 0.5 * resolution_m) & (clear >= min_clear_m)
+    window = 2 * int(np.ceil(params.half_width_window_m / resolution_m)) + 1
+    half = ndimage.maximum_filter(clear, size=window, mode="constant", cval=0.0)
+    return (free & (clear >= local_max - 0.5 * resolution_m) & (clear >= params.min_ridge_clear_m)
+            & (clear >= params.ridge_share * half))
 
 
 def _cores(states, clear, ridge, resolution_m, params) -> tuple[np.ndarray, list[Shape], np.ndarray]:
@@ -189,8 +204,31 @@ def _cores(states, clear, ridge, resolution_m, params) -> tuple[np.ndarray, list
         for k in range(1, n + 1):
             if sizes[k] >= min_voxels:
                 label_shapes.append(shape)
-                labels[comp == k] = len(label_shapes)
+                labels[_columns(comp == k, free & (labels == 0), resolution_m)] = len(label_shapes)
     return labels, label_shapes, ridge_code
+
+
+def _columns(core: np.ndarray, free: np.ndarray, resolution_m: float, reach_m: float = 1.0) -> np.ndarray:
+    """The core extended to the free voxels above and below it (within `reach_m` of its height range):
+    a junction or chamber owns its whole height, down to the floor layer and up to the ceiling, so that
+    no passage sneaks past it along the floor. Tunnels are taken to be horizontal."""
+    zs = np.flatnonzero(core.any(axis=(0, 1)))
+    reach = int(np.ceil(reach_m / resolution_m))
+    z0, z1 = max(zs[0] - reach, 0), min(zs[-1] + reach + 1, core.shape[2])
+    out = core.copy()
+    column = core.any(axis=2)
+    out[:, :, z0:z1] |= column[:, :, None] & free[:, :, z0:z1]
+    return out
+
+
+def _neighbours(labels: np.ndarray, lab: int) -> set[int]:
+    """The labels touching label `lab` (26-neighbourhood), within its bounding box plus one."""
+    idx = np.argwhere(labels == lab)
+    lo, hi = np.maximum(idx.min(axis=0) - 1, 0), idx.max(axis=0) + 2
+    win = labels[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+    mask = win == lab
+    ring = ndimage.binary_dilation(mask, structure=_CONN26) & ~mask
+    return {int(v) for v in np.unique(win[ring]) if v > 0}
 
 
 def _absorb_fragments(labels: np.ndarray, small: list[int]) -> None:
@@ -223,15 +261,25 @@ def _interfaces(labels: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
     return {k: np.concatenate(v) for k, v in found.items()}
 
 
-def _touching(labels: np.ndarray, boundary_faces: np.ndarray | None) -> set[int]:
+def _touching(labels: np.ndarray, boundary_faces: np.ndarray | None, resolution_m: float,
+              min_area_m2: float = 1.0, max_aspect: float = 2.5) -> set[int]:
+    """Labels that open to the outside: their voxels on a face of the grid that is the map's bound
+    form a patch like a tunnel's cross-section (area at least `min_area_m2`, no more than
+    `max_aspect` times longer than wide). A long strip is a wall that lies on the bound, not a
+    portal."""
     out: set[int] = set()
     if boundary_faces is None:
         return out
-    for axis in range(3):
+    for axis in range(2):  # portals are in the side bounds; floor and ceiling are not exits
         for end in (0, 1):
-            if boundary_faces[axis, end]:
-                face = np.take(labels, 0 if end == 0 else -1, axis=axis)
-                out.update(int(v) for v in np.unique(face) if v > 0)
+            if not boundary_faces[axis, end]:
+                continue
+            face = np.take(labels, 0 if end == 0 else -1, axis=axis)
+            for v in np.unique(face[face > 0]):
+                cells = np.argwhere(face == v)
+                ext = (cells.max(axis=0) - cells.min(axis=0) + 1) * resolution_m
+                if len(cells) * resolution_m**2 >= min_area_m2 and ext.max() <= max_aspect * ext.min():
+                    out.add(int(v))
     return out
 
 
@@ -243,19 +291,36 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     reaches one is open to the outside)."""
     params = params or SegmentParams()
     free = states == FREE
-    clear = clearance_grid(free, resolution_m)
-    ridge = _ridge(clear, free, resolution_m, params.min_ridge_clear_m)
+    clear = clearance_grid(states, resolution_m)
+    ridge = _ridge(clear, free, resolution_m, params)
     labels, shapes, ridge_code = _cores(states, clear, ridge, resolution_m, params)
-    passage, n_pass = ndimage.label(free & (labels == 0), structure=_CONN18)
+    # passages, split at throats (stretches narrower than 2 x throat_half_m all round)
+    rest = free & (labels == 0)
+    window = 2 * int(np.ceil(params.half_width_window_m / resolution_m)) + 1
+    throat = rest & (ndimage.maximum_filter(clear, size=window, mode="constant") < params.throat_half_m)
     base = len(shapes)
-    labels[passage > 0] = passage[passage > 0] + base
-    for k in range(1, n_pass + 1):
-        codes = ridge_code[(passage == k) & ridge]
-        dead = (codes == 1).sum() > (codes == 2).sum()
-        shapes.append(Shape.DEAD_END if dead else Shape.TUNNEL)
+    narrow: set[int] = set()
+    for mask, is_throat in ((rest & ~throat, False), (throat, True)):
+        passage, n_pass = ndimage.label(mask, structure=_CONN26)
+        first = len(shapes)
+        labels[passage > 0] = passage[passage > 0] + first
+        for k in range(1, n_pass + 1):
+            codes = ridge_code[(passage == k) & ridge]
+            dead = (codes == 1).sum() > (codes == 2).sum()
+            shapes.append(Shape.DEAD_END if dead and not is_throat else Shape.TUNNEL)
+            if is_throat:
+                narrow.add(first + k)
     sizes = np.bincount(labels.ravel(), minlength=len(shapes) + 1)
     min_voxels = params.min_region_m3 / resolution_m**3
-    small = [k for k in range(base + 1, len(shapes) + 1) if sizes[k] < min_voxels]
+    small = [k for k in range(base + 1, len(shapes) + 1)
+             if sizes[k] < (min_voxels if k not in narrow else 0.1 * min_voxels)]
+    small += [k for k in narrow if k not in small and len(_neighbours(labels, k)) < 2]
+    alcove = params.alcove_m3 / resolution_m**3
+    for k in range(base + 1, len(shapes) + 1):  # chamber corners the void core missed, not passages
+        if k not in small and sizes[k] < alcove:
+            nb = _neighbours(labels, k)
+            if len(nb) == 1 and shapes[next(iter(nb)) - 1] == Shape.CHAMBER:
+                small.append(k)
     _absorb_fragments(labels, small)
     # renumber densely
     keep = [k for k in range(1, len(shapes) + 1) if k not in set(small)]
@@ -263,7 +328,7 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     remap[keep] = np.arange(1, len(keep) + 1)
     labels = remap[labels]
     sizes = np.bincount(labels.ravel(), minlength=len(keep) + 1)
-    touching = _touching(labels, boundary_faces)
+    touching = _touching(labels, boundary_faces, resolution_m)
     segments = {i + 1: Segment(i + 1, shapes[k - 1], int(sizes[i + 1]), (i + 1) in touching)
                 for i, k in enumerate(keep)}
     entrances = []

@@ -49,7 +49,7 @@ class RegionParams:
 
     coarse_factor: int = 2
     segment: SegmentParams = field(default_factory=SegmentParams)
-    opening_min_width_m: float = 0.3
+    opening_min_width_m: float = 0.45
     opening_merge_m: float = 2.5
     probe_m: float = 1.0
     placeholder_match_m: float = 2.5
@@ -148,7 +148,7 @@ class RegionTracker:
         self._rebuild_regions(seg, fine, lo, time_s, result)
         openings = find_openings(clusters, fine, lo, self.vmap.resolution_m, np.asarray(self.vmap.origin),
                                  self._labels_of, self.vmap.states_at, self.params.opening_min_width_m,
-                                 self.params.opening_merge_m, self.params.probe_m)
+                                 self.params.opening_merge_m, self.params.probe_m, axis_of=self._axis_of)
         self._attach_openings(openings, position, time_s, result)
         self._assign_clusters(clusters)
         for rid, r in self.regions.items():
@@ -191,6 +191,24 @@ class RegionTracker:
                         vals, counts = np.unique(win[win > 0], return_counts=True)
                         out[i] = vals[np.argmax(counts)]
         return out
+
+    def _axis_of(self, point: np.ndarray, radius_m: float = 3.0) -> np.ndarray | None:
+        """Horizontal main axis ((3,) unit) of the region's free voxels within `radius_m` of `point`,
+        None when they are not clearly elongated (a junction, a corner, a chamber)."""
+        lab = int(self._label_at(point[None], search=1)[0])
+        if not lab:
+            return None
+        f = self.params.coarse_factor
+        res = self.vmap.resolution_m * f
+        c = self._coarse_index(point[None])[0] - self._clo
+        win = window_around(c.astype(float), radius_m, res, self._labels.shape)
+        cells = np.argwhere(self._labels[win] == lab)[:, :2].astype(float)
+        if len(cells) < 10:
+            return None
+        evals, evecs = np.linalg.eigh(np.cov(cells.T))
+        if evals[1] < 2.5 * max(evals[0], 1e-9):
+            return None
+        return np.array([evecs[0, 1], evecs[1, 1], 0.0])
 
     def _labels_of(self, points: np.ndarray) -> np.ndarray:
         return self._label_at(points, search=1)
@@ -320,7 +338,7 @@ class RegionTracker:
             pair = frozenset((ra, rb))
             centre = (e.index + 0.5) * f - 0.5  # fine-voxel coordinates of the interface centre
             win = window_around(centre, search + 0.5, res, fine.shape)
-            clear = self._fine_clearance(fine, lo, win, centre, search)
+            clear = self._fine_clearance(fine, win, centre, search)
             sa, sb = up[win] == e.a, up[win] == e.b
             width = min(narrowest_width(clear, sa, sb, res, search),
                         narrowest_width(clear, sb, sa, res, search))
@@ -343,19 +361,13 @@ class RegionTracker:
                 if rid in self.regions:
                     self.regions[rid].entrance_ids.append(ent.id)
 
-    def _fine_clearance(self, fine: np.ndarray, lo: np.ndarray, win: tuple, centre: np.ndarray,
-                        search: float) -> np.ndarray:
-        """Clearance (metres to the nearest non-free voxel) over the window `win` of `fine`: the map's
-        own when it keeps one, else an EDT over a window large enough not to see its own edges."""
-        dense = getattr(self.vmap, "dense_clearance", None)
-        if dense is not None:
-            a = lo + np.array([w.start for w in win])
-            b = lo + np.array([w.stop for w in win]) - 1
-            return np.asarray(dense(a, b), np.float32)
+    def _fine_clearance(self, fine: np.ndarray, win: tuple, centre: np.ndarray, search: float) -> np.ndarray:
+        """Distance to the nearest occupied voxel (metres) over the window `win` of `fine`, from an EDT
+        over a window large enough (the clearance cap beyond) not to see its own edges."""
         res = self.vmap.resolution_m
-        big = window_around(centre, search + 3.0, res, fine.shape)
+        big = window_around(centre, search + 2.0, res, fine.shape)
         inner = tuple(slice(w.start - g.start, w.stop - g.start) for w, g in zip(win, big, strict=True))
-        return clearance_grid(fine[big] == FREE, res)[inner]
+        return clearance_grid(fine[big], res)[inner]
 
     def _attach_openings(self, openings: list[Opening], position: np.ndarray, time_s: float,
                          result: RegionUpdate) -> None:
