@@ -22,6 +22,7 @@ Method (resolution `res`, default 0.2 m, robot radius `r`), on the voxel grid ov
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,12 +31,14 @@ from scipy import ndimage
 
 from explorer.log import get_logger
 from explorer.scene.model import Hazard, Scene
+from explorer.scene.network import point_in_network
 
 log = get_logger(__name__)
 
-CLEAR, NEAR, WALL = 1, 2, 3
+CLEAR, NEAR, WALL, OUTSIDE = 1, 2, 3, 4  # OUTSIDE: a voxel whose centre lies beyond the bounds
 TOP_LEVEL = 3  # coarse cells of 2**3 voxels per side
 _SIX = ndimage.generate_binary_structure(3, 1)
+_CUBE = ndimage.generate_binary_structure(3, 3)
 _CACHE: dict[str, GroundTruth] = {}
 _CACHE_SIZE = 8
 
@@ -101,17 +104,25 @@ class WallDistances:
 
     linear: np.ndarray
     dist_m: np.ndarray
+    default_m: float = 0.1
 
     def at(self, idx: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+        """(k,) distances of the voxels `idx` (k, 3); half a voxel where none was recorded."""
         lin = np.ravel_multi_index(tuple(idx.T), shape)
-        pos = np.clip(np.searchsorted(self.linear, lin), 0, max(len(self.linear) - 1, 0))
-        return self.dist_m[pos] if len(self.linear) else np.zeros(len(lin), np.float32)
+        if not len(self.linear):
+            return np.full(len(lin), self.default_m, np.float32)
+        pos = np.clip(np.searchsorted(self.linear, lin), 0, len(self.linear) - 1)
+        return np.where(self.linear[pos] == lin, self.dist_m[pos], self.default_m)
 
 
 def classify_voxels(rc: o3d.t.geometry.RaycastingScene, origin: np.ndarray, shape: np.ndarray, res: float,
-                    radius: float) -> tuple[np.ndarray, WallDistances]:
+                    radius: float, region: Callable[[np.ndarray, float], np.ndarray] | None = None
+                    ) -> tuple[np.ndarray, WallDistances]:
     """(nx, ny, nz) int8 CLEAR / NEAR / WALL by distance to the mesh, refined coarse-to-fine, and the
-    exact distances of the WALL voxels (WALL: within `wall_m` = res/2 plus float slack)."""
+    exact distances of the WALL voxels (WALL: within `wall_m` = res/2 plus float slack).
+
+    `region(points (n, 3), margin_m) -> (n,) bool`, when given, says which top-level cells can hold
+    free space (a procedural network's boxes grown by the margin); the others are OUTSIDE unqueried."""
     wall_m = res / 2 * 1.02 + 1e-4
     top = 2**TOP_LEVEL
     n_top = -(-shape // top)
@@ -120,6 +131,13 @@ def classify_voxels(rc: o3d.t.geometry.RaycastingScene, origin: np.ndarray, shap
     active = np.stack(np.meshgrid(*[np.arange(k) for k in n_top], indexing="ij"), axis=-1).reshape(-1, 3)
     offsets = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), axis=-1).reshape(-1, 3)
     n_queries = 0
+    if region is not None:
+        centres = origin + (active + 0.5) * top * res
+        keep = region(centres, np.sqrt(3.0) / 2.0 * top * res + 2 * res)
+        out_grid = np.zeros(tuple(n_top), dtype=np.int8)
+        out_grid[tuple(active[~keep].T)] = OUTSIDE
+        fine = np.kron(out_grid, np.ones((top, top, top), dtype=np.int8))
+        active = active[keep]
     for level in range(TOP_LEVEL, -1, -1):
         size = 2**level
         centres = origin + (active + 0.5) * size * res
@@ -152,7 +170,8 @@ def classify_voxels(rc: o3d.t.geometry.RaycastingScene, origin: np.ndarray, shap
     keep = np.all(wall_idx < shape, axis=1)
     lin = np.ravel_multi_index(tuple(wall_idx[keep].T), tuple(shape))
     order = np.argsort(lin)
-    return fine[: shape[0], : shape[1], : shape[2]], WallDistances(lin[order], wall_dist[keep][order])
+    distances = WallDistances(lin[order], wall_dist[keep][order], default_m=res / 2)
+    return fine[: shape[0], : shape[1], : shape[2]], distances
 
 
 def _component_at(mask: np.ndarray, seed: tuple[int, int, int]) -> np.ndarray:
@@ -174,6 +193,16 @@ def _seed_voxel(classes: np.ndarray, start_idx: np.ndarray) -> tuple[int, int, i
     return best
 
 
+def _dilate(mask: np.ndarray, reach_voxels: float) -> np.ndarray:
+    """`mask` grown by at least `reach_voxels` in every direction (alternating 6- and 26-neighbour steps,
+    a cheap superset of the ball that does not overshoot it by more than about a voxel)."""
+    steps = int(np.ceil(reach_voxels))
+    out = mask
+    for i in range(steps):
+        out = ndimage.binary_dilation(out, _SIX if i % 2 == 0 else _CUBE)
+    return out
+
+
 def swept_free_space(centres: np.ndarray, classes: np.ndarray, walls: WallDistances, interior: np.ndarray,
                      origin: np.ndarray, res: float, reach_m: float, rc: o3d.t.geometry.RaycastingScene,
                      exclude: np.ndarray | None = None) -> tuple[np.ndarray, float]:
@@ -188,31 +217,39 @@ def swept_free_space(centres: np.ndarray, classes: np.ndarray, walls: WallDistan
     lo = np.maximum(nz.min(axis=0) - margin, 0)
     hi = np.minimum(nz.max(axis=0) + margin + 1, np.array(centres.shape))
     crop = tuple(slice(a, b) for a, b in zip(lo, hi, strict=True))
-    near = ndimage.distance_transform_edt(~centres[crop]) <= reach_m / res
+    near = _dilate(centres[crop], reach_m / res)
     inside = near & interior[crop]
     if exclude is not None:
         inside &= ~exclude[crop]
-    candidates = near & (classes[crop] == WALL) & ndimage.binary_dilation(inside, _SIX) & ~inside
-    cand = np.argwhere(candidates)
+    cand = np.argwhere(near & (classes[crop] == WALL))
     accepted = np.zeros(len(cand), dtype=bool)
-    for axis in range(3):
-        for sign in (-1, 1):
-            step = np.zeros(3, dtype=np.int64)
-            step[axis] = sign
-            nb = cand - step
-            ok = np.all((nb >= 0) & (nb < np.array(inside.shape)), axis=1) & ~accepted
-            ok[ok] = inside[tuple(nb[ok].T)]
-            if not ok.any():
-                continue
-            ray_origin = origin + (nb[ok] + lo + 0.5) * res
-            rays = np.hstack([ray_origin, np.broadcast_to(step.astype(np.float64), ray_origin.shape)])
-            t_hit = rc.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))["t_hit"].numpy()
-            accepted[np.flatnonzero(ok)[t_hit > res * (1 - 1e-4)]] = True
+    touching = np.zeros(len(cand), dtype=bool)
+    for _ in range(3):  # three rounds: faces, then edges, then corners of the free space
+        newly = np.zeros(len(cand), dtype=bool)
+        for axis in range(3):
+            for sign in (-1, 1):
+                step = np.zeros(3, dtype=np.int64)
+                step[axis] = sign
+                nb = cand - step
+                ok = np.all((nb >= 0) & (nb < np.array(inside.shape)), axis=1) & ~accepted & ~newly
+                ok[ok] = inside[tuple(nb[ok].T)]
+                touching |= ok
+                if not ok.any():
+                    continue
+                ray_origin = origin + (nb[ok] + lo + 0.5) * res
+                rays = np.hstack([ray_origin, np.broadcast_to(step.astype(np.float64), ray_origin.shape)])
+                t_hit = rc.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))["t_hit"].numpy()
+                newly[np.flatnonzero(ok)[t_hit > res * (1 - 1e-4)]] = True
+        if not newly.any():
+            break
+        accepted |= newly
+        inside[tuple(cand[newly].T)] = True
+    touching |= accepted
+    cand, accepted = cand[touching], accepted[touching]
     wall_dist = walls.at(cand + lo, classes.shape) / res
     fractions = np.where(accepted, 0.5 + wall_dist, 0.5 - wall_dist).clip(0.0, 1.0)
     if exclude is not None:
         fractions[exclude[crop][tuple(cand.T)]] = 0.0
-    inside[tuple(cand[accepted].T)] = True
     out[crop] = inside
     volume = (float(inside.sum()) - float(accepted.sum()) + float(fractions.sum())) * res**3
     return out, volume
@@ -252,7 +289,21 @@ def compute_ground_truth(scene: Scene, resolution_m: float = 0.2) -> GroundTruth
     rc = o3d.t.geometry.RaycastingScene()
     rc.add_triangles(o3d.core.Tensor(scene.vertices.astype(np.float32)),
                      o3d.core.Tensor(scene.faces.astype(np.uint32)))
-    classes, walls = classify_voxels(rc, origin, shape, res, radius)
+    region = None
+    if scene.network is not None:
+        spec, bounds = scene.network, (scene.bounds_min, scene.bounds_max)
+
+        def region(points: np.ndarray, margin_m: float) -> np.ndarray:
+            return point_in_network(spec, points, bounds, margin_m=-(margin_m + spec.roughness_m))
+
+    classes, walls = classify_voxels(rc, origin, shape, res, radius, region)
+    for axis in range(3):  # the last voxel layer may poke out of the bounds: counted, never flooded through
+        beyond = origin[axis] + (np.arange(shape[axis]) + 0.5) * res > scene.bounds_max[axis] + 1e-6
+        index = [slice(None)] * 3
+        index[axis] = beyond
+        layer = classes[tuple(index)]
+        layer[layer != OUTSIDE] = WALL
+        classes[tuple(index)] = layer
     seed = _seed_voxel(classes, np.floor((scene.start - origin) / res).astype(np.int64))
     clear = classes == CLEAR
     interior = _component_at(clear | (classes == NEAR), seed)
