@@ -48,12 +48,12 @@ class RegionCosts:
         return float(cost)
 
     def to_facts(self, graph: SemanticGraph) -> str:
-        """``cost/3`` for every conn edge (both directions), ``dist/2`` / ``unreachable/1`` for the
+        """``cost/3`` for every conn edge (once; the rules make it symmetric), ``dist/2`` / ``unreachable/1`` for the
         regions in `robot_to_region_m`, ``battery_pct/1`` and the extra facts."""
         lines = []
         for a, b in graph.edges():
             cm = metres_to_cm(self.edge_cost(graph, a, b))
-            lines.append(f"cost({a},{b},{cm}). cost({b},{a},{cm}).")
+            lines.append(f"cost({a},{b},{cm}).")
         for region_id, metres in self.robot_to_region_m.items():
             if region_id not in graph.regions:
                 continue

@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING
 
 import clingo
 
-from explorer.knowledge.semantic_graph import SemanticGraph
 
 if TYPE_CHECKING:
     from explorer.knowledge.reasoner import Decision
@@ -47,7 +46,7 @@ def _phrase(atom: clingo.Symbol, decision: Decision) -> str:
         ("beaten", "cost"): lambda: f"candidate, but its cost {_m(args[0])} is higher than the chosen "
                                     f"{decision.chosen}'s",
         ("beaten", "costlier_route"): lambda: f"candidate, but no route to it is cheaper than the chosen "
-                                              f"{decision.chosen}'s ({_m(args[0])})",
+                                              f"{decision.chosen}'s ({decision.cost_m:.2f} m)",
         ("beaten", "no_known_route"): lambda: "candidate, but no route through explored regions reaches it",
         ("deferred", "not_neighbour"): lambda: f"candidate, but not next to the robot's region {args[0]}; "
                                                f"φ2 looks at neighbours first",
@@ -56,7 +55,7 @@ def _phrase(atom: clingo.Symbol, decision: Decision) -> str:
     return phrase() if phrase else str(atom)
 
 
-def region_sentences(decision: Decision, graph: SemanticGraph) -> dict[str, str]:
+def region_sentences(decision: Decision) -> dict[str, str]:
     """Region id -> one sentence, e.g. ``"rgn5: not a candidate: flammable gas reported."``."""
     out: dict[str, str] = {}
     for region_id, atoms in decision.explanation.items():

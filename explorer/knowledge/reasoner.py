@@ -63,9 +63,16 @@ class Decision:
     route: list[str] = field(default_factory=list)
     cost_m: float | None = None
     explanation: dict[str, list[str]] = field(default_factory=dict)
-    sentences: dict[str, str] = field(default_factory=dict)
     derived: list[tuple[str, tuple[str, ...]]] = field(default_factory=list)
     solve_time_s: float = 0.0
+    _sentences: dict[str, str] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def sentences(self) -> dict[str, str]:
+        """Region id -> one readable sentence (phrased on first use: the mission loop rarely needs them)."""
+        if self._sentences is None:
+            self._sentences = region_sentences(self)
+        return self._sentences
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (the `explanation` of a DecisionEvent)."""
@@ -151,15 +158,17 @@ class Reasoner:
             ctl.add("base", [], text)
         ctl.add("base", [], graph.to_facts() + costs.to_facts(graph) + f"query({query}).\n")
         ctl.ground([("base", [])])
-        symbols: list[clingo.Symbol] | None = None
-        with ctl.solve(yield_=True) as handle:
-            for model in handle:
-                symbols = model.symbols(shown=True)
+        symbols, model_cost = _optimal_model(ctl)
         elapsed = time.perf_counter() - start
         if symbols is None:  # only operator rules adding constraints can make the program unsatisfiable
             log.warning("the rules have no answer for this graph (query %s)", query)
             symbols = []
-        return _read_atoms(symbols), elapsed
+        atoms = _read_atoms(symbols)
+        # The route cost is the optimum of the rules' #minimize (0 when the route has no step).
+        atoms["route_cost"] = (model_cost[0] if model_cost else 0) if atoms["goal"] is not None else None
+        atoms["explaining"] = [(r, f"chosen({r},cost({atoms['route_cost']}))" if "cheapest_route" in text else text)
+                               for r, text in atoms["explaining"]]
+        return atoms, elapsed
 
     def _decision(self, graph: SemanticGraph, formula: str, chosen: str | None, route: list[str],
                   atoms: dict[str, Any], elapsed: float) -> Decision:
@@ -180,9 +189,31 @@ class Reasoner:
                             cost_m=None if cost_cm is None else cost_cm / 100.0,
                             explanation={r: sorted(v) for r, v in explanation.items()},
                             derived=sorted(atoms["derived"]), solve_time_s=elapsed)
-        decision.sentences = region_sentences(decision, graph)
         log.debug("decision %s -> %s route %s in %.2f ms", formula, chosen, route, elapsed * 1e3)
         return decision
+
+
+def _optimal_model(ctl: clingo.Control) -> tuple[list[clingo.Symbol] | None, list[int]]:
+    """Shown atoms and cost of an optimal model. Reading a model's atoms into Python costs more than
+    finding it, so the first pass reads only the first model's atoms and the later models' costs; when
+    the optimum came later, a second pass asks for one model at the optimum (opt-mode enum,bound)."""
+    first: list[clingo.Symbol] | None = None
+    cost: list[int] = []
+    count = 0
+    with ctl.solve(yield_=True) as handle:
+        for model in handle:
+            if count == 0:
+                first = model.symbols(shown=True)
+            count += 1
+            cost = list(model.cost)
+    if count <= 1:
+        return first, cost
+    ctl.configuration.solve.opt_mode = "enum," + ",".join(str(c) for c in cost)  # type: ignore[union-attr]
+    ctl.configuration.solve.models = 1  # type: ignore[union-attr]
+    with ctl.solve(yield_=True) as handle:
+        for model in handle:
+            return model.symbols(shown=True), list(model.cost)
+    return first, cost
 
 
 def _read_atoms(symbols: list[clingo.Symbol]) -> dict[str, Any]:
@@ -202,8 +233,6 @@ def _read_atoms(symbols: list[clingo.Symbol]) -> dict[str, Any]:
             out["next"][str(args[0])] = str(args[1])
         elif name == "goal":
             out["goal"] = str(args[0])
-        elif name == "route_cost":
-            out["route_cost"] = args[0].number
     return out
 
 

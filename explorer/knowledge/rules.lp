@@ -1,12 +1,15 @@
 % Mine Explorer: the high-level reasoner's rules (paper section IV, formulas phi1-phi4).
 %
 % Facts the reasoner receives (lengths and costs in integer centimetres):
-%   region(R). type(R, branch|void|entry). exp(R, explored|notExplored).
-%   vis(R, clear|fog|dust|smoke|dirt|unknown). gas(R, flammable|notFlammable|unknown).
-%   fsize(R, W)      fSize: entrance width of R.          fdim(rob, D)  fDim: robot diameter.
-%   conn(X, Y)       both directions.   visit(X, Y)   X explored and adjacent to Y.
+%   region(R, Type, Exp, Vis, Gas, W)  one per region (compact: parsing time grows with the number
+%                    of statements); the paper's predicates are derived from it below:
+%                    type(R, branch|void|entry), exp(R, explored|notExplored),
+%                    vis(R, clear|fog|dust|smoke|dirt|unknown), gas(R, flammable|notFlammable|unknown),
+%                    fsize(R, W) (fSize: entrance width of R).
+%   fdim(rob, D)     fDim: robot diameter.
+%   conn(X, Y)       once per connected pair (made symmetric below).
 %   loc(rob, R)      where the robot is.  home(R)      the region it started in.
-%   cost(X, Y, C)    cost of moving between connected regions X and Y (fMinNeigh / fMinCost).
+%   cost(X, Y, C)    once per conn pair: cost of moving between X and Y (fMinNeigh / fMinCost).
 %   dist(R, C)       fMinDist: path cost from the robot to R.   unreachable(R): no known path.
 %   battery_pct(N)   remaining battery, percent (for operator rules).
 %   query(next)      NextBestRgn (phi2, else phi3)      query(home)  BestRgnHome (phi4).
@@ -16,10 +19,20 @@
 %   avoid_route(R, Why)  routes (phi3, phi4) do not pass through R.
 %   penalty(R, C)        add C cm to R's cost when candidates are compared (phi2).
 
-#defined dist/2.   #defined unreachable/1.  #defined battery_pct/1.  #defined avoid/2.
+#defined region/6.  #defined dist/2.   #defined unreachable/1.  #defined battery_pct/1.  #defined avoid/2.
 #defined avoid_route/2.  #defined penalty/2.  #defined home/1.  #defined loc/2.  #defined conn/2.
-#defined cost/3.   #defined visit/2.  #defined query/1.  #defined vis/2.  #defined gas/2.
-#defined fsize/2.  #defined fdim/2.  #defined exp/2.  #defined region/1.  #defined type/2.
+#defined cost/3.  #defined query/1.  #defined fdim/2.
+
+% ---- the semantic network's predicates --------------------------------------------------------
+region(R) :- region(R, _, _, _, _, _).
+type(R, T) :- region(R, T, _, _, _, _).
+exp(R, E) :- region(R, _, E, _, _, _).
+vis(R, V) :- region(R, _, _, V, _, _).
+gas(R, G) :- region(R, _, _, _, G, _).
+fsize(R, W) :- region(R, _, _, _, _, W).
+conn(X, Y) :- conn(Y, X).
+cost(X, Y, C) :- cost(Y, X, C).
+% visit(X, Y) (X explored and adjacent to Y) is shown by the graph; routes below use trav/reach.
 
 here(Y) :- loc(rob, Y).
 known(Y) :- exp(Y, explored).
@@ -34,14 +47,10 @@ avoided(X) :- avoid(X, _).
 candidate(X) :- succ(X, _).
 
 % Why a region is not a candidate: one atom per failed condition of phi1.
-has_vis(X) :- vis(X, _).
-has_gas(X) :- gas(X, _).
 conn_known(X) :- conn(X, Y), known(Y).
 rejected(X, explored) :- region(X), exp(X, explored).
 rejected(X, vision(V)) :- open(X), vis(X, V), V != clear.
-rejected(X, vision(unknown)) :- open(X), not has_vis(X).
 rejected(X, gas(G)) :- open(X), gas(X, G), G != notFlammable.
-rejected(X, gas(unknown)) :- open(X), not has_gas(X).
 rejected(X, too_narrow(W, D)) :- open(X), fsize(X, W), fdim(rob, D), W <= D.
 rejected(X, not_connected) :- open(X), not conn_known(X).
 rejected(X, unreachable) :- open(X), unreachable(X).
@@ -59,10 +68,13 @@ best(X, Y) :- near(X, _), here(Y), not closer(_, X).
 phi2 :- best(_, _).
 
 % ---- routes through known regions (phi3 and phi4) ----------------------------------------------
-trav(X) :- exp(X, explored), not avoid_route(X, _).
-trav(Y) :- here(Y).
-trav(H) :- home(H), not avoid_route(H, _).
-reach(Y) :- here(Y).
+% Routes are only worked out when they can matter (BestRgnHome, or NextBestRgn without phi2).
+need_routes :- query(home).
+need_routes :- query(next), not phi2.
+trav(X) :- need_routes, exp(X, explored), not avoid_route(X, _).
+trav(Y) :- need_routes, here(Y).
+trav(H) :- need_routes, home(H), not avoid_route(H, _).
+reach(Y) :- here(Y), need_routes.
 reach(Z) :- reach(X), conn(X, Z), trav(Z).
 
 % phi3: no candidate next to the robot; targets are candidates next to a reachable known region.
@@ -83,8 +95,9 @@ on(Y) :- here(Y), route.
 on(Z) :- next(_, Z).
 1 { next(X, Z) : step(X, Z) } 1 :- on(X), not goal(X).
 :- goal(G), not on(G).
+% The optimal model's cost (clingo's Model.cost) is the route cost; a #sum here would make the
+% grounder enumerate every possible sum.
 #minimize { C, X, Z : next(X, Z), cost(X, Z, C) }.
-route_cost(S) :- route, S = #sum { C, X, Z : next(X, Z), cost(X, Z, C) }.
 
 bestNeigh(Z, Y) :- phi3, on(Z), here(Y).
 bestHome(Z, Y) :- query(home), on(Z), here(Y).
@@ -93,11 +106,11 @@ bestHome(Z, Y) :- query(home), on(Z), here(Y).
 chosen(X, cost(C)) :- best(X, _), near(X, C).
 beaten(X, cost(C)) :- near(X, C), not best(X, _).
 deferred(X, not_neighbour(Y)) :- phi2, candidate(X), not near(X, _), here(Y).
-chosen(X, cost(S)) :- phi3, goal(X), route_cost(S).
-beaten(X, costlier_route(S)) :- target(X), not goal(X), route_cost(S).
+chosen(X, cheapest_route) :- phi3, goal(X).
+beaten(X, costlier_route) :- target(X), not goal(X).
 beaten(X, no_known_route) :- query(next), not phi2, candidate(X), not target(X).
-chosen(H, cost(S)) :- query(home), goal(H), route_cost(S).
+chosen(H, cheapest_route) :- query(home), goal(H).
 
 #show succ/2.  #show best/2.  #show bestNeigh/2.  #show bestHome/2.  #show candidate/1.
 #show rejected/2.  #show chosen/2.  #show beaten/2.  #show deferred/2.  #show next/2.
-#show goal/1.  #show route_cost/1.  #show no_way_home/0.  #show phi2/0.  #show phi3/0.
+#show goal/1.  #show no_way_home/0.  #show phi2/0.  #show phi3/0.

@@ -145,19 +145,19 @@ def read_graphml(path: str | Path) -> SemanticGraph:
 
 
 def graph_to_facts(graph: SemanticGraph) -> str:
-    """The graph as clingo facts (lengths in integer centimetres). Predicates, as rules.lp reads them:
-    region/1, type/2, exp/2, vis/2, gas/2, fsize/2 (entrance width cm), home/1, conn/2 (both
-    directions), visit/2, loc/2, fdim/2 (robot diameter cm)."""
+    """The graph as the reasoner's input facts (lengths in integer centimetres), compact because
+    clingo's parser time grows with the number of statements (benchmarks/bench_reasoner.py):
+
+    ``region(R, Type, Exp, Vis, Gas, EntranceWidthCm)`` one per region, ``home(R)``, ``loc(rob, R)``,
+    ``fdim(rob, RobotDiameterCm)`` and ``conn(X, Y)`` once per connected pair. rules.lp derives the
+    paper's predicates from them: region/1, type/2, exp/2, vis/2, gas/2, fsize/2, conn/2 in both
+    directions and visit/2.
+    """
     lines = [f"fdim({ROBOT_ID},{metres_to_cm(graph.robot_diameter_m)})."]
     if graph.robot_region is not None:
         lines.append(f"loc({ROBOT_ID},{graph.robot_region}).")
-    for r in graph.regions.values():
-        lines.append(f"region({r.id}). type({r.id},{r.type}). exp({r.id},{r.exp.value}). "
-                     f"vis({r.id},{r.vision.value}). gas({r.id},{r.gas.value}). "
-                     f"fsize({r.id},{metres_to_cm(r.entrance_width_m)}).")
-        if r.home:
-            lines.append(f"home({r.id}).")
-    for a, b in graph.edges():
-        lines.append(f"conn({a},{b}). conn({b},{a}).")
-    lines += [f"visit({a},{b})." for a, b in graph.visit_links()]
+    lines += [f"region({r.id},{r.type},{r.exp.value},{r.vision.value},{r.gas.value},"
+              f"{metres_to_cm(r.entrance_width_m)})." for r in graph.regions.values()]
+    lines += [f"home({r.id})." for r in graph.regions.values() if r.home]
+    lines += [f"conn({a},{b})." for a, b in graph.edges()]
     return "\n".join(lines) + "\n"
