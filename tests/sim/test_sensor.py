@@ -267,3 +267,14 @@ def test_slab_intersection_matches_sampling(origin, corner, size):
     assert inside[meets & within].all()
     assert not deep[meets & outside].any()  # (grazing a face counts as either)
     assert not deep[~meets[:, 0]].any()
+
+
+def test_bundled_tjunction_scan_stays_inside_the_walls():
+    from explorer.scene import load_scene
+
+    scene = load_scene("tjunction")
+    scan = ToFSensor(scene).scan(scene.start)
+    assert scan.hit.all()  # a closed junction within 10 m: every ray returns
+    e = scan.endpoints
+    assert np.all((e >= scene.bounds_min - 0.05) & (e <= scene.bounds_max + 0.05))
+    assert scan.ranges_m.min() > scene.robot.radius_m  # the start is clear of the walls
