@@ -293,3 +293,85 @@ def bounds_kernel(points, origin):
             elif v > out[1, j]:
                 out[1, j] = v
     return out
+
+
+@njit(cache=True)
+def _envelope_1d(f, n, out, v, z):
+    """Felzenszwalb-Huttenlocher 1D squared distance transform of f[:n] into out[:n] (unit spacing)."""
+    k = 0
+    v[0] = 0
+    z[0] = -1e20
+    z[1] = 1e20
+    for q in range(1, n):
+        s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
+        while s <= z[k]:
+            k -= 1
+            s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
+        k += 1
+        v[k] = q
+        z[k] = s
+        z[k + 1] = 1e20
+    k = 0
+    for q in range(n):
+        while z[k + 1] < q:
+            k += 1
+        d = q - v[k]
+        out[q] = d * d + f[v[k]]
+
+
+@njit(cache=True)
+def _edt_pass_z(free, big, out):
+    """Squared 1D distance along z to the nearest obstacle (two sweeps), saturating at `big`."""
+    nx, ny, nz = free.shape
+    for i in range(nx):
+        for j in range(ny):
+            d = big
+            for k in range(nz):
+                d = min(d + 1.0, big) if free[i, j, k] else 0.0
+                out[i, j, k] = d
+            d = big
+            for k in range(nz - 1, -1, -1):
+                d = min(d + 1.0, big) if free[i, j, k] else 0.0
+                e = min(d, out[i, j, k])
+                out[i, j, k] = e * e if e < big else big
+
+
+@njit(cache=True)
+def _edt_pass(out, axis, f, g, v, z):
+    """Lower envelope of parabolas along axis 0 or 1 of `out`, in place; lines without free voxels
+    (all zero) are skipped."""
+    nx, ny, nz = out.shape
+    n_line = nx if axis == 0 else ny
+    n_a = ny if axis == 0 else nx
+    for a in range(n_a):
+        for k in range(nz):
+            any_free = False
+            for q in range(n_line):
+                f[q] = out[q, a, k] if axis == 0 else out[a, q, k]
+                any_free = any_free or f[q] > 0.0
+            if not any_free:
+                continue
+            _envelope_1d(f, n_line, g, v, z)
+            for q in range(n_line):
+                if axis == 0:
+                    out[q, a, k] = g[q]
+                else:
+                    out[a, q, k] = g[q]
+
+
+@njit(cache=True)
+def squared_edt_kernel(free, big):
+    """Exact squared Euclidean distance (voxel units) from each True voxel of the 3D bool array `free`
+    to the nearest False voxel (Felzenszwalb-Huttenlocher, separable). Values at or above `big` (pass
+    more than the squared cap) mean "no obstacle that close"; below it they are exact."""
+    nx, ny, nz = free.shape
+    out = np.empty((nx, ny, nz), np.float64)
+    m = max(nx, ny, nz)
+    f = np.empty(m, np.float64)
+    g = np.empty(m, np.float64)
+    v = np.empty(m, np.int64)
+    z = np.empty(m + 1, np.float64)
+    _edt_pass_z(free, big, out)
+    _edt_pass(out, 1, f, g, v, z)
+    _edt_pass(out, 0, f, g, v, z)
+    return out

@@ -5,7 +5,8 @@ voxel that is occupied, unknown, or outside the grid (unknown space is not flown
 `clearance_cap_m`; 0 for voxels that are not free. Because of the cap, an insertion that changed the
 index box [lo, hi] can only change clearance within that box grown by c = ceil(cap / resolution)
 voxels, and those values depend only on states within a further c voxels: the update recomputes an
-exact Euclidean distance transform on that window and writes back the inner part. Values are stored
+exact Euclidean distance transform (Felzenszwalb-Huttenlocher, compiled) on that window and writes
+back the inner part. Values are stored
 as uint8 steps of cap / 250 (8 mm at the 2 m default) in pool rows aligned with the occupancy blocks,
 so a look-up is an array read.
 """
@@ -16,7 +17,6 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import ndimage
 
 from explorer.mapping import _kernels as K
 
@@ -67,8 +67,9 @@ class ClearanceField:
         inner = free[c:-c, c:-c, c:-c]
         if not inner.any():
             return np.zeros(inner.shape, np.float32)
-        dist = ndimage.distance_transform_edt(free, sampling=vmap.resolution_m)[c:-c, c:-c, c:-c]
-        return np.minimum(dist, self.cap_m).astype(np.float32)
+        big = float((self.cap_voxels + 2) ** 2)
+        sq = K.squared_edt_kernel(free, big)[c:-c, c:-c, c:-c]
+        return np.minimum(np.sqrt(sq) * vmap.resolution_m, self.cap_m).astype(np.float32)
 
     def update(self, lo, hi) -> None:
         """Refresh the stored clearance after states changed in the inclusive index box [lo, hi]."""

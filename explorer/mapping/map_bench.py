@@ -38,11 +38,15 @@ class RecordedFlight:
 
 
 def record_flight(n_scans: int = 40, scene_name: str = "mine", seed: int = 0) -> RecordedFlight:
-    """`n_scans` scans evenly spaced along FLIGHT_WAYPOINTS through the scene."""
+    """`n_scans` scans evenly spaced along FLIGHT_WAYPOINTS through the scene, with its hazards removed:
+    fog and dust shorten rays without a return, which OctoMap's point-cloud insertion cannot express
+    (it knows only returns and one max range), so they would not compare like with like."""
+    from dataclasses import replace
+
     from explorer.scene import load_scene
     from explorer.sim import ToFSensor
 
-    scene = load_scene(scene_name)
+    scene = replace(load_scene(scene_name), hazards=())
     sensor = ToFSensor(scene, seed=seed)
     seg = np.linalg.norm(np.diff(FLIGHT_WAYPOINTS, axis=0), axis=1)
     along = np.concatenate([[0.0], np.cumsum(seg)])
