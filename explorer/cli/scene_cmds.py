@@ -1,0 +1,152 @@
+"""`explorer scenes` and `explorer scene info|preview|mesh|generate`: look at, export and make scenes."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from explorer.errors import UserError
+from explorer.scene import list_scenes, load_scene, resolve_scene_path
+from explorer.scene.generator import SIZES, generate_scene, write_scene
+from explorer.scene.model import Scene
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    scenes = subparsers.add_parser("scenes", help="list the bundled scenes")
+    scenes.set_defaults(handler=cmd_scenes)
+
+    scene = subparsers.add_parser("scene", help="inspect, preview, export or generate a scene")
+    sub = scene.add_subparsers(dest="scene_command", metavar="SUBCOMMAND")
+    scene.set_defaults(handler=lambda args: _help(scene))
+
+    info = sub.add_parser("info", help="bounds, hazards, presets and ground-truth volumes of a scene")
+    info.add_argument("scene", metavar="SCENE", help="a bundled scene name or a path to a scene folder/yaml")
+    info.add_argument("--json", action="store_true", help="print JSON")
+    info.add_argument("--resolution", type=float, default=0.2, help="ground-truth voxel size, metres")
+    info.set_defaults(handler=cmd_info)
+
+    preview = sub.add_parser("preview", help="write a top-view PNG of a scene")
+    preview.add_argument("scene", metavar="SCENE")
+    preview.add_argument("-o", "--output", required=True, metavar="FILE.png")
+    preview.set_defaults(handler=cmd_preview)
+
+    mesh = sub.add_parser("mesh", help="write the wall mesh as built (procedural scenes too)")
+    mesh.add_argument("scene", metavar="SCENE")
+    mesh.add_argument("-o", "--output", required=True, metavar="FILE.ply", help=".ply, .obj, .stl or .glb")
+    mesh.set_defaults(handler=cmd_mesh)
+
+    gen = sub.add_parser("generate", help="write a new random mine scene folder")
+    gen.add_argument("--seed", type=int, required=True)
+    gen.add_argument("--size", choices=list(SIZES), default="medium")
+    gen.add_argument("--name", default=None, help="scene name (default generated-SIZE-SEED)")
+    gen.add_argument("-o", "--output", required=True, metavar="DIR")
+    gen.set_defaults(handler=cmd_generate)
+
+
+def _help(parser: argparse.ArgumentParser) -> int:
+    parser.print_help()
+    return 2
+
+
+def cmd_scenes(args: argparse.Namespace) -> int:
+    for name in list_scenes():
+        try:
+            data = yaml.safe_load(resolve_scene_path(name).read_text(encoding="utf-8")) or {}
+            description = data.get("description", "") if isinstance(data, dict) else ""
+        except (OSError, yaml.YAMLError):
+            description = "(unreadable scene.yaml)"
+        print(f"{name:<16} {description}")
+    return 0
+
+
+def scene_info(scene: Scene, resolution_m: float = 0.2) -> dict:
+    """The facts `explorer scene info` prints, JSON-ready (lists and floats)."""
+    from explorer.sim.ground_truth import compute_ground_truth
+
+    gt = compute_ground_truth(scene, resolution_m)
+    return {
+        "name": scene.name,
+        "description": scene.description,
+        "source": str(scene.source) if scene.source else None,
+        "procedural": scene.network is not None,
+        "bounds_min": scene.bounds_min.tolist(),
+        "bounds_max": scene.bounds_max.tolist(),
+        "start": scene.start.tolist(),
+        "hazards": [{"name": h.name, "box": {"min": h.box.min.tolist(), "max": h.box.max.tolist()},
+                     "gas": h.gas, "vision": h.vision} for h in scene.hazards],
+        "robot": {"radius_m": scene.robot.radius_m, "max_speed_mps": scene.robot.max_speed_mps,
+                  "endurance_s": scene.robot.endurance_s},
+        "presets": {name: {"budget_s": p.budget_s} for name, p in scene.missions.items()},
+        "mesh_vertices": int(len(scene.vertices)),
+        "mesh_triangles": int(len(scene.faces)),
+        "ground_truth_resolution_m": resolution_m,
+        "reachable_free_volume_m3": round(gt.reachable_free_volume_m3, 2),
+        "feasible_free_volume_m3": round(gt.feasible_free_volume_m3, 2),
+        "interior_volume_m3": round(gt.interior_volume_m3, 2),
+    }
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    if args.resolution <= 0:
+        raise UserError(f"--resolution must be > 0, got {args.resolution}")
+    info = scene_info(load_scene(args.scene), args.resolution)
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    print(f"{info['name']}: {info['description']}")
+    print(f"  bounds      {_v(info['bounds_min'])} .. {_v(info['bounds_max'])} m")
+    print(f"  start       {_v(info['start'])}")
+    print(f"  mesh        {info['mesh_triangles']} triangles" + (" (procedural)" if info["procedural"] else ""))
+    print(f"  free space  reachable {info['reachable_free_volume_m3']:.1f} m3, feasible "
+          f"{info['feasible_free_volume_m3']:.1f} m3 (voxels {args.resolution:g} m)")
+    for h in info["hazards"]:
+        kinds = ", ".join(f"{k}={h[k]}" for k in ("gas", "vision") if h[k])
+        print(f"  hazard      {h['name']}: {kinds}, box {_v(h['box']['min'])} .. {_v(h['box']['max'])}")
+    for name, preset in info["presets"].items():
+        budget = preset["budget_s"]
+        print(f"  preset      {name}: " + ("unlimited" if budget is None else f"budget {budget:g} s"))
+    return 0
+
+
+def _v(values: list[float]) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in np.round(values, 2)) + "]"
+
+
+def cmd_preview(args: argparse.Namespace) -> int:
+    from explorer.scene.preview import render_preview
+
+    scene = load_scene(args.scene)
+    try:
+        path = render_preview(scene, args.output)
+    except OSError as exc:
+        raise UserError(f"cannot write {args.output}: {exc}") from None
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_mesh(args: argparse.Namespace) -> int:
+    import trimesh
+
+    scene = load_scene(args.scene)
+    out = Path(args.output)
+    if out.suffix.lower() not in (".ply", ".obj", ".stl", ".glb"):
+        raise UserError(f"unsupported mesh format {out.suffix or '(none)'!r}; expected .ply, .obj, .stl or .glb")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        trimesh.Trimesh(scene.vertices, scene.faces, process=False).export(str(out))
+    except OSError as exc:
+        raise UserError(f"cannot write {out}: {exc}") from None
+    print(f"wrote {out} ({len(scene.faces)} triangles)")
+    return 0
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    data = generate_scene(args.seed, args.size, name=args.name)
+    path = write_scene(data, args.output)
+    load_scene(path)  # the generated file must load: fail here rather than later
+    print(f"wrote {path}: {data['description']}")
+    return 0
