@@ -220,12 +220,32 @@ def _add_east_portal(net: _Network, x_max: float) -> int | None:
     return None
 
 
+MAX_ATTEMPTS = 30
+
+
 def generate_scene(seed: int, size: str = "medium", name: str | None = None) -> dict:
-    """The scene.yaml content of a random mine, deterministic per (seed, size)."""
+    """The scene.yaml content of a random mine, deterministic per (seed, size). Layouts are drawn
+    (from sub-seeds of `seed`) until one holds every feature the size asks for; after MAX_ATTEMPTS the
+    richest one drawn is kept. `data["features"]` is not part of the format and is removed."""
     if size not in SIZES:
         raise UserError(f"unknown size {size!r}; expected one of: {', '.join(SIZES)}")
+    wanted = np.array(SIZES[size][1:])
+    best, best_score = None, -1
+    for attempt in range(MAX_ATTEMPTS):
+        data, counts = _attempt(seed, size, attempt, name)
+        got = np.minimum(np.array(counts), wanted)
+        score = int(got.sum()) + 100 * int(np.all(got >= 1))
+        if score > best_score:
+            best, best_score = data, score
+        if np.all(got >= wanted):
+            break
+    assert best is not None
+    return best
+
+
+def _attempt(seed: int, size: str, attempt: int, name: str | None) -> tuple[dict, tuple[int, int, int, int]]:
     target_m, n_loops, n_chambers, n_narrow, n_hazards = SIZES[size]
-    rng = np.random.default_rng([seed, list(SIZES).index(size)])
+    rng = np.random.default_rng([seed, list(SIZES).index(size), attempt])
     net = _Network()
     _grow_tree(net, rng, target_m)
     loops = _add_loops(net, rng, n_loops)
@@ -273,7 +293,7 @@ def generate_scene(seed: int, size: str = "medium", name: str | None = None) -> 
         "hazards": hazards,
         "robot": {"radius": 0.3, "max_speed_mps": 1.0, "endurance_s": 900 if size != "large" else 3600},
         "missions": {"unlimited": {"budget_s": None}, "budget-470": {"budget_s": 470}},
-    }
+    }, (loops, len(chambers), len(narrow), len(hazards))
 
 
 def _pick_chambers(net: _Network, rng: np.random.Generator, count: int) -> list[tuple[int, list[float]]]:
