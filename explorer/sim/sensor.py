@@ -99,6 +99,10 @@ class ToFSensor:
         self._rays = np.zeros((len(d), 6), dtype=np.float32)
         self._rays[:, 3:] = d
         self._rays_tensor = o3d.core.Tensor.from_numpy(self._rays)  # shares memory with self._rays
+        if self._vision_boxes:  # load the compiled obscurant pass now, not in the first scan
+            one_ray = np.ascontiguousarray(self._inv_dirs[:, :1])
+            apply_vision(np.zeros(3), one_ray, np.ones(1, np.float32), self.spec.range_m,
+                         self._vision_boxes[:1], np.random.default_rng(0))
         log.debug("ToF sensor: %d rays, range %.1f m, %d triangles", len(d), self.spec.range_m, len(faces))
 
     @property
