@@ -21,7 +21,6 @@ import time
 from explorer.knowledge import Reasoner
 from explorer.knowledge.synthetic import move_robot_to_dead_end, random_mine_graph, straight_line_costs
 
-
 CLOCK = time.perf_counter
 
 

@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING
 
 import clingo
 
-
 if TYPE_CHECKING:
     from explorer.knowledge.reasoner import Decision
 
@@ -45,8 +44,6 @@ def _phrase(atom: clingo.Symbol, decision: Decision) -> str:
         ("chosen", "cost"): lambda: f"chosen: {_FORMULA_WORDS.get(decision.formula, 'chosen')}, cost {_m(args[0])}",
         ("beaten", "cost"): lambda: f"candidate, but its cost {_m(args[0])} is higher than the chosen "
                                     f"{decision.chosen}'s",
-        ("beaten", "costlier_route"): lambda: f"candidate, but no route to it is cheaper than the chosen "
-                                              f"{decision.chosen}'s ({decision.cost_m:.2f} m)",
         ("beaten", "no_known_route"): lambda: "candidate, but no route through explored regions reaches it",
         ("deferred", "not_neighbour"): lambda: f"candidate, but not next to the robot's region {args[0]}; "
                                                f"φ2 looks at neighbours first",

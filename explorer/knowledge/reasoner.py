@@ -24,7 +24,9 @@ import clingo
 
 from explorer.knowledge.costs import RegionCosts
 from explorer.knowledge.explain import region_sentences
+from explorer.knowledge.routes import cheapest_routes
 from explorer.knowledge.semantic_graph import SemanticGraph
+from explorer.knowledge.serialize import metres_to_cm
 from explorer.log import get_logger
 
 log = get_logger(__name__)
@@ -149,6 +151,8 @@ class Reasoner:
                           f"query({query})."])
 
     def _solve(self, graph: SemanticGraph, costs: RegionCosts, query: str) -> tuple[dict[str, Any], float]:
+        """Ground the rules on the facts, compute fMinNeigh / fMinCost for the goals the rules name,
+        ground the route choice on them (the rules' ``routes`` part) and read the one answer."""
         if graph.robot_region is None:
             raise ValueError("the graph has no loc(rob, region): set_robot_location first")
         start = time.perf_counter()
@@ -158,23 +162,42 @@ class Reasoner:
             ctl.add("base", [], text)
         ctl.add("base", [], graph.to_facts() + costs.to_facts(graph) + f"query({query}).\n")
         ctl.ground([("base", [])])
-        symbols, model_cost = _optimal_model(ctl)
-        elapsed = time.perf_counter() - start
-        if symbols is None:  # only operator rules adding constraints can make the program unsatisfiable
-            log.warning("the rules have no answer for this graph (query %s)", query)
-            symbols = []
-        atoms = _read_atoms(symbols)
-        # The route cost is the optimum of the rules' #minimize (0 when the route has no step).
-        atoms["route_cost"] = (model_cost[0] if model_cost else 0) if atoms["goal"] is not None else None
-        atoms["explaining"] = [(r, f"chosen({r},cost({atoms['route_cost']}))" if "cheapest_route" in text else text)
-                               for r, text in atoms["explaining"]]
-        return atoms, elapsed
+        ctl.add("routes", [], self._route_facts(ctl, graph, costs, query))
+        ctl.ground([("routes", [])])
+        symbols: list[clingo.Symbol] = []
+        with ctl.solve(yield_=True) as handle:
+            for model in handle:
+                symbols = model.symbols(shown=True)
+                break
+            else:  # only operator rules adding constraints can make the program unsatisfiable
+                log.warning("the rules have no answer for this graph (query %s)", query)
+        return _read_atoms(symbols), time.perf_counter() - start
+
+    @staticmethod
+    def _route_facts(ctl: clingo.Control, graph: SemanticGraph, costs: RegionCosts, query: str) -> str:
+        """route_cost/2 and route_step/3 facts for the rules' goals (target/1 or home/1), over the
+        regions the rules allow on a route (trav/1)."""
+        def names(name: str) -> list[str]:
+            return [str(a.symbol.arguments[0]) for a in ctl.symbolic_atoms.by_signature(name, 1)]
+
+        allowed = set(names("trav"))
+        if not allowed:
+            return ""
+        goals = names("target") if query == "next" else [h for h in names("home") if h in allowed]
+
+        def edge_cm(a: str, b: str) -> int:
+            return metres_to_cm(costs.edge_cost(graph, a, b))
+
+        routes = cheapest_routes(graph.robot_region, allowed, goals, graph.neighbours, edge_cm)
+        lines = []
+        for goal, (cost_cm, path) in routes.items():
+            lines.append(f"route_cost({goal},{cost_cm}).")
+            lines += [f"route_step({goal},{i},{r})." for i, r in enumerate(path)]
+        return "\n".join(lines)
 
     def _decision(self, graph: SemanticGraph, formula: str, chosen: str | None, route: list[str],
                   atoms: dict[str, Any], elapsed: float) -> Decision:
-        cost_cm = atoms["route_cost"] if formula != "phi2" else atoms["chosen_cost"]
-        if formula == "none" or chosen is None:
-            cost_cm = None
+        cost_cm = None if formula == "none" or chosen is None else atoms["chosen_cost"]
         explanation = {r: [] for r in graph.regions}
         for region_id, text in atoms["explaining"]:
             explanation.setdefault(region_id, []).append(text)
@@ -193,32 +216,9 @@ class Reasoner:
         return decision
 
 
-def _optimal_model(ctl: clingo.Control) -> tuple[list[clingo.Symbol] | None, list[int]]:
-    """Shown atoms and cost of an optimal model. Reading a model's atoms into Python costs more than
-    finding it, so the first pass reads only the first model's atoms and the later models' costs; when
-    the optimum came later, a second pass asks for one model at the optimum (opt-mode enum,bound)."""
-    first: list[clingo.Symbol] | None = None
-    cost: list[int] = []
-    count = 0
-    with ctl.solve(yield_=True) as handle:
-        for model in handle:
-            if count == 0:
-                first = model.symbols(shown=True)
-            count += 1
-            cost = list(model.cost)
-    if count <= 1:
-        return first, cost
-    ctl.configuration.solve.opt_mode = "enum," + ",".join(str(c) for c in cost)  # type: ignore[union-attr]
-    ctl.configuration.solve.models = 1  # type: ignore[union-attr]
-    with ctl.solve(yield_=True) as handle:
-        for model in handle:
-            return model.symbols(shown=True), list(model.cost)
-    return first, cost
-
-
 def _read_atoms(symbols: list[clingo.Symbol]) -> dict[str, Any]:
     out: dict[str, Any] = {"flags": set(), "derived": [], "explaining": [], "next": {}, "goal": None,
-                           "route_cost": None, "chosen_cost": None}
+                           "chosen_cost": None}
     for sym in symbols:
         name, args = sym.name, sym.arguments
         if not args:
@@ -229,7 +229,7 @@ def _read_atoms(symbols: list[clingo.Symbol]) -> dict[str, Any]:
             out["explaining"].append((str(args[0]), str(sym)))
             if name == "chosen" and args[1].name == "cost":
                 out["chosen_cost"] = args[1].arguments[0].number
-        elif name == "next":
+        elif name == "route_next":
             out["next"][str(args[0])] = str(args[1])
         elif name == "goal":
             out["goal"] = str(args[0])

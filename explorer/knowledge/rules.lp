@@ -77,40 +77,38 @@ trav(H) :- need_routes, home(H), not avoid_route(H, _).
 reach(Y) :- here(Y), need_routes.
 reach(Z) :- reach(X), conn(X, Z), trav(Z).
 
-% phi3: no candidate next to the robot; targets are candidates next to a reachable known region.
+% phi3 targets: candidates next to a reachable known region (only when phi2 does not hold).
 target(X) :- query(next), not phi2, succ(X, Z), reach(Z).
-phi3 :- target(_).
-1 { goal(X) : target(X) } 1 :- phi3.
-% phi4: the goal is home.
-goal(H) :- query(home), home(H), reach(H).
-no_way_home :- query(home), home(H), not reach(H).
-no_way_home :- query(home), not home(_).
-
-% The route: a chain of steps from the robot's region to the goal (each region on it but the goal
-% takes exactly one step; steps leave reachable known regions only), at minimal total cost.
-step(X, Z) :- conn(X, Z), reach(X), reach(Z).
-step(X, G) :- conn(X, G), reach(X), target(G).
-route :- goal(_).
-on(Y) :- here(Y), route.
-on(Z) :- next(_, Z).
-1 { next(X, Z) : step(X, Z) } 1 :- on(X), not goal(X).
-:- goal(G), not on(G).
-% The optimal model's cost (clingo's Model.cost) is the route cost; a #sum here would make the
-% grounder enumerate every possible sum.
-#minimize { C, X, Z : next(X, Z), cost(X, Z, C) }.
-
-bestNeigh(Z, Y) :- phi3, on(Z), here(Y).
-bestHome(Z, Y) :- query(home), on(Z), here(Y).
 
 % ---- why the chosen region won ------------------------------------------------------------------
 chosen(X, cost(C)) :- best(X, _), near(X, C).
 beaten(X, cost(C)) :- near(X, C), not best(X, _).
 deferred(X, not_neighbour(Y)) :- phi2, candidate(X), not near(X, _), here(Y).
-chosen(X, cheapest_route) :- phi3, goal(X).
-beaten(X, costlier_route) :- target(X), not goal(X).
-beaten(X, no_known_route) :- query(next), not phi2, candidate(X), not target(X).
-chosen(H, cheapest_route) :- query(home), goal(H).
+
+% ---- phi3 and phi4: choosing among routes ---------------------------------------------------------
+% After the base part is ground, the reasoner computes fMinNeigh / fMinCost for the goals above (the
+% cheapest chain of trav regions from the robot's region, with cost/3) and adds them as
+%   route_cost(G, C)      the cheapest route's cost to goal G (cm)
+%   route_step(G, I, R)   region R is the I-th region (0 = the robot's) on that route.
+#program routes.
+#defined route_cost/2.  #defined route_step/3.
+phi3 :- target(X), route_cost(X, _).
+costlier(X2, X) :- target(X), route_cost(X, C), target(X2), route_cost(X2, C2), C2 < C.
+costlier(X2, X) :- target(X), route_cost(X, C), target(X2), route_cost(X2, C), X2 < X.
+goal(X) :- target(X), route_cost(X, _), not costlier(_, X).
+goal(H) :- query(home), home(H), route_cost(H, _).
+no_way_home :- query(home), home(H), not route_cost(H, _).
+no_way_home :- query(home), not home(_).
+on(R) :- goal(G), route_step(G, _, R).
+route_next(R1, R2) :- goal(G), route_step(G, I, R1), route_step(G, I + 1, R2).
+
+bestNeigh(Z, Y) :- phi3, on(Z), here(Y).
+bestHome(Z, Y) :- query(home), on(Z), here(Y).
+chosen(X, cost(C)) :- phi3, goal(X), route_cost(X, C).
+beaten(X, cost(C)) :- phi3, target(X), not goal(X), route_cost(X, C).
+beaten(X, no_known_route) :- query(next), not phi2, candidate(X), not route_cost(X, _).
+chosen(H, cost(C)) :- query(home), goal(H), route_cost(H, C).
 
 #show succ/2.  #show best/2.  #show bestNeigh/2.  #show bestHome/2.  #show candidate/1.
-#show rejected/2.  #show chosen/2.  #show beaten/2.  #show deferred/2.  #show next/2.
-#show goal/1.  #show no_way_home/0.  #show phi2/0.  #show phi3/0.
+#show rejected/2.  #show chosen/2.  #show beaten/2.  #show deferred/2.  
+#show goal/1.  #show route_next/2.  #show no_way_home/0.  #show phi2/0.  #show phi3/0.

@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 ROBOT_ID = "rob"
 _ID_RE = re.compile(r"^[a-z][A-Za-z0-9_]*$")
 
 
-class Vision(str, Enum):
+class Vision(StrEnum):
     """Vision values a sensor can report for a region (``vis(rgn, value)``)."""
 
     CLEAR = "clear"
@@ -35,7 +35,7 @@ class Vision(str, Enum):
     UNKNOWN = "unknown"
 
 
-class Gas(str, Enum):
+class Gas(StrEnum):
     """Gas values a sensor can report for a region (``gas(rgn, value)``)."""
 
     FLAMMABLE = "flammable"
@@ -43,7 +43,7 @@ class Gas(str, Enum):
     UNKNOWN = "unknown"
 
 
-class Exploration(str, Enum):
+class Exploration(StrEnum):
     """The exploration value of a region (``exp(rgn, value)``)."""
 
     EXPLORED = "explored"

@@ -1,0 +1,53 @@
+"""fMinNeigh and fMinCost: the cheapest chain of regions from the robot's region to each goal.
+
+The rules decide which regions a route may pass through (``trav/1``) and which regions are goals
+(``target/1`` for φ3, ``home/1`` for φ4); this function only does the arithmetic, a Dijkstra over the
+conn edges between allowed regions with the edge costs in integer centimetres (the same numbers the
+rules see as ``cost/3``). A goal that is not itself allowed is entered by a last step only.
+Measured against a clingo #minimize route choice in benchmarks/bench_reasoner.py's history: the
+#minimize version took 0.15-0.4 s on 500 regions; this one well under a millisecond.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Callable, Iterable
+
+
+def cheapest_routes(start: str, allowed: set[str], goals: Iterable[str],
+                    neighbours: Callable[[str], list[str]], edge_cost_cm: Callable[[str, str], int],
+                    ) -> dict[str, tuple[int, list[str]]]:
+    """Goal -> (cost cm, [start, ..., goal]) for every goal reachable from `start` through `allowed`
+    regions (`start` counts as allowed). Ties are broken by region id, so the answer is stable."""
+    dist: dict[str, int] = {start: 0}
+    parent: dict[str, str] = {}
+    queue: list[tuple[int, str]] = [(0, start)]
+    done: set[str] = set()
+    while queue:
+        d, node = heapq.heappop(queue)
+        if node in done:
+            continue
+        done.add(node)
+        for nb in neighbours(node):
+            if nb not in allowed or nb in done:
+                continue
+            nd = d + edge_cost_cm(node, nb)
+            if nd < dist.get(nb, nd + 1) or (nd == dist.get(nb) and node < parent.get(nb, node)):
+                dist[nb], parent[nb] = nd, node
+                heapq.heappush(queue, (nd, nb))
+    out: dict[str, tuple[int, list[str]]] = {}
+    for goal in goals:
+        if goal in done:
+            last, cost = goal, dist[goal]
+            path_end: list[str] = []
+        else:
+            entries = [(dist[nb] + edge_cost_cm(nb, goal), nb) for nb in neighbours(goal) if nb in done]
+            if not entries:
+                continue
+            cost, last = min(entries)
+            path_end = [goal]
+        path = [last]
+        while path[-1] != start:
+            path.append(parent[path[-1]])
+        out[goal] = (cost, path[::-1] + path_end)
+    return out

@@ -1,0 +1,151 @@
+"""φ1-φ4 on hand-made graphs with known answers (NextBestRgn / BestRgnHome of Algorithm 3)."""
+
+from __future__ import annotations
+
+import pytest
+
+from explorer.knowledge import Reasoner
+from kgraphs import costs, make_graph
+
+
+@pytest.fixture(scope="module")
+def reasoner() -> Reasoner:
+    return Reasoner()
+
+
+def figure9():
+    """Paper, Figure 9: robot in Rgn6 after exploring Rgn1 and Rgn3; Rgn5 (flammable) is nearest."""
+    edges = [("rgn1", "rgn2"), ("rgn1", "rgn3"), ("rgn3", "rgn4"), ("rgn3", "rgn6"), ("rgn6", "rgn5"),
+             ("rgn6", "rgn7"), ("rgn7", "rgn8")]
+    graph = make_graph(edges, explored={"rgn1", "rgn3", "rgn6"}, robot="rgn6",
+                       hazards={"rgn5": ("clear", "flammable"), "rgn8": ("unknown", "unknown")})
+    return graph, costs(dist_m={"rgn5": 4.0, "rgn7": 9.5})
+
+
+def test_figure9_rgn5_nearest_but_infeasible_rgn7_chosen(reasoner):
+    graph, c = figure9()
+    d = reasoner.next_best_region(graph, c)
+    assert (d.formula, d.chosen, d.route) == ("phi2", "rgn7", ["rgn6", "rgn7"])
+    assert d.cost_m == pytest.approx(9.5)
+    assert "rejected(rgn5,gas(flammable))" in d.explanation["rgn5"]
+    assert d.explanation["rgn7"] == ["chosen(rgn7,cost(950))"]
+    assert "rejected(rgn3,explored)" in d.explanation["rgn3"]
+    assert ("best", ("rgn7", "rgn6")) in d.derived
+    assert ("succ", ("rgn7", "rgn6")) in d.derived and ("succ", ("rgn5", "rgn6")) not in d.derived
+    assert "flammable" in d.sentences["rgn5"] and "chosen" in d.sentences["rgn7"]
+
+
+def test_phi2_picks_the_nearest_neighbour_and_explains_the_others(reasoner):
+    graph = make_graph([("rgn1", "rgn2"), ("rgn1", "rgn3"), ("rgn1", "rgn4")], {"rgn1"}, "rgn1")
+    d = reasoner.next_best_region(graph, costs(dist_m={"rgn2": 12.0, "rgn3": 5.0, "rgn4": 20.0}))
+    assert (d.formula, d.chosen) == ("phi2", "rgn3")
+    assert d.explanation["rgn2"] == ["beaten(rgn2,cost(1200))"]
+    assert d.explanation["rgn4"] == ["beaten(rgn4,cost(2000))"]
+
+
+def test_phi2_without_robot_distances_uses_edge_costs(reasoner):
+    graph = make_graph([("rgn1", "rgn2"), ("rgn1", "rgn3")], {"rgn1"}, "rgn1")
+    d = reasoner.next_best_region(graph, costs(edge_m={("rgn1", "rgn2"): 3.0, ("rgn3", "rgn1"): 8.0}))
+    assert (d.formula, d.chosen, d.cost_m) == ("phi2", "rgn2", pytest.approx(3.0))
+
+
+def test_phi2_prefers_neighbours_and_defers_farther_candidates(reasoner):
+    graph = make_graph([("rgn1", "rgn2"), ("rgn2", "rgn3"), ("rgn1", "rgn4")], {"rgn1", "rgn2"}, "rgn2")
+    d = reasoner.next_best_region(graph, costs(dist_m={"rgn3": 30.0, "rgn4": 2.0}))
+    assert d.chosen == "rgn3"
+    assert d.explanation["rgn4"] == ["deferred(rgn4,not_neighbour(rgn2))"]
+
+
+def test_dead_end_only_phi3_holds(reasoner):
+    """Robot at the end of an explored tunnel rgn1-rgn2-rgn3; the only candidate hangs off rgn1."""
+    graph = make_graph([("rgn1", "rgn2"), ("rgn2", "rgn3"), ("rgn1", "rgn4"), ("rgn2", "rgn5")],
+                       {"rgn1", "rgn2", "rgn3"}, "rgn3", hazards={"rgn5": ("smoke", "notFlammable")})
+    c = costs(edge_m={("rgn1", "rgn2"): 10.0, ("rgn2", "rgn3"): 7.0, ("rgn1", "rgn4"): 4.0, ("rgn2", "rgn5"): 1.0})
+    d = reasoner.next_best_region(graph, c)
+    assert (d.formula, d.chosen, d.route) == ("phi3", "rgn4", ["rgn3", "rgn2", "rgn1", "rgn4"])
+    assert d.cost_m == pytest.approx(21.0)
+    assert d.explanation["rgn4"] == ["chosen(rgn4,cost(2100))"]
+    assert "rejected(rgn5,vision(smoke))" in d.explanation["rgn5"]
+    assert {args for name, args in d.derived if name == "bestNeigh"} == {
+        ("rgn1", "rgn3"), ("rgn2", "rgn3"), ("rgn3", "rgn3"), ("rgn4", "rgn3")}
+
+
+def test_loop_route_takes_the_cheaper_side(reasoner):
+    """An explored loop rgn1-rgn2-rgn3-rgn4-rgn1; the candidate rgn5 is off rgn3."""
+    edges = [("rgn1", "rgn2"), ("rgn2", "rgn3"), ("rgn3", "rgn4"), ("rgn4", "rgn1"), ("rgn3", "rgn5"),
+             ("rgn2", "rgn6")]
+    graph = make_graph(edges, {"rgn1", "rgn2", "rgn3", "rgn4"}, "rgn1", hazards={"rgn6": ("dust", "notFlammable")})
+    c = costs(edge_m={("rgn1", "rgn2"): 10.0, ("rgn2", "rgn3"): 10.0, ("rgn3", "rgn4"): 3.0,
+                      ("rgn4", "rgn1"): 3.0, ("rgn3", "rgn5"): 2.0, ("rgn2", "rgn6"): 1.0})
+    d = reasoner.next_best_region(graph, c)
+    assert (d.formula, d.route, d.cost_m) == ("phi3", ["rgn1", "rgn4", "rgn3", "rgn5"], pytest.approx(8.0))
+    c.edge_cost_m[("rgn3", "rgn4")] = 30.0
+    d = reasoner.next_best_region(graph, c)
+    assert d.route == ["rgn1", "rgn2", "rgn3", "rgn5"]
+
+
+def test_phi3_competitors_are_explained(reasoner):
+    graph = make_graph([("rgn1", "rgn2"), ("rgn2", "rgn3"), ("rgn1", "rgn4"), ("rgn3", "rgn5")],
+                       {"rgn1", "rgn2", "rgn3"}, "rgn2")
+    c = costs(edge_m={("rgn1", "rgn2"): 5.0, ("rgn2", "rgn3"): 6.0, ("rgn1", "rgn4"): 5.0, ("rgn3", "rgn5"): 1.0})
+    d = reasoner.next_best_region(graph, c)
+    assert (d.chosen, d.cost_m) == ("rgn5", pytest.approx(7.0))
+    assert d.explanation["rgn4"] == ["beaten(rgn4,cost(1000))"]
+
+
+def test_nothing_left_next_is_empty_and_home_is_the_way_back(reasoner):
+    edges = [("rgn1", "rgn2"), ("rgn2", "rgn3"), ("rgn3", "rgn4"), ("rgn2", "rgn5")]
+    graph = make_graph(edges, {"rgn1", "rgn2", "rgn3"}, "rgn3",
+                       hazards={"rgn4": ("clear", "flammable")}, widths_m={"rgn5": 0.45})
+    c = costs(edge_m={("rgn1", "rgn2"): 10.0, ("rgn2", "rgn3"): 5.0})
+    d = reasoner.next_best_region(graph, c)
+    assert (d.formula, d.chosen, d.route, d.cost_m) == ("none", None, [], None)
+    assert d.explanation["rgn5"] == ["rejected(rgn5,too_narrow(45,60))"]
+    home = reasoner.best_region_home(graph, c)
+    assert (home.formula, home.chosen, home.route) == ("phi4", "rgn1", ["rgn3", "rgn2", "rgn1"])
+    assert home.cost_m == pytest.approx(15.0)
+    assert {args for name, args in home.derived if name == "bestHome"} == {
+        ("rgn1", "rgn3"), ("rgn2", "rgn3"), ("rgn3", "rgn3")}
+
+
+def test_phi4_at_home_and_without_a_way_home(reasoner):
+    graph = make_graph([("rgn1", "rgn2")], {"rgn1"}, "rgn1")
+    d = reasoner.best_region_home(graph, costs())
+    assert (d.chosen, d.route, d.cost_m) == ("rgn1", ["rgn1"], 0.0)
+    cut_off = make_graph([("rgn1", "rgn2"), ("rgn2", "rgn3")], {"rgn1", "rgn3"}, "rgn3")
+    d = reasoner.best_region_home(cut_off, costs())
+    assert (d.formula, d.chosen, d.route) == ("phi4", None, [])
+    assert "no_way_home(rgn1)" in d.explanation["rgn1"]
+
+
+def test_every_rejection_reason(reasoner):
+    edges = [("rgn1", n) for n in ("rgn2", "rgn3", "rgn4", "rgn5", "rgn6", "rgn7", "rgn8")] + [("rgn9", "rgn10")]
+    graph = make_graph(edges, {"rgn1", "rgn2"}, "rgn1",
+                       hazards={"rgn3": ("dust", "notFlammable"), "rgn4": ("unknown", "notFlammable"),
+                                "rgn5": ("clear", "flammable"), "rgn6": ("clear", "unknown")},
+                       widths_m={"rgn7": 0.45})
+    d = reasoner.next_best_region(graph, costs(dist_m={"rgn8": float("inf")}))
+    expected = {"rgn2": "rejected(rgn2,explored)", "rgn3": "rejected(rgn3,vision(dust))",
+                "rgn4": "rejected(rgn4,vision(unknown))", "rgn5": "rejected(rgn5,gas(flammable))",
+                "rgn6": "rejected(rgn6,gas(unknown))", "rgn7": "rejected(rgn7,too_narrow(45,60))",
+                "rgn8": "rejected(rgn8,unreachable)", "rgn9": "rejected(rgn9,not_connected)"}
+    for region_id, reason in expected.items():
+        assert reason in d.explanation[region_id], (region_id, d.explanation[region_id])
+        assert d.sentences[region_id].startswith(f"{region_id}: not a candidate")
+    assert d.formula == "none"
+
+
+def test_a_region_is_unknown_until_a_sensor_reports_it(reasoner):
+    graph = make_graph([("rgn1", "rgn2")], {"rgn1"}, "rgn1", hazards={"rgn2": ("unknown", "unknown")})
+    assert reasoner.next_best_region(graph, costs()).formula == "none"
+    graph.set_vision("rgn2", "clear")
+    graph.set_gas("rgn2", "notFlammable")
+    assert reasoner.next_best_region(graph, costs()).chosen == "rgn2"
+
+
+def test_decision_to_dict_is_json_ready(reasoner):
+    import json
+
+    graph, c = figure9()
+    data = reasoner.next_best_region(graph, c).to_dict()
+    assert json.loads(json.dumps(data))["regions"]["rgn5"]["reasons"] == ["rejected(rgn5,gas(flammable))"]
