@@ -375,3 +375,20 @@ def squared_edt_kernel(free, big):
     _edt_pass(out, 1, f, g, v, z)
     _edt_pass(out, 0, f, g, v, z)
     return out
+
+
+@njit(cache=True)
+def lookup_points_kernel(points, grid_origin, res, shape, btab, pool, fill, oob):
+    """Pool values at (n, 3) float64 world points (metres): `fill` in unallocated blocks, `oob` outside."""
+    n = points.shape[0]
+    out = np.empty(n, pool.dtype)
+    for i in range(n):
+        ix = int(np.floor((points[i, 0] - grid_origin[0]) / res))
+        iy = int(np.floor((points[i, 1] - grid_origin[1]) / res))
+        iz = int(np.floor((points[i, 2] - grid_origin[2]) / res))
+        if not (0 <= ix < shape[0] and 0 <= iy < shape[1] and 0 <= iz < shape[2]):
+            out[i] = oob
+            continue
+        b = btab[ix >> BLOCK_SHIFT, iy >> BLOCK_SHIFT, iz >> BLOCK_SHIFT]
+        out[i] = fill if b < 0 else pool[b, _local(ix, iy, iz)]
+    return out

@@ -20,6 +20,8 @@ import numpy as np
 
 from explorer.mapping import _kernels as K
 
+assert K.BLOCK_SHIFT == 3, "ClearanceField.at_point hard-codes 8^3-voxel blocks"
+
 if TYPE_CHECKING:
     from explorer.mapping.voxel_map import VoxelMap
 
@@ -87,8 +89,11 @@ class ClearanceField:
 
     def at(self, points) -> np.ndarray:
         """(n,) float32 metres at (n, 3) world points; 0 outside the grid or where not free."""
-        idx, _ = self._map.world_to_index(points)
-        return self.at_index(idx)
+        vmap = self._map
+        p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        vals = K.lookup_points_kernel(p, vmap.origin, self._res, vmap.shape, vmap._btab, self._pool,
+                                      np.uint8(0), np.uint8(0))
+        return vals.astype(np.float32) * np.float32(self.step_m)
 
     def at_index(self, idx) -> np.ndarray:
         i = np.ascontiguousarray(idx, dtype=np.int64).reshape(-1, 3)
@@ -103,13 +108,10 @@ class ClearanceField:
         iz = math.floor((z - o[2]) / res)
         if not (0 <= ix < s[0] and 0 <= iy < s[1] and 0 <= iz < s[2]):
             return 0.0
-        b = self._map._btab[ix >> K.BLOCK_SHIFT, iy >> K.BLOCK_SHIFT, iz >> K.BLOCK_SHIFT]
+        b = self._map._btab.item(ix >> 3, iy >> 3, iz >> 3)  # BLOCK_SHIFT = 3
         if b < 0:
             return 0.0
-        loc = ((ix & K.BLOCK_MASK) << (2 * K.BLOCK_SHIFT)) | ((iy & K.BLOCK_MASK) << K.BLOCK_SHIFT) | (
-            iz & K.BLOCK_MASK
-        )
-        return float(self._pool[b, loc]) * self.step_m
+        return self._pool.item(b, ((ix & 7) << 6) | ((iy & 7) << 3) | (iz & 7)) * self.step_m
 
     def dense(self, lo, hi) -> np.ndarray:
         """(nx, ny, nz) float32 stored clearance over the inclusive index box, clipped to the grid."""

@@ -1,8 +1,9 @@
 """map-bench: our occupancy map against OctoMap on the same recorded scans, plus frontier update cost.
 
 Scans are recorded once along a fixed flight through the `mine` scene (junction a -> junction b ->
-chamber c), then inserted into a fresh `VoxelMap` and a fresh `pyoctomap.OcTree` at the
-same resolution, sensor model and max range, `repeats` times; throughput is the median. OctoMap runs
+chamber c -> b -> junction e -> dead end d), then inserted into a fresh `VoxelMap` and a fresh
+`pyoctomap.OcTree` at the same resolution, sensor model and max range, `repeats` times; throughput is
+the median. OctoMap runs
 at its fastest settings: `insertPointCloud(discretize=True)`; max-range rays are handed to it as
 points beyond the max range, so it clears them to max range and marks nothing, as our map does.
 Agreement = share of voxels, among those known to either map, that both classify the same
@@ -25,8 +26,10 @@ from explorer.sim.scan import Scan
 log = get_logger(__name__)
 
 # inside the mine, away from the portals (a portal looks out into unbounded open space, which is not
-# what the map is for): junction a -> junction b -> the chamber c
-FLIGHT_WAYPOINTS = np.array([[12.0, 0.0, 1.3], [30.0, 0.0, 1.3], [30.0, 16.0, 1.3]])
+# what the map is for): junction a -> junction b -> the chamber c -> back to b -> junction e -> dead end d
+FLIGHT_WAYPOINTS = np.array(
+    [[12.0, 0.0, 1.3], [30.0, 0.0, 1.3], [30.0, 16.0, 1.3], [30.0, 0.0, 1.3], [46.0, 0.0, 1.3], [46.0, 10.0, 1.3]]
+)
 
 
 @dataclass

@@ -199,8 +199,9 @@ class VoxelMap:
 
     def states_at(self, points) -> np.ndarray:
         """(n,) int8 states at (n, 3) world points (metres); out of bounds = OCCUPIED."""
-        idx, _ = self.world_to_index(points)
-        return self.states(idx)
+        p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        return K.lookup_points_kernel(p, self.origin, self.resolution_m, self.shape, self._btab, self._state,
+                                      np.int8(UNKNOWN), np.int8(OCCUPIED))
 
     def logodds_at_index(self, idx) -> np.ndarray:
         """(n,) float32 log-odds at (n, 3) indices (0 where never observed or out of bounds)."""
