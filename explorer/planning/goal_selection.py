@@ -8,6 +8,9 @@
 - entry:  the middle of the entrance (its position; without one, the mean of the opening's frontier).
 - None:   the frontier nearest the robot (classic frontier exploration; the paper's App2 baseline).
 
+Frontiers that face the floor or the ceiling (the sensor's blind cones above and below the drone)
+come after all sideways ones, whatever the type.
+
 A frontier voxel borders unknown space, so it is usually not a valid state: the goal is moved to the
 nearest valid state reached through known free space, preferring the robot's side
 (`ValidityChecker.nearest_valid_state`). When the preferred frontier has no valid state nearby, the
@@ -58,28 +61,37 @@ def cluster_target(cluster, vmap) -> np.ndarray:
     return centres[int(np.argmin(np.linalg.norm(centres - centroid, axis=1)))]
 
 
+def _is_floor_or_ceiling(cluster, max_vertical: float) -> bool:
+    """A frontier facing straight up or down: the sensor's blind cones above and below the drone (its
+    vertical field of view is limited) leave such patches wherever it hovers, and flying to one only
+    opens the other. They are tried after every frontier that faces sideways."""
+    direction = np.asarray(getattr(cluster, "direction", np.zeros(3)), dtype=np.float64).reshape(-1)
+    return direction.size == 3 and abs(float(direction[2])) > max_vertical
+
+
 def _ordered_candidates(kind: str | None, clusters: Sequence, targets: np.ndarray, robot: np.ndarray,
-                        wall_tolerance_m: float) -> list[tuple[int, str]]:
-    """(cluster index, reason) in order of preference for the region type."""
+                        wall_tolerance_m: float, max_vertical: float) -> list[tuple[int, str]]:
+    """(cluster index, reason) in order of preference for the region type (sideways frontiers first)."""
     d_robot = np.linalg.norm(targets - robot, axis=1)
     d_obst = np.array([float(getattr(c, "obstacle_distance_m", 0.0)) for c in clusters])
+    vertical = [_is_floor_or_ceiling(c, max_vertical) for c in clusters]
     if kind == "void":
         near_wall = d_obst <= d_obst.min() + wall_tolerance_m
-        order = sorted(range(len(clusters)), key=lambda i: (not near_wall[i], d_robot[i]))
+        order = sorted(range(len(clusters)), key=lambda i: (vertical[i], not near_wall[i], d_robot[i]))
         return [(i, f"void: frontier near the walls ({d_obst[i]:.2f} m from obstacles), nearest the robot "
                  f"({d_robot[i]:.2f} m)") for i in order]
     if kind == "branch":
         score = d_robot + d_obst
-        order = np.argsort(-score, kind="stable")
-        return [(int(i), f"branch: frontier farthest from robot and obstacles ({d_robot[i]:.2f} m + "
+        order = sorted(range(len(clusters)), key=lambda i: (vertical[i], -score[i]))
+        return [(i, f"branch: frontier farthest from robot and obstacles ({d_robot[i]:.2f} m + "
                  f"{d_obst[i]:.2f} m)") for i in order]
-    order = np.argsort(d_robot, kind="stable")
-    return [(int(i), f"{kind or 'nearest'}: frontier nearest the robot ({d_robot[i]:.2f} m)") for i in order]
+    order = sorted(range(len(clusters)), key=lambda i: (vertical[i], d_robot[i]))
+    return [(i, f"{kind or 'nearest'}: frontier nearest the robot ({d_robot[i]:.2f} m)") for i in order]
 
 
 def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, robot_radius_m: float,
              entrance=None, *, validity: ValidityChecker | None = None, safety_margin_m: float = 0.1,
-             wall_tolerance_m: float = 1.0, max_snap_m: float = 3.0) -> Goal | None:
+             wall_tolerance_m: float = 1.0, max_snap_m: float = 3.0, max_vertical: float = 0.8) -> Goal | None:
     """SetGoal: a valid goal for a region of `region_type` (see the module docstring), or None.
 
     clusters: FrontierCluster-like objects (id, voxels, centroid, obstacle_distance_m) of the region.
@@ -88,6 +100,8 @@ def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, 
               one is made from `robot_radius_m` and `safety_margin_m`.
     wall_tolerance_m: in a void, frontiers within this much of the nearest-to-obstacles one count as
               "near the walls".
+    max_vertical: frontiers whose `direction` has |z| above this face the floor or ceiling and are
+              tried last (see `_is_floor_or_ceiling`).
     """
     kind = region_type_name(region_type)
     validity = validity or ValidityChecker(vmap, robot_radius_m, safety_margin_m)
@@ -108,7 +122,7 @@ def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, 
         targets[i] = np.asarray(clusters[i].centroid, dtype=np.float64)
         candidates = [(i, "entry: middle of the opening (frontier mean)")]
     else:
-        candidates = _ordered_candidates(kind, clusters, targets, robot, wall_tolerance_m)
+        candidates = _ordered_candidates(kind, clusters, targets, robot, wall_tolerance_m, max_vertical)
     for i, reason in candidates:
         pos = validity.nearest_valid_state(targets[i], toward=robot, max_radius_m=max_snap_m)
         if pos is not None:

@@ -8,7 +8,7 @@ the real map defines it: Euclidean distance between voxel centres to the nearest
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import open3d as o3d
@@ -151,6 +151,7 @@ class FakeCluster:
     obstacle_distance_m: float
     size: int = 1
     opening_width_m: float = 1.0
+    direction: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
 
 
 def cluster_at(cid: int, vmap, point, obstacle_distance_m: float) -> FakeCluster:

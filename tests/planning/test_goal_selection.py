@@ -99,3 +99,14 @@ def test_falls_back_to_next_frontier_and_none_when_nothing_valid():
 def test_unknown_region_type_is_misuse(room):
     with pytest.raises(ValueError):
         set_goal("cave", room[1], room[0], ROBOT, RADIUS)
+
+
+def test_floor_and_ceiling_frontiers_come_last(room):
+    vmap, clusters = room
+    ceiling = cluster_at(9, vmap, (11.0, 6.0, 2.7), obstacle_distance_m=0.2)
+    ceiling.direction = np.array([0.0, 0.0, 1.0])
+    sideways = cluster_at(8, vmap, (4.0, 4.0, 1.5), obstacle_distance_m=0.5)
+    sideways.direction = np.array([1.0, 0.0, 0.0])
+    for kind in ("branch", "void", None):
+        assert set_goal(kind, [ceiling, sideways], vmap, ROBOT, RADIUS).cluster_id == 8
+    assert set_goal("branch", [ceiling], vmap, ROBOT, RADIUS).cluster_id == 9  # still taken when alone
