@@ -108,8 +108,10 @@ def list_missions(console: ConsoleDep, limit: int = 50) -> list[schemas.MissionS
     return [schemas.MissionSummary(**_summary(r, console.runner.live(r.id))) for r in records]
 
 
+# The two routes the console polls while a mission flies are async: no thread hand-off, so they
+# answer quickly even while the runner thread is busy (they only read snapshots and one SQLite row).
 @router.get("/{mission_id}", response_model=schemas.MissionDetail)
-def mission_detail(mission_id: str, console: ConsoleDep) -> schemas.MissionDetail:
+async def mission_detail(mission_id: str, console: ConsoleDep) -> schemas.MissionDetail:
     return _detail(console, _record(console, mission_id))
 
 
@@ -137,7 +139,7 @@ def recall_mission(mission_id: str, console: ConsoleDep, _: TokenDep) -> schemas
 
 
 @router.get("/{mission_id}/graph", response_model=schemas.GraphOut)
-def mission_graph(mission_id: str, console: ConsoleDep) -> schemas.GraphOut:
+async def mission_graph(mission_id: str, console: ConsoleDep) -> schemas.GraphOut:
     record = _record(console, mission_id)
     live = console.runner.live(mission_id)
     view = live.graph_view if live is not None else record.graph_view

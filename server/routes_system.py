@@ -11,7 +11,7 @@ router = APIRouter(prefix="/api", tags=["system"])
 
 
 @router.get("/health", response_model=schemas.Health)
-def health(console: ConsoleDep) -> schemas.Health:
+async def health(console: ConsoleDep) -> schemas.Health:
     runner = console.runner
     current = runner.current
     settings = console.settings

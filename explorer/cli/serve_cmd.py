@@ -25,6 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run_serve(args: argparse.Namespace) -> int:
     import socket
+    import sys
 
     import uvicorn
     import viser
@@ -56,6 +57,7 @@ def run_serve(args: argparse.Namespace) -> int:
     scene3d = Scene3D(viser_server)
     scene3d.begin(scene)
     app = create_app(settings, scene3d=scene3d, warm_scene=True)
+    sys.setswitchinterval(0.001)  # hand the GIL to request threads often while the mission computes
     shown_host = "127.0.0.1" if settings.host in ("0.0.0.0", "::") else settings.host
     print(f"Mine Explorer console: http://{shown_host}:{settings.port}/  "
           f"(3D view on port {settings.viser_port})")
