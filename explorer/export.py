@@ -19,7 +19,7 @@ def write_record(folder: Path, mission: Any, events: Iterable[dict[str, Any]] = 
     written.append(folder / "map.ply")
     graph = mission.graph
     (folder / "graph.json").write_text(json.dumps(graph.to_json(), indent=1))
-    (folder / "graph.graphml").write_text(graph.to_graphml())
+    graph.to_graphml(folder / "graph.graphml")
     (folder / "graph.lp").write_text(graph.to_facts())
     written += [folder / "graph.json", folder / "graph.graphml", folder / "graph.lp"]
     with (folder / "trajectory.csv").open("w") as f:

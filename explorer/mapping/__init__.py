@@ -4,9 +4,18 @@ Public API (other layers import from here):
 """
 
 from explorer.mapping.frontiers import FrontierCluster, FrontierTracker
+from explorer.mapping.region_types import Entrance, Region, RegionType, RegionUpdate, Shape
+from explorer.mapping.regions import RegionParams, RegionTracker
 from explorer.mapping.voxel_map import FREE, OCCUPIED, UNKNOWN, MapUpdate, OccupancyParams, VoxelMap
 
 __all__ = [
+    "Entrance",
+    "Region",
+    "RegionParams",
+    "RegionTracker",
+    "RegionType",
+    "RegionUpdate",
+    "Shape",
     "FREE",
     "OCCUPIED",
     "UNKNOWN",

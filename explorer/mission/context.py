@@ -101,6 +101,7 @@ class MissionContext:
     phase: str = "starting"
     reasoning_time_s: float = 0.0
     region_time_s: float = 0.0
+    unreachable: set[str] = field(default_factory=set)
     decisions: int = 0
     last_decision: dict[str, Any] | None = None
     steps: int = 0
@@ -124,6 +125,16 @@ class MissionContext:
         if seconds > 0:
             self.drone.hover(seconds)
             self.clock.advance(seconds)
+
+    def on_scan(self, scan: Any, update: Any) -> list:
+        """ExpandMap's hook: what the scan sensed of hazards goes into the hazard memory (the no-fly
+        zones the planner's validity and CheckCollision see from the next check on)."""
+        if scan.observations:
+            added = self.hazards.add(scan.observations)
+            if added:
+                log.info("sensed %s: %d new hazard cells", ", ".join(sorted({o.value for o in scan.observations})),
+                         added)
+        return []
 
     def record_pose(self) -> None:
         p = self.drone.position
@@ -152,6 +163,9 @@ def build_context(scene: Scene, config: MissionConfig) -> MissionContext:
     t0 = time.perf_counter()
     reasoner = Reasoner()
     log.debug("mission context built in %.2f s", time.perf_counter() - t0)
-    return MissionContext(scene=scene, config=config, sensor=sensor, drone=drone, vmap=vmap, frontiers=frontiers,
-                          regions=regions, planner=planner, hazards=hazards, reasoner=reasoner, clock=clock,
-                          nav=nav, home=home)
+    ctx = MissionContext(scene=scene, config=config, sensor=sensor, drone=drone, vmap=vmap, frontiers=frontiers,
+                         regions=regions, planner=planner, hazards=hazards, reasoner=reasoner, clock=clock,
+                         nav=nav, home=home)
+    nav.on_map_update = ctx.on_scan
+    nav.should_abort = ctx.should_abort_navigation
+    return ctx

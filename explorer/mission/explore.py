@@ -30,6 +30,7 @@ BANNED_GOAL_RADIUS_M = 1.0
 class ExploreResult(Enum):
     EXPLORED = "explored"
     BATTERY_LIMIT = "battery_limit"
+    UNREACHABLE = "unreachable"  # none of its frontiers could be reached and the drone is not in it
 
 
 def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[FrontierCluster]:
@@ -71,6 +72,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
     ctx.phase = "exploring"
     yield StatusEvent(ctx.clock.time_s, phase="exploring", message=f"exploring {region_id}",
                       current_region=region_id)
+    reached = ctx.regions.region_at(ctx.drone.position) == region_id
     for _ in range(MAX_GOALS_PER_REGION):
         ctx.checkpoint()
         yield from update_regions(ctx)
@@ -84,6 +86,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         outcome = yield from navigate(ctx.nav, NavGoal(region_type=region.type, clusters=frontier_clusters,
                                                        region_id=region_id))
         if outcome.result is NavResult.EXECUTED:
+            reached = True
             continue
         if outcome.result is NavResult.PATH_NOT_FOUND:
             note_failure(ctx, outcome, frontier_clusters)
@@ -92,6 +95,9 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
             ctx.checkpoint()
             raise MissionStop("abort")
         return ExploreResult.BATTERY_LIMIT
+    if not reached and region_id in ctx.regions.regions:
+        ctx.unreachable.add(region_id)
+        return ExploreResult.UNREACHABLE
     yield from mark_explored(ctx, region_id)
     return ExploreResult.EXPLORED
 

@@ -58,8 +58,12 @@ def go_to_region(ctx: MissionContext, region_id: str) -> Generator[Event, None, 
         entrances = [ctx.regions.entrances[e] for e in region.entrance_ids if e in ctx.regions.entrances]
         if entrances:
             entrance = min(entrances, key=lambda e: float(np.linalg.norm(e.position - ctx.drone.position)))
-    if region.known and not entrance:
-        return NavResult.EXECUTED
+    if region.known and entrance is None:
+        if not clusters:
+            return NavResult.EXECUTED
+        goal = NavGoal(region_type=region.type, clusters=clusters, region_id=region_id)
+        outcome = yield from navigate(ctx.nav, goal)
+        return outcome.result
     goal = NavGoal(region_type=RegionType.ENTRY, clusters=clusters, entrance=entrance, region_id=region_id)
     ctx.phase = "navigating"
     yield StatusEvent(ctx.clock.time_s, phase="navigating", message=f"to {region_id}", current_region=region_id)
@@ -83,6 +87,9 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
             res = yield from explore(ctx, region_id)
             if res is ExploreResult.BATTERY_LIMIT:
                 return "budget"
+            if res is ExploreResult.UNREACHABLE:
+                yield StatusEvent(ctx.clock.time_s, phase="exploring",
+                                  message=f"{region_id}: no frontier of it can be reached; given up")
         yield from update_regions(ctx)
         decision = yield from decide(ctx)
         if decision.chosen is None:
@@ -96,10 +103,9 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
             raise MissionStop("abort")
         if result is NavResult.PATH_NOT_FOUND:
             failures[target] = failures.get(target, 0) + 1
-            if failures[target] >= 2 and ctx.graph is not None:
-                # A goal that fails twice is excluded: the operator sees it as unreachable.
-                ctx.explored.add(target)
-                ctx.graph.set_explored(target, ctx.clock.time_s)
+            if failures[target] >= 2:
+                # A goal that fails twice is excluded: the rules then reject it as unreachable.
+                ctx.unreachable.add(target)
                 log.info("%s unreachable twice: given up", target)
             region_id = None
             continue

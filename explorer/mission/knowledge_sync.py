@@ -107,18 +107,9 @@ def sync_graph(ctx: MissionContext, merged: list[tuple[str, str]] | None = None)
         graph.remove_node(rid)
         events.append(RegionEvent(now, change="merged", region={"id": rid}))
     for rid, region in tracker.regions.items():
-        node = region_node(ctx, region, hazards.get(rid, {}), home_id)
-        old = graph.regions.get(rid)
-        if rid in ctx.explored:
-            node.exp = "explored"  # type: ignore[assignment]
-            node.explored_time_s = old.explored_time_s if old and old.explored_time_s is not None else now
-            node.__post_init__()
-        if old is None:
-            graph.add_node(node)
-            events.append(RegionEvent(now, change="added", region=region_dict(ctx, node)))
-        elif _differs(old, node):
-            graph.add_node(node)
-            events.append(RegionEvent(now, change="updated", region=region_dict(ctx, node)))
+        event = _sync_node(ctx, graph, region_node(ctx, region, hazards.get(rid, {}), home_id))
+        if event is not None:
+            events.append(event)
     for pair in tracker.connections:
         a, b = sorted(pair)
         if a in graph.regions and b in graph.regions and pair not in graph.connections:
@@ -130,6 +121,23 @@ def sync_graph(ctx: MissionContext, merged: list[tuple[str, str]] | None = None)
         graph.set_robot_location(home_id)
     ctx.current_region = graph.robot_region
     return events
+
+
+def _sync_node(ctx: MissionContext, graph: SemanticGraph, node: RegionNode) -> RegionEvent | None:
+    """AddNode for a new region, UpdateGraph for a changed one; the explored mark is the mission's."""
+    now = ctx.clock.time_s
+    old = graph.regions.get(node.id)
+    if node.id in ctx.explored:
+        node.exp = "explored"  # type: ignore[assignment]
+        node.explored_time_s = old.explored_time_s if old and old.explored_time_s is not None else now
+        node.__post_init__()
+    if old is None:
+        graph.add_node(node)
+        return RegionEvent(now, change="added", region=region_dict(ctx, node))
+    if _differs(old, node):
+        graph.add_node(node)
+        return RegionEvent(now, change="updated", region=region_dict(ctx, node))
+    return None
 
 
 def _differs(a: RegionNode, b: RegionNode) -> bool:
@@ -160,7 +168,7 @@ def region_costs(ctx: MissionContext) -> RegionCosts:
         if rid not in graph.regions:
             continue
         d = field.distance_at(region_anchor_points(ctx, region))
-        robot_to_region[rid] = float(np.min(d)) if len(d) else math.inf
+        robot_to_region[rid] = float(np.min(d)) if len(d) and rid not in ctx.unreachable else math.inf
     here = graph.robot_region
     if here in robot_to_region:
         robot_to_region[here] = 0.0

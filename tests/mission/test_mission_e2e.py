@@ -1,0 +1,66 @@
+"""End-to-end missions on small scenes: full exploration with return home, hazards and a too-narrow
+passage discovered and never entered, a budget that forces an early return."""
+
+import numpy as np
+
+from explorer.mission.events import DecisionEvent, EndEvent, MoveEvent
+
+
+def test_tjunction_is_fully_explored_and_the_drone_comes_home(tjunction_mission):
+    mission, events = tjunction_mission
+    end = events[-1]
+    assert isinstance(end, EndEvent)
+    assert end.reason == "explored"
+    assert end.returned_home
+    m = mission.metrics()
+    assert m.coverage >= 0.8, m.coverage
+    assert not m.entered_hazard
+    assert m.regions_discovered >= 3
+    assert m.regions_explored >= 3
+    # every region the reasoner knows of is explored or explained
+    assert all(node.explored or rid in mission.ctx.unreachable for rid, node in mission.graph.regions.items()
+               if node.vision.value == "clear" and node.gas.value == "notFlammable"
+               and node.entrance_width_m > 0.6)
+    assert np.linalg.norm(mission.ctx.drone.position - mission.scene.start) < 0.5
+
+
+def test_the_flight_is_continuous_and_the_clock_counts_thinking(tjunction_mission):
+    mission, events = tjunction_mission
+    times = [e.time_s for e in events]
+    assert times == sorted(times)
+    m = mission.metrics()
+    assert m.exploration_time_s >= m.execution_time_s > 0
+    moves = [e.position for e in events if isinstance(e, MoveEvent)]
+    steps = np.linalg.norm(np.diff(np.array(moves), axis=0), axis=1)
+    assert steps.max() < 1.0  # the drone flies, it does not jump
+    assert m.battery_left_s == mission.ctx.drone.battery_remaining_s > 0
+
+
+def test_hazards_and_a_narrow_passage_are_reported_infeasible_and_never_entered(crossroads_mission):
+    mission, events = crossroads_mission
+    m = mission.metrics()
+    assert events[-1].returned_home
+    assert not m.entered_hazard
+    assert m.regions_infeasible >= 2
+    reasons = " ".join(r for d in events if isinstance(d, DecisionEvent)
+                       for v in (d.explanation.get("regions") or {}).values() for r in v["reasons"])
+    assert "gas(flammable)" in reasons
+    assert "vision(fog)" in reasons
+    assert "too_narrow" in reasons or "unreachable" in reasons
+    graph = mission.graph
+    assert any(n.gas.value == "flammable" and not n.explored for n in graph.regions.values())
+    assert any(n.vision.value == "fog" and not n.explored for n in graph.regions.values())
+    # the east arm, the only safe one, was explored
+    east = mission.truth.is_feasible_at(np.array([[7.0, 0.0, 1.25]]))[0]
+    assert east and mission.map.states_at(np.array([[7.0, 0.0, 1.25]]))[0] == 1
+
+
+def test_a_budget_forces_an_early_safe_return(fly):
+    mission, events = fly("corridor", budget_s=25.0)
+    m = mission.metrics()
+    assert m.returned_home
+    assert m.exploration_time_s <= 25.0
+    assert m.battery_left_s >= 0.0
+    assert m.end_reason in ("budget", "explored")
+    full, _ = fly("corridor")
+    assert m.volume_free_m3 < full.metrics().volume_free_m3

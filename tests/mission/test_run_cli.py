@@ -1,0 +1,47 @@
+"""`explorer run` and `explorer bench` from the command line (in-process)."""
+
+import csv
+import json
+
+from explorer.cli import main
+
+
+def test_run_writes_metrics_and_a_record(tmp_path, capsys):
+    out = tmp_path / "m.json"
+    rec = tmp_path / "rec"
+    code = main(["run", "corridor", "--budget", "30", "--think-time", "0.05", "--json", str(out),
+                 "--record", str(rec), "--quiet"])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "| Mission |" in printed and "corridor/custom/semantic" in printed
+    metrics = json.loads(out.read_text())
+    for key in ("frontier_time_s", "planning_time_s", "execution_time_s", "regions_explored", "regions_infeasible",
+                "regions_discovered", "volume_free_m3", "volume_occupied_m3", "volume_total_m3",
+                "exploration_time_s", "coverage", "t90_s", "path_length_m", "planner_calls", "returned_home",
+                "battery_left_s", "entered_hazard", "wall_time_s", "coverage_curve"):
+        assert key in metrics
+    assert metrics["returned_home"] is True
+    for name in ("map.ply", "graph.json", "graph.graphml", "graph.lp", "trajectory.csv", "events.jsonl"):
+        assert (rec / name).stat().st_size > 0
+    rows = list(csv.reader((rec / "trajectory.csv").open()))
+    assert rows[0] == ["t_s", "x_m", "y_m", "z_m"] and len(rows) > 10
+    kinds = {json.loads(line)["kind"] for line in (rec / "events.jsonl").open()}
+    assert {"scan", "map_update", "decision", "plan", "move", "status", "end"} <= kinds
+
+
+def test_run_rejects_an_unknown_preset(capsys):
+    assert main(["run", "corridor", "--mission", "nope"]) == 2
+    assert "--mission" in capsys.readouterr().err
+
+
+def test_bench_writes_table_csv_and_plots(tmp_path, monkeypatch):
+    import explorer.mission.bench as bench
+
+    monkeypatch.setattr(bench, "PROBLEMS", (("corridor", "unlimited"),))
+    code = main(["bench", "--out", str(tmp_path), "--strategies", "semantic,nearest"])
+    assert code == 0
+    table = (tmp_path / "table.md").read_text()
+    assert "## semantic" in table and "## nearest" in table and "Side by side" in table
+    rows = list(csv.DictReader((tmp_path / "results.csv").open()))
+    assert {r["strategy"] for r in rows} == {"semantic", "nearest"}
+    assert (tmp_path / "fig7_time.png").stat().st_size > 0 and (tmp_path / "fig8_volume.png").stat().st_size > 0
