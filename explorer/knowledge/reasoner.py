@@ -32,7 +32,7 @@ from explorer.log import get_logger
 log = get_logger(__name__)
 
 RULES_PATH = Path(__file__).with_name("rules.lp")
-_LOCATION_RE = re.compile(r"<string>:(\d+):(\d+)")
+_LOCATION_RE = re.compile(r"<(?:string|block)>:(\d+):(\d+)")
 _DERIVED = ("succ", "best", "bestNeigh", "bestHome")
 _EXPLAINING = ("rejected", "chosen", "beaten", "deferred")
 
@@ -164,14 +164,14 @@ class Reasoner:
         ctl.ground([("base", [])])
         ctl.add("routes", [], self._route_facts(ctl, graph, costs, query))
         ctl.ground([("routes", [])])
-        symbols: list[clingo.Symbol] = []
+        shown = ""
         with ctl.solve(yield_=True) as handle:
             for model in handle:
-                symbols = model.symbols(shown=True)
+                shown = str(model)  # one call for all shown atoms: far cheaper than one Symbol each
                 break
             else:  # only operator rules adding constraints can make the program unsatisfiable
                 log.warning("the rules have no answer for this graph (query %s)", query)
-        return _read_atoms(symbols), time.perf_counter() - start
+        return _read_atoms(shown.split()), time.perf_counter() - start
 
     @staticmethod
     def _route_facts(ctl: clingo.Control, graph: SemanticGraph, costs: RegionCosts, query: str) -> str:
@@ -188,7 +188,11 @@ class Reasoner:
         def edge_cm(a: str, b: str) -> int:
             return metres_to_cm(costs.edge_cost(graph, a, b))
 
-        routes = cheapest_routes(graph.robot_region, allowed, goals, graph.neighbours, edge_cm)
+        adjacency: dict[str, list[str]] = {}
+        for a, b in graph.edges():
+            adjacency.setdefault(a, []).append(b)
+            adjacency.setdefault(b, []).append(a)
+        routes = cheapest_routes(graph.robot_region, allowed, goals, lambda r: adjacency.get(r, []), edge_cm)
         lines = []
         for goal, (cost_cm, path) in routes.items():
             lines.append(f"route_cost({goal},{cost_cm}).")
@@ -216,23 +220,41 @@ class Reasoner:
         return decision
 
 
-def _read_atoms(symbols: list[clingo.Symbol]) -> dict[str, Any]:
+def _split_atom(text: str) -> tuple[str, list[str]]:
+    """``rejected(rgn5,gas(flammable))`` -> ("rejected", ["rgn5", "gas(flammable)"]) (top-level commas)."""
+    if "(" not in text:
+        return text, []
+    name, inner = text.split("(", 1)
+    args, depth, current = [], 0, ""
+    for ch in inner[:-1]:
+        if ch == "," and depth == 0:
+            args.append(current)
+            current = ""
+            continue
+        depth += (ch == "(") - (ch == ")")
+        current += ch
+    args.append(current)
+    return name, args
+
+
+def _read_atoms(shown: list[str]) -> dict[str, Any]:
+    """Sort the model's shown atoms (as text) into what the Decision needs."""
     out: dict[str, Any] = {"flags": set(), "derived": [], "explaining": [], "next": {}, "goal": None,
                            "chosen_cost": None}
-    for sym in symbols:
-        name, args = sym.name, sym.arguments
+    for text in shown:
+        name, args = _split_atom(text)
         if not args:
             out["flags"].add(name)
         elif name in _DERIVED:
-            out["derived"].append((name, tuple(str(a) for a in args)))
+            out["derived"].append((name, tuple(args)))
         elif name in _EXPLAINING:
-            out["explaining"].append((str(args[0]), str(sym)))
-            if name == "chosen" and args[1].name == "cost":
-                out["chosen_cost"] = args[1].arguments[0].number
+            out["explaining"].append((args[0], text))
+            if name == "chosen" and args[1].startswith("cost("):
+                out["chosen_cost"] = int(args[1][5:-1])
         elif name == "route_next":
-            out["next"][str(args[0])] = str(args[1])
+            out["next"][args[0]] = args[1]
         elif name == "goal":
-            out["goal"] = str(args[0])
+            out["goal"] = args[0]
     return out
 
 

@@ -109,6 +109,6 @@ beaten(X, cost(C)) :- phi3, target(X), not goal(X), route_cost(X, C).
 beaten(X, no_known_route) :- query(next), not phi2, candidate(X), not route_cost(X, _).
 chosen(H, cost(C)) :- query(home), goal(H), route_cost(H, C).
 
-#show succ/2.  #show best/2.  #show bestNeigh/2.  #show bestHome/2.  #show candidate/1.
+#show succ/2.  #show best/2.  #show bestNeigh/2.  #show bestHome/2.
 #show rejected/2.  #show chosen/2.  #show beaten/2.  #show deferred/2.  
 #show goal/1.  #show route_next/2.  #show no_way_home/0.  #show phi2/0.  #show phi3/0.
