@@ -119,6 +119,8 @@ class FrontierTracker:
         self._hash: dict[tuple[int, int, int], set[int]] = {}
         self._excluded: set[int] = set()
         self._next_id = 1
+        self.last_rechecked_voxels = 0  # voxels whose frontier status the last update re-checked
+        self.last_touched_clusters = 0  # clusters the last update re-clustered
 
     # ------------------------------------------------------------ public
     @property
@@ -155,6 +157,8 @@ class FrontierTracker:
         self._readmit(update.lo, update.hi)
         fresh = frontier_voxels_in_box(self.vmap, lo, hi)
         touched = self._clusters_touching(lo - 1, hi + 1)
+        self.last_rechecked_voxels = int(np.prod(hi - lo + 1))
+        self.last_touched_clusters = len(touched)
         kept = []
         for cid in touched:
             v = self._voxels[cid]

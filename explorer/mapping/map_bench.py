@@ -185,8 +185,9 @@ def _frontier_timing(flight: RecordedFlight, params: OccupancyParams) -> dict:
         "insert_with_clearance_ms_median": round(statistics.median(insert_s) * 1e3, 2) if insert_s else 0.0,
         "map_blocks": vmap.block_count,
         "map_memory_mb": round(vmap.memory_bytes / 1e6, 2),
+        "map_memory_used_mb": round(vmap.used_memory_bytes / 1e6, 2),
         "known_volume_m3": round(explored, 1),
-        "memory_bytes_per_known_m3": round(vmap.memory_bytes / max(explored, 1e-9)),
+        "used_bytes_per_known_m3": round(vmap.used_memory_bytes / max(explored, 1e-9)),
         "free_volume_m3": round(vmap.free_volume_m3, 1),
     }
 

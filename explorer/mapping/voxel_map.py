@@ -103,11 +103,18 @@ class VoxelMap:
         return int(self._nalloc[0])
 
     @property
+    def _row_nbytes(self) -> int:
+        return K.BLOCK3 * (4 + 1 + 4) + self.clearance.row_nbytes + 12
+
+    @property
     def memory_bytes(self) -> int:
-        """Bytes held by the table and the allocated pool rows (capacity included)."""
-        per_row = self._logodds[0].nbytes + self._state[0].nbytes + self._stamp[0].nbytes
-        per_row += self.clearance.row_nbytes + 12
-        return int(self._btab.nbytes + self._cap * per_row)
+        """Bytes held by the block table and the pool, spare capacity included."""
+        return int(self._btab.nbytes + self._cap * self._row_nbytes)
+
+    @property
+    def used_memory_bytes(self) -> int:
+        """Bytes of the block table and the pool rows in use (what the explored space costs)."""
+        return int(self._btab.nbytes + self.block_count * self._row_nbytes)
 
     def _grow(self, need_rows: int) -> None:
         """Make room for `need_rows` more blocks (the pool doubles, existing rows are copied)."""

@@ -13,14 +13,14 @@ from explorer.sim.scan import Scan
 T_MIN, T_MAX = np.array([0.0, 0.0, 0.0]), np.array([30.0, 3.0, 2.4])
 
 
-def tunnel_scan(origin, max_range=5.0, n=6000) -> Scan:
+def tunnel_scan(origin, max_range=5.0, n=6000, bmin=T_MIN, bmax=T_MAX) -> Scan:
     k = np.arange(n) + 0.5
     z = 1 - 2 * k / n
     phi = np.pi * (1 + 5**0.5) * k
     d = np.stack([np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z], 1)
     o = np.asarray(origin, float)
     with np.errstate(divide="ignore", invalid="ignore"):
-        t_far = np.maximum((T_MIN - o) / d, (T_MAX - o) / d)
+        t_far = np.maximum((bmin - o) / d, (bmax - o) / d)
     t = np.nanmin(np.where(t_far > 0, t_far, np.inf), axis=1)
     hit = t <= max_range
     t = np.minimum(t, max_range)
@@ -117,3 +117,22 @@ def test_out_of_bounds_is_not_unknown(shift):
     idx = np.argwhere(np.ones(tuple(vmap.shape), bool))
     vmap.set_voxels(idx, np.full(len(idx), -1.0))
     assert len(full_frontier_set(vmap)) == 0
+
+
+def test_update_cost_follows_the_scan_not_the_map():
+    """Flying down a 40 m hall wider than the sensor range leaves frontiers along both sides; an update
+    re-checks only the scan's box and re-clusters only the clusters next to it, however many there are."""
+    hall_min, hall_max = np.array([0.0, 0.0, 0.0]), np.array([40.0, 16.0, 2.4])
+    vmap = VoxelMap(hall_min - 0.3, hall_max + 0.3, OccupancyParams(clearance_cap_m=1.0))
+    tracker = FrontierTracker(vmap, min_cluster_voxels=4, max_cluster_extent_m=2.0)
+    rechecked, touched = [], []
+    for x in np.arange(2.0, 38.5, 1.5):
+        scan = tunnel_scan((x, 8.0, 1.2), max_range=4.0, bmin=hall_min, bmax=hall_max)
+        tracker.update(vmap.insert_scan(scan))
+        rechecked.append(tracker.last_rechecked_voxels)
+        touched.append(tracker.last_touched_clusters)
+    lo, hi = vmap.known_index_box()
+    assert max(rechecked) < 0.35 * int(np.prod(hi - lo + 1))
+    assert len(tracker.all_clusters) >= 20
+    assert max(touched[-5:]) < 0.5 * len(tracker.all_clusters)
+    assert np.array_equal(tracker.frontier_voxel_indices(), full_frontier_set(vmap))
