@@ -178,7 +178,8 @@ class Reasoner:
         """route_cost/2 and route_step/3 facts for the rules' goals (target/1 or home/1), over the
         regions the rules allow on a route (trav/1)."""
         def names(name: str) -> list[str]:
-            return [str(a.symbol.arguments[0]) for a in ctl.symbolic_atoms.by_signature(name, 1)]
+            cut = len(name) + 1  # "trav(rgn7)" -> "rgn7": one conversion per atom
+            return [str(a.symbol)[cut:-1] for a in ctl.symbolic_atoms.by_signature(name, 1)]
 
         allowed = set(names("trav"))
         if not allowed:
@@ -259,7 +260,7 @@ def _read_atoms(shown: list[str]) -> dict[str, Any]:
 
 
 def _route(start: str | None, next_of: dict[str, str]) -> list[str]:
-    """Follow the next/2 chain from the robot's region (the rules guarantee it is a simple path)."""
+    """Follow the rules' route_next/2 chain from the robot's region (a simple path)."""
     route = [start] if start is not None else []
     while route and route[-1] in next_of and len(route) <= len(next_of) + 1:
         route.append(next_of[route[-1]])

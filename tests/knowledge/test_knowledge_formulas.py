@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from kgraphs import costs, make_graph
 
 from explorer.knowledge import Reasoner
-from kgraphs import costs, make_graph
 
 
 @pytest.fixture(scope="module")
