@@ -43,7 +43,8 @@ class Checker:
     def fail(self, field: str | None, message: str) -> SceneError:
         return SceneError(self.file, field, message)
 
-    def mapping(self, value: Any, field: str, allowed: set[str], required: set[str] = frozenset()) -> dict:
+    def mapping(self, value: Any, field: str, allowed: set[str], required: frozenset[str] | set[str] = frozenset()
+                ) -> dict:
         if not isinstance(value, dict):
             raise self.fail(field or None, f"expected a mapping, got {_kind(value)}")
         for key in value:
@@ -124,10 +125,11 @@ def parse_network(c: Checker, value: Any) -> NetworkSpec:
         raise c.fail("network.nodes", f"expected a mapping of node name to [x, y, z], got {_kind(nodes_raw)}")
     if not nodes_raw:
         raise c.fail("network.nodes", "expected at least one node")
-    nodes = {}
+    nodes: dict[str, tuple[float, float, float]] = {}
     for key, pos in nodes_raw.items():
         c.name(str(key), f"network.nodes.{key}")
-        nodes[str(key)] = tuple(float(x) for x in c.vec3(pos, f"network.nodes.{key}"))
+        x, y, z = (float(v) for v in c.vec3(pos, f"network.nodes.{key}"))
+        nodes[str(key)] = (x, y, z)
     tunnels_raw = value["tunnels"]
     if not isinstance(tunnels_raw, list) or not tunnels_raw:
         raise c.fail("network.tunnels", f"expected a non-empty list of tunnels, got {_kind(tunnels_raw)}")
@@ -156,7 +158,7 @@ def parse_network(c: Checker, value: Any) -> NetworkSpec:
         if at not in nodes:
             raise c.fail(f"{f}.at", f"unknown node {at!r}; expected one of: {', '.join(nodes)}")
         size = c.vec3(ch["size"], f"{f}.size", positive=True)
-        chambers.append(ChamberSpec(at, tuple(float(s) for s in size)))
+        chambers.append(ChamberSpec(at, (float(size[0]), float(size[1]), float(size[2]))))
     roughness = c.number(value.get("roughness", 0.0), "network.roughness", minimum=0.0, maximum=1.0)
     return NetworkSpec(seed=seed, nodes=nodes, tunnels=tuple(tunnels), chambers=tuple(chambers),
                        roughness_m=roughness)

@@ -79,7 +79,7 @@ class _Network:
     def degree(self, i: int) -> int:
         return sum(i in (u, v) for u, v, _, _ in self.edges)
 
-    def add_node(self, xy: np.ndarray, z: float) -> int:
+    def add_node(self, xy: np.ndarray | list[float], z: float) -> int:
         self.xy.append(np.asarray(xy, dtype=np.float64))
         self.z.append(float(z))
         return len(self.xy) - 1
@@ -258,7 +258,7 @@ def _attempt(seed: int, size: str, attempt: int, name: str | None) -> tuple[dict
     for leaf, parent in leaves:
         if len(narrow) < n_narrow and _add_narrow(net, leaf, parent):
             narrow.append(leaf)
-    hazards = []
+    hazards: list[dict] = []
     for leaf, parent in leaves:
         if leaf in narrow or len(hazards) >= n_hazards:
             continue

@@ -48,7 +48,7 @@ def scene_dirs() -> list[Path]:
 
 def list_scenes() -> list[str]:
     """Names of every scene folder (holding a scene.yaml) in `scene_dirs()`, sorted."""
-    names = set()
+    names: set[str] = set()
     for folder in scene_dirs():
         if folder.is_dir():
             names.update(p.parent.name for p in folder.glob("*/scene.yaml"))
@@ -143,9 +143,9 @@ def check_start(c: Checker, scene: Scene) -> None:
         raise c.fail("start", f"{s.tolist()} lies outside the bounds {scene.bounds_min.tolist()} .. "
                      f"{scene.bounds_max.tolist()}")
     rc = o3d.t.geometry.RaycastingScene()
-    rc.add_triangles(o3d.core.Tensor(scene.vertices.astype(np.float32)),
-                     o3d.core.Tensor(scene.faces.astype(np.uint32)))
-    query = o3d.core.Tensor(s[None].astype(np.float32))
+    rc.add_triangles(o3d.core.Tensor.from_numpy(np.ascontiguousarray(scene.vertices, dtype=np.float32)),
+                     o3d.core.Tensor.from_numpy(np.ascontiguousarray(scene.faces, dtype=np.uint32)))
+    query = o3d.core.Tensor.from_numpy(np.ascontiguousarray(s[None], dtype=np.float32))
     if scene.network is not None:
         bounds = (scene.bounds_min, scene.bounds_max)
         if not network_mesher.point_in_network(scene.network, s, bounds)[0]:
@@ -185,7 +185,7 @@ def mesh_network_cached(spec: NetworkSpec, bounds: tuple[np.ndarray, np.ndarray]
     result = None
     if path.is_file():
         try:
-            mesh = trimesh.load(str(path), force="mesh", process=False)
+            mesh = trimesh.load_mesh(str(path), process=False)
             result = (np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64))
         except Exception as exc:  # a damaged cache file: rebuild it
             log.warning("ignoring unreadable mesh cache %s: %s", path, exc)

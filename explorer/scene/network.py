@@ -150,7 +150,7 @@ def mesh_network(
         solids.append(_manifold_box((lo + hi) / 2.0, np.eye(3), hi - lo))
     union = Manifold.batch_boolean(solids, OpType.Add) if len(solids) > 1 else solids[0]
     planes = _cut_planes(union, bounds) if bounds is not None else []
-    if planes:
+    if planes and bounds is not None:
         lo, hi = bounds
         union = union ^ _manifold_box((lo + hi) / 2.0, np.eye(3), hi - lo)
     union = union.refine_to_length(EDGE_M)

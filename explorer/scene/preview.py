@@ -72,7 +72,7 @@ def render_preview(scene: Scene, path: str | Path, dpi: int = 120) -> Path:
     tri = scene.vertices[scene.faces][:, :, :2]
     ax.add_collection(PolyCollection(tri, facecolors="#dddddd", edgecolors="none", zorder=1))
     segs = slice_segments(scene.vertices, scene.faces, float(scene.start[2]))
-    ax.add_collection(LineCollection(segs, colors="black", linewidths=1.0, zorder=3))
+    ax.add_collection(LineCollection(list(segs), colors="black", linewidths=1.0, zorder=3))
     handles = [Patch(facecolor="#dddddd", label="wall footprint"),
                plt.Line2D([], [], color="black", label=f"walls at z = {scene.start[2]:.1f} m")]
     kinds_drawn = set()
@@ -81,7 +81,7 @@ def render_preview(scene: Scene, path: str | Path, dpi: int = 120) -> Path:
         colour = HAZARD_COLOURS.get(kind, "#9467bd")
         ax.add_patch(Rectangle(tuple(h.box.min[:2]), *h.box.size[:2], facecolor=colour, alpha=0.45,
                                edgecolor=colour, zorder=2))
-        ax.text(*h.box.min[:2], h.name, fontsize=7, va="bottom", zorder=5)
+        ax.text(float(h.box.min[0]), float(h.box.min[1]), h.name, fontsize=7, va="bottom", zorder=5)
         if kind not in kinds_drawn:
             handles.append(Patch(facecolor=colour, alpha=0.45, label=f"hazard: {kind}"))
             kinds_drawn.add(kind)

@@ -62,7 +62,7 @@ class GroundTruth:
     interior_volume_m3: float
 
     @property
-    def shape(self) -> tuple[int, int, int]:
+    def shape(self) -> tuple[int, ...]:
         return tuple(self.reachable.shape)
 
     def _lookup(self, grid: np.ndarray, points: np.ndarray, outside: bool) -> np.ndarray:
@@ -141,7 +141,7 @@ def classify_voxels(rc: o3d.t.geometry.RaycastingScene, origin: np.ndarray, shap
     for level in range(TOP_LEVEL, -1, -1):
         size = 2**level
         centres = origin + (active + 0.5) * size * res
-        dist = rc.compute_distance(o3d.core.Tensor(centres.astype(np.float32))).numpy()
+        dist = rc.compute_distance(_tensor(centres, np.float32)).numpy()
         n_queries += len(active)
         hd = np.sqrt(3.0) / 2.0 * (size - 1) * res
         cls = np.zeros(len(active), dtype=np.int8)
@@ -174,6 +174,10 @@ def classify_voxels(rc: o3d.t.geometry.RaycastingScene, origin: np.ndarray, shap
     return fine[: shape[0], : shape[1], : shape[2]], distances
 
 
+def _tensor(array: np.ndarray, dtype: type) -> o3d.core.Tensor:
+    return o3d.core.Tensor.from_numpy(np.ascontiguousarray(array, dtype=dtype))
+
+
 def _component_at(mask: np.ndarray, seed: tuple[int, int, int]) -> np.ndarray:
     if not mask[seed]:
         return np.zeros_like(mask)
@@ -183,14 +187,14 @@ def _component_at(mask: np.ndarray, seed: tuple[int, int, int]) -> np.ndarray:
 
 def _seed_voxel(classes: np.ndarray, start_idx: np.ndarray) -> tuple[int, int, int]:
     """The start's voxel, or the nearest CLEAR voxel within one voxel of it (the grid quantises)."""
-    best = tuple(int(v) for v in np.clip(start_idx, 0, np.array(classes.shape) - 1))
-    if classes[best] == CLEAR:
-        return best
+    i, j, k = (int(v) for v in np.clip(start_idx, 0, np.array(classes.shape) - 1))
+    if classes[i, j, k] == CLEAR:
+        return i, j, k
     for off in np.stack(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1], indexing="ij"), -1).reshape(-1, 3):
-        cand = np.clip(np.array(best) + off, 0, np.array(classes.shape) - 1)
-        if classes[tuple(cand)] == CLEAR:
-            return tuple(int(v) for v in cand)
-    return best
+        a, b, c = (int(v) for v in np.clip(np.array([i, j, k]) + off, 0, np.array(classes.shape) - 1))
+        if classes[a, b, c] == CLEAR:
+            return a, b, c
+    return i, j, k
 
 
 def _dilate(mask: np.ndarray, reach_voxels: float) -> np.ndarray:
@@ -238,7 +242,7 @@ def swept_free_space(centres: np.ndarray, classes: np.ndarray, walls: WallDistan
                     continue
                 ray_origin = origin + (nb[ok] + lo + 0.5) * res
                 rays = np.hstack([ray_origin, np.broadcast_to(step.astype(np.float64), ray_origin.shape)])
-                t_hit = rc.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))["t_hit"].numpy()
+                t_hit = rc.cast_rays(_tensor(rays, np.float32))["t_hit"].numpy()
                 newly[np.flatnonzero(ok)[t_hit > res * (1 - 1e-4)]] = True
         if not newly.any():
             break
@@ -287,8 +291,7 @@ def compute_ground_truth(scene: Scene, resolution_m: float = 0.2) -> GroundTruth
     origin = np.asarray(scene.bounds_min, dtype=np.float64)
     shape = _grid_shape(scene, res)
     rc = o3d.t.geometry.RaycastingScene()
-    rc.add_triangles(o3d.core.Tensor(scene.vertices.astype(np.float32)),
-                     o3d.core.Tensor(scene.faces.astype(np.uint32)))
+    rc.add_triangles(_tensor(scene.vertices, np.float32), _tensor(scene.faces, np.uint32))
     region = None
     if scene.network is not None:
         spec, bounds = scene.network, (scene.bounds_min, scene.bounds_max)
