@@ -19,7 +19,7 @@ _VERTEX = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("state", "u1"), (
 _PARAM_KEYS = ("resolution_m", "prob_hit", "prob_miss", "clamp_min", "clamp_max", "clearance_cap_m")
 
 
-def export_ply(vmap: VoxelMap, path: Path, include_free: bool = False) -> None:
+def export_ply(vmap: VoxelMap, path: Path, include_free: bool = True) -> None:
     """Write a binary little-endian PLY: one vertex per occupied (and free) voxel centre, metres."""
     parts = [vmap.occupied_voxel_indices()]
     if include_free:

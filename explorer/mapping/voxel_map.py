@@ -148,8 +148,9 @@ class VoxelMap:
 
     # ---------------------------------------------------------------- insert
     def insert_scan(self, scan: Scan) -> MapUpdate:
-        """Fuse one scan (FusePC): free along each ray, occupied at returns, nothing at max-range ends.
-        Then refresh clearance near what changed."""
+        """Fuse one scan (FusePC): free along each ray, occupied at returns, nothing at max-range ends
+        (rays are cut where they leave the grid; a sensor outside the grid adds nothing). Then refresh
+        clearance near what changed. Pass the returned MapUpdate to FrontierTracker.update."""
         update = self.insert_rays(scan.origin, scan.endpoints, scan.hit)
         if not update.empty:
             self.clearance.update(update.lo, update.hi)
@@ -306,9 +307,10 @@ class VoxelMap:
 
         return set_voxels(self, idx, values_logodds)
 
-    def export_ply(self, path, include_free: bool = False) -> None:
-        """Occupied voxel centres (and free ones with include_free) as a binary PLY with a `state`
-        property and the map's resolution and bounds in header comments."""
+    def export_ply(self, path, include_free: bool = True) -> None:
+        """Voxel centres as a binary PLY with `state` (1 free, 2 occupied) and `logodds` properties and
+        the map's resolution, bounds and sensor model in header comments, so `load_ply` gives an equal
+        map. include_free=False writes the occupied voxels only (the fused cloud, smaller)."""
         from explorer.mapping.ply_io import export_ply
 
         export_ply(self, Path(path), include_free)

@@ -132,7 +132,7 @@ def test_ply_round_trip(tmp_path):
     vmap.insert_scan(box_scan((3, 2, 1.5)))
     vmap.insert_scan(box_scan((1.5, 1, 1)))
     path = tmp_path / "map.ply"
-    vmap.export_ply(path, include_free=True)
+    vmap.export_ply(path)
     head = path.read_bytes()[:600].decode("ascii", "replace")
     assert "comment resolution_m 0.2" in head and "comment bounds_min" in head
     back = VoxelMap.load_ply(path)
@@ -142,8 +142,9 @@ def test_ply_round_trip(tmp_path):
     assert back.free_volume_m3 == pytest.approx(vmap.free_volume_m3)
     assert np.allclose(back.dense_clearance(lo, hi), vmap.dense_clearance(lo, hi), atol=0.01)
     only_occ = tmp_path / "occ.ply"
-    vmap.export_ply(only_occ)
-    assert VoxelMap.load_ply(only_occ).occupied_voxel_count == vmap.occupied_voxel_count
+    vmap.export_ply(only_occ, include_free=False)
+    occ_only = VoxelMap.load_ply(only_occ)
+    assert occ_only.occupied_voxel_count == vmap.occupied_voxel_count and occ_only.free_voxel_count == 0
 
 
 def test_memory_follows_explored_space():
