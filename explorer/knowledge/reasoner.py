@@ -1,9 +1,11 @@
 """The high-level reasoner of section VII: NextBestRgn (φ2, else φ3) and BestRgnHome (φ4).
 
-The logic lives in ``rules.lp`` (φ1-φ4 and the explanations); this module only hands clingo the
-graph and the costs as facts, solves, and reads the answer back as a :class:`Decision`. Every
-decision grounds the rules afresh with a new ``clingo.Control`` (measured in
-benchmarks/bench_reasoner.py: a few milliseconds for 200 regions, so no multi-shot bookkeeping).
+The logic lives in ``rules.lp`` (φ1-φ4 and the explanations); this module hands clingo the graph
+and the costs as facts, and reads the answer back as a :class:`Decision`. One decision is two
+grounding steps on a fresh ``clingo.Control``: the ``base`` part decides candidates, rejections, φ2
+and which regions a route may use and reach (trav/1, target/1); then Python computes fMinNeigh /
+fMinCost over exactly those regions (routes.py) and the ``routes`` part chooses among them (φ3, φ4).
+Timings: benchmarks/bench_reasoner.py.
 
 Operator rules are added with :meth:`Reasoner.add_rules`. They are clingo rules read after rules.lp
 and may use its extension points (``avoid(R, Why)``, ``avoid_route(R, Why)``, ``penalty(R, C)``) and
