@@ -195,6 +195,7 @@ class Reasoner:
         for a, b in graph.edges():
             adjacency.setdefault(a, []).append(b)
             adjacency.setdefault(b, []).append(a)
+        assert graph.robot_region is not None
         routes = cheapest_routes(graph.robot_region, allowed, goals, lambda r: adjacency.get(r, []), edge_cm)
         lines = []
         for goal, (cost_cm, path) in routes.items():
@@ -205,7 +206,7 @@ class Reasoner:
     def _decision(self, graph: SemanticGraph, formula: str, chosen: str | None, route: list[str],
                   atoms: dict[str, Any], elapsed: float) -> Decision:
         cost_cm = None if formula == "none" or chosen is None else atoms["chosen_cost"]
-        explanation = {r: [] for r in graph.regions}
+        explanation: dict[str, list[str]] = {r: [] for r in graph.regions}
         for region_id, text in atoms["explaining"]:
             explanation.setdefault(region_id, []).append(text)
         if formula == "phi4" and chosen is None:

@@ -14,7 +14,7 @@ import math
 import random
 
 from explorer.knowledge.costs import RegionCosts
-from explorer.knowledge.semantic_graph import Gas, RegionNode, SemanticGraph, Vision
+from explorer.knowledge.semantic_graph import Exploration, Gas, RegionNode, SemanticGraph, Vision
 
 
 def random_mine_graph(n_regions: int, seed: int = 0, explored_fraction: float = 0.6,
@@ -47,7 +47,7 @@ def random_mine_graph(n_regions: int, seed: int = 0, explored_fraction: float = 
             entrance_width_m=rng.uniform(0.4, 3.0), centroid=centroids[i - 1] if i > 1 else centroids[0],
             volume_m3=rng.uniform(20, 400), discovered_time_s=float(i), home=i == 1,
             explored_time_s=float(i) + 1.0 if explored else None,
-            exp="explored" if explored else "notExplored", vision=vision, gas=gas))
+            exp=Exploration.EXPLORED if explored else Exploration.NOT_EXPLORED, vision=vision, gas=gas))
         if parent:
             graph.add_edge(f"rgn{parent}", f"rgn{i}")
     for _ in range(int(round(loop_fraction * n_regions))):
