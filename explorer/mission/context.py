@@ -49,6 +49,10 @@ class HazardAwareValidity(ValidityChecker):
             return valid
         return valid & ~self.hazards.too_close(np.atleast_2d(points))
 
+    def cache_token(self) -> object:
+        """Snapshots stay valid until a new hazard cell is sensed (cells are only ever added)."""
+        return ("hazard-cells", self.hazards.cell_count)
+
     def valid_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         mask = super().valid_box(lo, hi)
         if self.hazards.empty:
