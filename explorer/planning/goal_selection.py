@@ -69,6 +69,19 @@ def _is_floor_or_ceiling(cluster, max_vertical: float) -> bool:
     return direction.size == 3 and abs(float(direction[2])) > max_vertical
 
 
+def _sees(target: np.ndarray, v_fov_deg: float, margin_m: float):
+    """Filter of positions from which a camera with vertical FOV `v_fov_deg` sees `target` (3,): the
+    target must lie outside the blind cones above and below, i.e. at an elevation within v_fov / 2."""
+    tan_half = np.tan(np.radians(min(max(v_fov_deg, 1.0), 179.0) / 2.0))
+
+    def accept(positions: np.ndarray) -> np.ndarray:
+        d = np.asarray(target, dtype=np.float64) - positions
+        horizontal = np.linalg.norm(d[:, :2], axis=1)
+        return np.abs(d[:, 2]) + margin_m <= horizontal * tan_half
+
+    return accept
+
+
 def _ordered_candidates(kind: str | None, clusters: Sequence, targets: np.ndarray, robot: np.ndarray,
                         wall_tolerance_m: float, max_vertical: float) -> list[tuple[int, str]]:
     """(cluster index, reason) in order of preference for the region type (sideways frontiers first)."""
@@ -91,7 +104,8 @@ def _ordered_candidates(kind: str | None, clusters: Sequence, targets: np.ndarra
 
 def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, robot_radius_m: float,
              entrance=None, *, validity: ValidityChecker | None = None, safety_margin_m: float = 0.1,
-             wall_tolerance_m: float = 1.0, max_snap_m: float = 3.0, max_vertical: float = 0.8) -> Goal | None:
+             wall_tolerance_m: float = 1.0, max_snap_m: float = 3.0, max_vertical: float = 0.8,
+             sensor_v_fov_deg: float | None = None) -> Goal | None:
     """SetGoal: a valid goal for a region of `region_type` (see the module docstring), or None.
 
     clusters: FrontierCluster-like objects (id, voxels, centroid, obstacle_distance_m) of the region.
@@ -102,6 +116,9 @@ def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, 
               "near the walls".
     max_vertical: frontiers whose `direction` has |z| above this face the floor or ceiling and are
               tried last (see `_is_floor_or_ceiling`).
+    sensor_v_fov_deg: the camera's vertical field of view. When given, the goal for a floor/ceiling
+              frontier is placed where the camera sees it (off to the side, outside the blind cone),
+              not right under or over it, where it can never be seen.
     """
     kind = region_type_name(region_type)
     validity = validity or ValidityChecker(vmap, robot_radius_m, safety_margin_m)
@@ -124,8 +141,13 @@ def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, 
     else:
         candidates = _ordered_candidates(kind, clusters, targets, robot, wall_tolerance_m, max_vertical)
     for i, reason in candidates:
-        pos = validity.nearest_valid_state(targets[i], toward=robot, max_radius_m=max_snap_m)
+        accept = None
+        if sensor_v_fov_deg is not None and _is_floor_or_ceiling(clusters[i], max_vertical):
+            accept = _sees(targets[i], sensor_v_fov_deg, validity.resolution_m)
+        pos = validity.nearest_valid_state(targets[i], toward=robot, max_radius_m=max_snap_m, accept=accept)
         if pos is not None:
+            log.debug("SetGoal: frontier %s at %s facing %s (%s)", getattr(clusters[i], "id", i),
+                      targets[i].round(2).tolist(), np.round(getattr(clusters[i], "direction", ()), 2).tolist(), reason)
             return Goal(pos, int(getattr(clusters[i], "id", i)), reason, targets[i].copy())
         log.debug("SetGoal: frontier %s has no valid state within %.1f m", getattr(clusters[i], "id", i),
                   max_snap_m)

@@ -239,8 +239,9 @@ def _resolve_goal(ctx: NavContext, request: NavGoal, stats: NavStats) -> Goal | 
         pos = validity.nearest_valid_state(target, toward=robot)
         goal = None if pos is None else Goal(pos, None, "given point", target)
     else:
+        spec = getattr(ctx.sensor, "spec", None)
         goal = set_goal(request.region_type, request.clusters, ctx.vmap, robot, validity.robot_radius_m,
-                        request.entrance, validity=validity)
+                        request.entrance, validity=validity, sensor_v_fov_deg=getattr(spec, "v_fov_deg", None))
     stats.frontier_time_s += time.perf_counter() - t0
     if goal is not None:
         log.debug("SetGoal -> %s (%s)", goal.position.round(2).tolist(), goal.reason)

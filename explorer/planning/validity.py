@@ -221,17 +221,18 @@ class ValidityChecker:
 
     def nearest_valid_state(
         self, point: np.ndarray, toward: np.ndarray | None = None, max_radius_m: float = 3.0,
-        toward_weight: float = 0.1,
+        toward_weight: float = 0.1, accept: Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> np.ndarray | None:
         """The valid voxel centre nearest to `point` reached through known free space, or None.
 
         The search walks outward from `point` over FREE voxels only (so it never crosses a wall into
         another tunnel) up to `max_radius_m`, and picks the valid voxel minimising the walked distance
         plus `toward_weight` times its distance to `toward` (the robot: prefer the robot's side).
+        accept: optional filter, (m, 3) candidate positions -> (m,) bool (e.g. "sees the target").
         point, toward: (3,) metres. Returns (3,) float64 or None when nothing valid is near.
         """
         point = np.asarray(point, dtype=np.float64).reshape(3)
-        if self.is_valid(point[None])[0]:
+        if self.is_valid(point[None])[0] and (accept is None or accept(point[None])[0]):
             return point.copy()
         res = self.resolution_m
         r_vox = int(np.ceil(max_radius_m / res))
@@ -255,6 +256,11 @@ class ValidityChecker:
             return None
         cost = dist[cand[:, 0], cand[:, 1], cand[:, 2]]
         cand_world = np.asarray(self.vmap.index_to_world(cand + lo), dtype=np.float64)
+        if accept is not None:
+            keep = np.asarray(accept(cand_world), dtype=bool)
+            if not keep.any():
+                return None
+            cand_world, cost = cand_world[keep], cost[keep]
         if toward is not None:
             cost = cost + toward_weight * np.linalg.norm(cand_world - np.asarray(toward, float), axis=1)
         return cand_world[int(np.argmin(cost))]

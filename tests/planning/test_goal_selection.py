@@ -110,3 +110,15 @@ def test_floor_and_ceiling_frontiers_come_last(room):
     for kind in ("branch", "void", None):
         assert set_goal(kind, [ceiling, sideways], vmap, ROBOT, RADIUS).cluster_id == 8
     assert set_goal("branch", [ceiling], vmap, ROBOT, RADIUS).cluster_id == 9  # still taken when alone
+
+
+def test_floor_frontier_goal_is_placed_where_the_camera_sees_it(room):
+    vmap, _ = room
+    floor = cluster_at(5, vmap, (6.0, 4.0, 0.3), obstacle_distance_m=0.1)
+    floor.direction = np.array([0.0, 0.0, -1.0])
+    blind = set_goal("branch", [floor], vmap, ROBOT, RADIUS)
+    assert np.linalg.norm(blind.position[:2] - [6.1, 4.1]) < 0.3  # right over it: never seen
+    seen = set_goal("branch", [floor], vmap, ROBOT, RADIUS, sensor_v_fov_deg=90.0)
+    _check_valid(vmap, seen)
+    d = seen.target - seen.position
+    assert abs(d[2]) <= np.linalg.norm(d[:2])  # within 45 degrees of the horizontal
