@@ -249,6 +249,8 @@ class ValidityChecker:
         free_idx = np.argwhere(free)
         centres = np.asarray(self.vmap.index_to_world(free_idx + lo), dtype=np.float64)
         offset = np.linalg.norm(centres - point, axis=1)
+        if offset.min() > max_radius_m:  # e.g. a point far outside the map: nothing free within reach
+            return None
         near = offset <= max(offset.min(), 0.0) + 1.5 * res  # seed where `point` meets free space
         dist = grid_dijkstra(free, free_idx[near], offset[near], res, max_dist_m=2.0 * max_radius_m)
         cand = np.argwhere(valid & np.isfinite(dist))

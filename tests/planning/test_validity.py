@@ -69,3 +69,9 @@ def test_subclass_with_extra_conditions_gets_fresh_snapshots():
     assert checker.snapshot().is_valid(p)[0]
     checker.banned = True  # no map change: only the subclass knows
     assert not checker.snapshot().is_valid(p)[0]
+
+
+def test_nearest_valid_state_of_a_point_far_outside_the_map_is_none():
+    checker = ValidityChecker(room_grid(), 0.3)
+    assert checker.nearest_valid_state(np.array([6.0, 30.0, 1.5])) is None
+    assert checker.nearest_valid_state(np.array([6.0, 9.0, 1.5]), max_radius_m=3.0) is not None
