@@ -84,8 +84,9 @@ class Scene3D:
         self._last_heavy = 0.0
         self._checkboxes: dict[str, Any] = {}
         server.scene.set_up_direction("+z")
-        server.gui.configure_theme(dark_mode=True, control_layout="collapsible", control_width="small",
-                                   show_logo=False, show_share_button=False, brand_color=(255, 176, 32))
+        server.gui.configure_theme(dark_mode=True, control_width="small", show_logo=False,
+                                   show_share_button=False, brand_color=(255, 176, 32))
+        server.gui.main_panel.float(width=230)
         self._build_gui()
 
     # -- layers ---------------------------------------------------------------------------------------
@@ -97,6 +98,35 @@ class Scene3D:
                 box.on_update(lambda ev, n=name: self.set_layer_visible(n, bool(ev.target.value)))
                 self._checkboxes[name] = box
         self._status = self.server.gui.add_markdown("*No mission yet.*")
+        self._cut_slider: Any = None
+        self._cut_z: float | None = None
+        self._z_range: tuple[float, float] = (0.0, 1.0)
+        self._recut = False
+        self._mission: Any = None
+
+    def _make_cut_slider(self, scene: Scene) -> None:
+        """A cut-away height: map points above it are hidden so the tunnels can be seen from above."""
+        lo, hi = float(scene.bounds_min[2]), float(scene.bounds_max[2])
+        self._z_range = (lo, hi)
+        self._cut_z = min(hi, float(scene.start[2]) + 0.7)
+        if self._cut_slider is not None:
+            self._cut_slider.remove()
+        self._cut_slider = self.server.gui.add_slider("Ceiling cut (z, m)", min=round(lo, 1), max=round(hi, 1) + 0.1,
+                                                      step=0.1, initial_value=round(self._cut_z, 1),
+                                                      hint="hide map points above this height")
+        self._cut_slider.on_update(lambda ev: self._set_cut(float(ev.target.value)))
+
+    def _set_cut(self, z: float) -> None:
+        with self._lock:
+            self._cut_z = z
+            self._recut = True
+            if self._mission is not None:
+                self.flush(self._mission)
+
+    def _cut(self, points: np.ndarray) -> np.ndarray:
+        if self._cut_z is None or len(points) == 0:
+            return points
+        return points[points[:, 2] <= self._cut_z]
 
     def layers(self) -> list[dict[str, Any]]:
         return [{"name": n, "label": label, "visible": self._visible[n]} for n, _, label, _ in LAYERS]
@@ -118,6 +148,8 @@ class Scene3D:
         """A new mission (or the scene shown at start): clear everything and draw the static parts."""
         with self._lock:
             self._scene = scene
+            self._mission = None
+            self._make_cut_slider(scene)
             self._pending = _Pending(position=np.asarray(scene.start, np.float32))
             for box, label in self._region_nodes.values():
                 box.remove()
@@ -160,7 +192,7 @@ class Scene3D:
         h["range"] = sc.add_icosphere("/drone/range", radius=scene.sensor.range_m, color=(255, 140, 60),
                                       wireframe=True, opacity=0.06, subdivisions=2, position=start)
         sc.add_icosphere("/home", radius=0.25, color=(80, 255, 120), position=start)
-        sc.add_label("/home/label", "home", position=start, anchor="bottom-center")
+        sc.add_label("/home/label", "home", position=start, anchor="bottom-center", font_screen_scale=0.8)
         centre = (np.asarray(scene.bounds_min) + np.asarray(scene.bounds_max)) / 2
         size = np.asarray(scene.bounds_max) - np.asarray(scene.bounds_min)
         sc.add_grid("/ground", width=float(size[0]), height=float(size[1]), cell_size=1.0, section_size=5.0,
@@ -229,16 +261,22 @@ class Scene3D:
         with self._lock:
             self._last_flush = now
             p = self._pending
-            cloud = self._merge_cloud() if heavy else None
-            occupied = self._occupied(mission) if heavy else None
+            self._mission = mission
+            cloud = self._merge_cloud() if heavy or self._recut else None
+            if cloud is None and self._recut:
+                cloud = self._pending.cloud
+            occupied = self._occupied(mission) if heavy or self._recut else None
+            self._recut = False
             view = conv.graph_view(mission.graph, None, 0.0) if "graph" in p.dirty else None
             regions = dict(p.region_boxes) if view is not None else {}
             with self.server.atomic():
                 if cloud is not None:
-                    self._set_points("cloud", cloud, conv.colours_by_height(cloud))
+                    cloud = self._cut(cloud)
+                    self._set_points("cloud", cloud, conv.colours_by_height(cloud, *self._z_range))
                 if occupied is not None:
-                    shade = (conv.colours_by_height(occupied) * 0.35 + 90).astype(np.uint8)
-                    self._set_points("occupied", occupied, shade)
+                    occupied = self._cut(occupied)
+                    shade = conv.colours_by_height(occupied, *self._z_range) * 0.45 + 70
+                    self._set_points("occupied", occupied, shade.astype(np.uint8))
                 self._apply_light(p)
                 if view is not None:
                     self._apply_graph(view, regions)
@@ -285,10 +323,10 @@ class Scene3D:
 
     def _merge_cloud(self) -> np.ndarray | None:
         p = self._pending
-        if not p.cloud_chunks:
+        chunks, p.cloud_chunks = p.cloud_chunks, []  # swap: the runner thread may append meanwhile
+        if not chunks:
             return None
-        new = conv.voxel_downsample(np.concatenate(p.cloud_chunks), CLOUD_VOXEL_M)
-        p.cloud_chunks.clear()
+        new = conv.voxel_downsample(np.concatenate(chunks), CLOUD_VOXEL_M)
         room = CLOUD_MAX_POINTS - len(p.cloud)
         if room <= 0:
             return None
@@ -347,7 +385,7 @@ class Scene3D:
             box = sc.add_box(f"/regions/{rid}/box", color=colour, dimensions=_tuple(dims), wireframe=True,
                              position=_tuple(centre))
             label = sc.add_label(f"/regions/{rid}/label", text, position=_tuple(node["position"]),
-                                 anchor="bottom-center")
+                                 anchor="bottom-center", font_screen_scale=0.8)
             self._region_nodes[rid] = (box, label)
             return
         box, label = self._region_nodes[rid]

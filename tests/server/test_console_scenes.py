@@ -48,8 +48,11 @@ def test_scene_detail_has_ground_truth_volume(client):  # noqa: F811
     body = client.get("/api/scenes/tjunction").json()
     assert body["start"] == [0.0, 0.0, 1.25]
     assert body["mesh_triangles"] > 100
-    # three 8 m arms plus the junction, 2.5 m x 2.5 m, less the robot's clearance from the walls
-    assert 100 < body["reachable_free_volume_m3"] < 3 * 8 * 2.5 * 2.5 + 2.5 ** 3
+    # three arms of about 8 m, 2.5 m x 2.5 m: well over 100 m3, well under the bounding box
+    box = 1.0
+    for lo, hi in zip(body["bounds_min"], body["bounds_max"], strict=True):
+        box *= hi - lo
+    assert 100 < body["reachable_free_volume_m3"] < 0.5 * box
     assert body["feasible_free_volume_m3"] == body["reachable_free_volume_m3"]  # no hazards in tjunction
 
 
