@@ -3,7 +3,9 @@
 Scans are recorded once along a fixed flight through the `mine` scene (junction a -> junction b ->
 chamber c -> b -> junction e -> dead end d), then inserted into a fresh `VoxelMap` and a fresh
 `pyoctomap.OcTree` at the same resolution, sensor model and max range, `repeats` times; throughput is
-the median. OctoMap runs
+the median. `speedup` times each map over the whole flight on its own (as it runs in a mission);
+`speedup_interleaved_per_scan` alternates the two maps scan by scan (same machine load for both, but
+each evicts the other's data from the caches between scans). OctoMap runs
 at its fastest settings: `insertPointCloud(discretize=True)`; max-range rays are handed to it as
 points beyond the max range, so it clears them to max range and marks nothing, as our map does.
 Agreement = share of voxels, among those known to either map, that both classify the same
@@ -110,6 +112,24 @@ def _time_octomap(flight: RecordedFlight, params: OccupancyParams, clouds: list[
     return time.perf_counter() - t0, tree
 
 
+def _race(flight: RecordedFlight, params: OccupancyParams, clouds: list[np.ndarray]):
+    """Insert every scan into a fresh map and a fresh octree, alternating scan by scan so that both see
+    the same machine load; returns (our seconds, OctoMap seconds, map, octree)."""
+    vmap = aligned_map(flight, params)
+    tree = _new_octree(params)
+    ours = theirs = 0.0
+    for s, pts in zip(flight.scans, clouds, strict=True):
+        t0 = time.perf_counter()
+        vmap.insert_rays(s.origin, s.endpoints, s.hit)
+        t1 = time.perf_counter()
+        tree.insertPointCloud(pts, np.asarray(s.origin, np.float64), max_range=flight.max_range_m,
+                              discretize=True)
+        t2 = time.perf_counter()
+        ours += t1 - t0
+        theirs += t2 - t1
+    return ours, theirs, vmap, tree
+
+
 def octree_voxels(tree, resolution_m: float) -> tuple[np.ndarray, np.ndarray]:
     """Every known OctoMap voxel at the finest resolution: (centres (k, 3) float64, occupied (k,) bool).
     Pruned leaves (larger cubes) are expanded. (pyoctomap's extractPointCloud misplaces the centres.)"""
@@ -200,13 +220,15 @@ def run_map_bench(n_scans: int = 40, repeats: int = 3, params: OccupancyParams |
     warm = aligned_map(flight, params)
     warm.insert_scan(flight.scans[0])
     FrontierTracker(warm).recompute_all()
-    ours_t, oct_t = [], []
+    ours_t, oct_t, ratios_interleaved = [], [], []
     vmap = tree = None
     for _ in range(max(1, repeats)):
         t, vmap = _time_ours(flight, params)
         ours_t.append(t)
         t, tree = _time_octomap(flight, params, clouds)
         oct_t.append(t)
+        t_ours, t_oct, _, _ = _race(flight, params, clouds)
+        ratios_interleaved.append(t_oct / t_ours)
     points = int(sum(len(s.endpoints) for s in flight.scans))
     ours_s, oct_s = statistics.median(ours_t), statistics.median(oct_t)
     agree, n_known = agreement(vmap, tree)
@@ -219,8 +241,44 @@ def run_map_bench(n_scans: int = 40, repeats: int = 3, params: OccupancyParams |
         "ours_points_per_s": round(points / ours_s),
         "octomap_points_per_s": round(points / oct_s),
         "speedup": round(oct_s / ours_s, 2),
+        "speedup_interleaved_per_scan": round(statistics.median(ratios_interleaved), 2),
         "agreement": round(agree, 4),
         "voxels_compared": n_known,
     }
     result.update(_frontier_timing(flight, params))
     return result
+
+
+def long_tunnel_memory(length_m: float = 1000.0, spacing_m: float = 2.0) -> dict:
+    """Map a straight `length_m` tunnel (3.0 x 2.6 m, analytic walls, the default ToF sensor) inside a
+    mine-sized bounding box (length x 800 m x 25 m) and report what the map holds: memory follows the
+    explored tunnel, not the box."""
+    from explorer.scene.model import SensorSpec
+    from explorer.sim.sensor import ray_directions
+
+    spec = SensorSpec()
+    dirs = ray_directions(spec).astype(np.float64)
+    t_min, t_max = np.array([0.0, 0.0, 0.0]), np.array([length_m, 3.0, 2.6])
+    vmap = VoxelMap([-5.0, -400.0, -5.0], [length_m + 5.0, 400.0, 20.0])
+    safe = np.where(np.abs(dirs) < 1e-12, 1e-12, dirs)
+    t0 = time.perf_counter()
+    for x in np.arange(1.0, length_m, spacing_m):
+        o = np.array([x, 1.5, 1.3])
+        t_far = np.maximum((t_min - o) / safe, (t_max - o) / safe)
+        t = np.min(np.where(t_far > 0, t_far, np.inf), axis=1)
+        hit = t <= spec.range_m
+        ends = (o + dirs * np.minimum(t, spec.range_m)[:, None]).astype(np.float32)
+        vmap.insert_scan(Scan(origin=o, endpoints=ends, hit=hit))
+    elapsed = time.perf_counter() - t0
+    known = vmap.free_volume_m3 + vmap.occupied_volume_m3
+    return {
+        "tunnel_length_m": length_m,
+        "tunnel_scans": int(len(np.arange(1.0, length_m, spacing_m))),
+        "tunnel_seconds_with_clearance": round(elapsed, 1),
+        "tunnel_bounding_box_m3": round(float(np.prod(vmap.bounds_max - vmap.origin))),
+        "tunnel_known_volume_m3": round(known, 1),
+        "tunnel_blocks": vmap.block_count,
+        "tunnel_memory_used_mb": round(vmap.used_memory_bytes / 1e6, 1),
+        "tunnel_memory_allocated_mb": round(vmap.memory_bytes / 1e6, 1),
+        "tunnel_dense_grid_would_be_mb": round(float(np.prod(vmap.shape)) * 10 / 1e6),
+    }
