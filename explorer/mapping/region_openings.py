@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from scipy import ndimage
 
+from explorer.mapping._kernels import squared_edt_kernel
 from explorer.mapping.region_types import OCCUPIED, UNKNOWN
 
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.int64)
@@ -41,37 +41,53 @@ class Opening:
     n_voxels: int
 
 
+def opening_direction(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray) -> np.ndarray:
+    """Direction towards the unknown ((3,) unit, 0 if none) of one cluster: the mean of its voxels'
+    face neighbours that are unknown. fine: dense states whose [0, 0, 0] is map index `lo`;
+    voxels: (k, 3) map indices."""
+    local = voxels - lo
+    shape = np.asarray(fine.shape)
+    local = local[np.all((local >= 0) & (local < shape), axis=1)]
+    direction = np.zeros(3)
+    if len(local) == 0:
+        return direction
+    for off in _FACES:
+        nb = local + off
+        ok = np.all((nb >= 0) & (nb < shape), axis=1)
+        n_unknown = int((~ok).sum()) + int((fine[tuple(nb[ok].T)] == UNKNOWN).sum())
+        direction += off * n_unknown
+    norm = np.linalg.norm(direction)
+    return direction / norm if norm > 0 else direction
+
+
+def opening_width(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray, resolution_m: float,
+                  margin_vox: int) -> float:
+    """Width in metres of one cluster: twice the largest distance from its voxels to an occupied voxel
+    within `margin_vox` of its bounding box (unknown space does not narrow an opening)."""
+    local = voxels - lo
+    shape = np.asarray(fine.shape)
+    local = local[np.all((local >= 0) & (local < shape), axis=1)]
+    if len(local) == 0:
+        return 0.0
+    a = np.maximum(local.min(axis=0) - margin_vox, 0)
+    b = np.minimum(local.max(axis=0) + margin_vox + 1, shape)
+    window = np.ascontiguousarray(fine[a[0]:b[0], a[1]:b[1], a[2]:b[2]] != OCCUPIED)
+    big = float(sum(window.shape)) ** 2
+    sq = squared_edt_kernel(window, big)[tuple((local - a).T)]
+    return 2.0 * float(np.sqrt(min(float(sq.max()), big))) * resolution_m
+
+
 def opening_geometry(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray,
                      resolution_m: float, margin_vox: int) -> tuple[np.ndarray, float]:
     """Direction towards the unknown ((3,) unit, 0 if none) and width in metres of one cluster.
 
     fine: dense states whose [0, 0, 0] is map index `lo`; voxels: (k, 3) map indices."""
-    local = voxels - lo
-    shape = np.asarray(fine.shape)
-    inside = np.all((local >= 0) & (local < shape), axis=1)
-    local = local[inside]
-    if len(local) == 0:
-        return np.zeros(3), 0.0
-    direction = np.zeros(3)
-    for off in _FACES:
-        nb = local + off
-        ok = np.all((nb >= 0) & (nb < shape), axis=1)
-        unknown = np.ones(len(nb), bool)
-        unknown[ok] = fine[tuple(nb[ok].T)] == UNKNOWN
-        direction += off * unknown.sum()
-    norm = np.linalg.norm(direction)
-    direction = direction / norm if norm > 0 else direction
-    a = np.maximum(local.min(axis=0) - margin_vox, 0)
-    b = np.minimum(local.max(axis=0) + margin_vox + 1, shape)
-    window = fine[a[0]:b[0], a[1]:b[1], a[2]:b[2]] != OCCUPIED
-    dist = ndimage.distance_transform_edt(window) * resolution_m
-    width = 2.0 * float(dist[tuple((local - a).T)].max())
-    return direction, width
+    return opening_direction(fine, lo, voxels), opening_width(fine, lo, voxels, resolution_m, margin_vox)
 
 
 def find_openings(clusters: list[ClusterLike], fine: np.ndarray, lo: np.ndarray, resolution_m: float,
                   origin: np.ndarray, labels_of, state_at, min_width_m: float, merge_m: float,
-                  probe_m: float, max_vertical: float = 0.7, axis_of=None) -> list[Opening]:
+                  probe_m: float, max_vertical: float = 0.7, axis_of=None, geometry=None) -> list[Opening]:
     """Openings among `clusters`.
 
     fine/lo: dense fine states of the known box and its map index offset; origin: (3,) world
@@ -82,15 +98,17 @@ def find_openings(clusters: list[ClusterLike], fine: np.ndarray, lo: np.ndarray,
     the sensor's blind cones above and below the drone, not passages); openings closer than `merge_m`
     in the same label are merged. `axis_of(point (3,)) -> (3,) unit | None`: the local passage axis
     (None where the space is not elongated); in a passage only openings looking along it count, a
-    frontier on a side wall is a patch the sensor missed, not an exit."""
+    frontier on a side wall is a patch the sensor missed, not an exit. `geometry`: stands in for
+    `opening_width` (same arguments; a caching wrapper)."""
+    width_of = geometry or opening_width
     margin = int(np.ceil(1.5 / resolution_m))
     found: list[Opening] = []
     for c in clusters:
         vox = np.asarray(c.voxels, np.int64)
         if len(vox) == 0:
             continue
-        direction, width = opening_geometry(fine, lo, vox, resolution_m, margin)
-        if width < min_width_m or not direction.any() or abs(direction[2]) > max_vertical:
+        direction = opening_direction(fine, lo, vox)
+        if not direction.any() or abs(direction[2]) > max_vertical:
             continue
         centre = (vox.mean(axis=0) + 0.5) * resolution_m + origin
         axis = axis_of(centre) if axis_of is not None else None
@@ -98,6 +116,9 @@ def find_openings(clusters: list[ClusterLike], fine: np.ndarray, lo: np.ndarray,
             continue
         probe = centre + direction * probe_m
         if state_at(probe[None])[0] != UNKNOWN:
+            continue
+        width = width_of(fine, lo, vox, resolution_m, margin)
+        if width < min_width_m:
             continue
         parent = int(labels_of(centre[None])[0])
         found.append(Opening([int(c.id)], centre, direction, probe, width, parent, len(vox)))

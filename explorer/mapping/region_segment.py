@@ -17,9 +17,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from scipy import ndimage
 
+from explorer.mapping._kernels import squared_edt_kernel
 from explorer.mapping.region_types import (
     FREE,
     OCCUPIED,
@@ -27,7 +29,7 @@ from explorer.mapping.region_types import (
     RingParams,
     Shape,
     cast_ring,
-    classify_rings,
+    classify_codes,
     openness,
 )
 
@@ -86,12 +88,18 @@ class SegmentEntrance:
 
 @dataclass
 class Segmentation:
-    """labels: (nx, ny, nz) int32, 0 outside every region; clearance_m: (nx, ny, nz) float32 metres."""
+    """labels: (nx, ny, nz) int32, 0 outside every region; clearance_m: (nx, ny, nz) float32 metres;
+    ridge_code / ridge_open: (nx, ny, nz) int8 shape codes (`SHAPE_CODES`, 0 off the ridge) and float32
+    openness of the ridge voxels (what a later segmentation may reuse where nothing changed nearby);
+    n_cast: how many ray rings were cast (the rest were reused)."""
 
     labels: np.ndarray
     segments: dict[int, Segment]
     entrances: list[SegmentEntrance]
     clearance_m: np.ndarray
+    ridge_code: np.ndarray | None = None
+    ridge_open: np.ndarray | None = None
+    n_cast: int = 0
 
 
 def coarsen_states(states: np.ndarray, factor: int) -> np.ndarray:
@@ -112,14 +120,53 @@ def coarsen_states(states: np.ndarray, factor: int) -> np.ndarray:
     return out
 
 
+def coarsen_with_counts(states: np.ndarray, factor: int) -> tuple[np.ndarray, np.ndarray]:
+    """`coarsen_states` and, per coarse voxel, how many of its sub-voxels are free ((same shape) uint8).
+    Compiled: one pass over the fine grid."""
+    shp = tuple(-(-n // factor) for n in states.shape)
+    out = np.empty(shp, np.int8)
+    n_free = np.zeros(shp, np.uint8)
+    _coarsen_nb(np.ascontiguousarray(states, np.int8), factor, out, n_free)
+    return out, n_free
+
+
+@numba.njit(cache=True)
+def _coarsen_nb(states, f, out, n_free):  # pragma: no cover - compiled
+    nx, ny, nz = states.shape
+    n_occ = np.zeros(out.shape, np.int32)
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                v = states[i, j, k]
+                if v == FREE:
+                    n_free[i // f, j // f, k // f] += 1
+                elif v == OCCUPIED:
+                    n_occ[i // f, j // f, k // f] += 1
+    half = f**3
+    cx, cy, cz = out.shape
+    for i in range(cx):
+        for j in range(cy):
+            for k in range(cz):
+                if 2 * n_free[i, j, k] >= half:
+                    out[i, j, k] = FREE
+                elif n_occ[i, j, k] > 0:
+                    out[i, j, k] = OCCUPIED
+                else:
+                    out[i, j, k] = UNKNOWN
+
+
 def clearance_grid(states: np.ndarray, resolution_m: float) -> np.ndarray:
     """(nx, ny, nz) float32 metres from each free voxel centre to the nearest occupied voxel centre; 0
     where not free. Unknown space (and the outside of the grid) does not count as an obstacle: the
-    sensor's blind cones above and below the drone, and the unseen rest of a tunnel, are not walls."""
-    padded = np.pad(states != OCCUPIED, 1, constant_values=True)
-    d = ndimage.distance_transform_edt(padded)[1:-1, 1:-1, 1:-1]
-    d[states[...] != FREE] = 0.0
-    return (d * resolution_m).astype(np.float32)
+    sensor's blind cones above and below the drone, and the unseen rest of a tunnel, are not walls.
+    (Compiled exact EDT, `_kernels.squared_edt_kernel`.)"""
+    if states.size == 0:
+        return np.zeros(states.shape, np.float32)
+    big = float(sum(states.shape)) ** 2
+    sq = squared_edt_kernel(np.ascontiguousarray(states != OCCUPIED), big)
+    d = np.sqrt(np.minimum(sq, big)).astype(np.float32) * np.float32(resolution_m)
+    d[states != FREE] = 0.0
+    return d
 
 
 def narrowest_width(clearance_m: np.ndarray, side: np.ndarray, other: np.ndarray, resolution_m: float,
@@ -155,77 +202,110 @@ def window_around(centre: np.ndarray, radius_m: float, resolution_m: float,
     return tuple(slice(int(x), int(y)) for x, y in zip(lo, hi, strict=True))
 
 
-def _ridge(clear: np.ndarray, free: np.ndarray, resolution_m: float, params: SegmentParams) -> np.ndarray:
-    """Centre voxels: local clearance maxima that are also near the widest clearance within
-    `half_width_window_m` (which drops the medial branches into the corners of a cross-section)."""
-    local_max = ndimage.maximum_filter(clear, size=3, mode="constant", cval=0.0)
+def _half_width(clear: np.ndarray, resolution_m: float, params: SegmentParams) -> np.ndarray:
+    """The widest clearance within `half_width_window_m` of each voxel (metres)."""
     window = 2 * int(np.ceil(params.half_width_window_m / resolution_m)) + 1
-    half = ndimage.maximum_filter(clear, size=window, mode="constant", cval=0.0)
+    return ndimage.maximum_filter(clear, size=window, mode="constant", cval=0.0)
+
+
+def _ridge(clear: np.ndarray, free: np.ndarray, half: np.ndarray, resolution_m: float,
+           params: SegmentParams) -> np.ndarray:
+    """Centre voxels: local clearance maxima that are also near the widest clearance within
+    `half_width_window_m` (`half`; which drops the medial branches into the corners of a cross-section)."""
+    local_max = ndimage.maximum_filter(clear, size=3, mode="constant", cval=0.0)
     return (free & (clear >= local_max - 0.5 * resolution_m) & (clear >= params.min_ridge_clear_m)
             & (clear >= params.ridge_share * half))
 
 
-def _cores(states, clear, ridge, resolution_m, params) -> tuple[np.ndarray, list[Shape], np.ndarray]:
+def _ridge_shapes(states, cells, half, resolution_m, params, reuse) -> tuple[np.ndarray, np.ndarray, int]:
+    """Shape codes (m,) int8 and openness (m,) float32 of the ridge `cells` ((m, 3)); `reuse` = (valid
+    (nx,ny,nz) bool, codes, openness grids) gives the cells whose earlier ring still holds."""
+    codes = np.zeros(len(cells), np.int8)
+    opn = np.zeros(len(cells), np.float32)
+    todo = np.ones(len(cells), bool)
+    if reuse is not None and len(cells):
+        valid, old_codes, old_open = reuse
+        idx = tuple(cells.T)
+        todo = ~(valid[idx] & (old_codes[idx] > 0))
+        codes[~todo], opn[~todo] = old_codes[idx][~todo], old_open[idx][~todo]
+    if todo.any():
+        dist, _ = cast_ring(states, cells[todo], params.ring.n_rays, params.ring.cast_range_m, resolution_m)
+        codes[todo] = classify_codes(dist, params.ring, half[todo])
+        opn[todo] = openness(dist, params.ring)
+    return codes, opn, int(todo.sum())
+
+
+def _cores(states, clear, ridge, half, resolution_m, params, reuse=None):
     """Label the junction and chamber cores; returns (core labels, shape of each label (1-based),
-    ridge shapes as an int grid for the passages: 1 dead end, 2 tunnel)."""
+    ridge shape codes and openness grids, number of rings cast)."""
     cells = np.argwhere(ridge)
-    dist, stop = cast_ring(states, cells, params.ring.n_rays, params.ring.cast_range_m, resolution_m)
-    window = 2 * int(np.ceil(params.half_width_window_m / resolution_m)) + 1
-    half = ndimage.maximum_filter(clear, size=window, mode="constant", cval=0.0)[tuple(cells.T)]
-    shapes = classify_rings(dist, stop, params.ring, half)
-    code = {Shape.DEAD_END: 1, Shape.TUNNEL: 2, Shape.JUNCTION: 3, Shape.CHAMBER: 4}
+    codes, opn, n_cast = _ridge_shapes(states, cells, half[tuple(cells.T)], resolution_m, params, reuse)
     ridge_code = np.zeros(clear.shape, np.int8)
     ridge_open = np.zeros(clear.shape, np.float32)
-    if len(cells):
-        ridge_code[tuple(cells.T)] = [code[s] for s in shapes]
-        ridge_open[tuple(cells.T)] = openness(dist, params.ring)
-    free = states == FREE
     labels = np.zeros(clear.shape, np.int32)
     label_shapes: list[Shape] = []
     if not len(cells):
-        return labels, label_shapes, ridge_code
+        return labels, label_shapes, ridge_code, ridge_open, n_cast
+    ridge_code[tuple(cells.T)] = codes
+    ridge_open[tuple(cells.T)] = opn
+    free = states == FREE
     # Voronoi cells of the ridge: every free voxel belongs to its nearest ridge voxel (same cross-section)
     d, nearest = ndimage.distance_transform_edt(~ridge, return_indices=True)
-    owner_code = ridge_code[tuple(nearest)]
-    near_enough = d <= 2.0 * clear[tuple(nearest)] / resolution_m + 1.0
+    ny, nz = clear.shape[1], clear.shape[2]
+    nearest = ((nearest[0].astype(np.int64) * ny + nearest[1]) * nz + nearest[2]).ravel()
+    owner_code = ridge_code.ravel()[nearest].reshape(clear.shape)
+    near_enough = free & (d <= 2.0 * clear.ravel()[nearest].reshape(clear.shape) / resolution_m + 1.0)
     min_voxels = params.min_core_m3 / resolution_m**3
-    owner_open = ridge_open[tuple(nearest)]
+    reach = int(np.ceil(1.0 / resolution_m))
+    grow = int(np.ceil(params.core_grow_m / resolution_m))
     for value, shape in ((4, Shape.CHAMBER), (3, Shape.JUNCTION)):
-        core = free & near_enough & (owner_code == value) & (labels == 0)
-        if value == 4 and core.any():  # hysteresis: grow the open seeds over the fairly open space
-            weak, _ = ndimage.label(free & near_enough & (owner_open >= params.ring.void_weak_fraction),
+        core = near_enough & (owner_code == value) & (labels == 0)
+        if not core.any():
+            continue
+        if value == 4:  # hysteresis: grow the open seeds over the fairly open space
+            owner_open = ridge_open.ravel()[nearest].reshape(clear.shape)
+            weak, _ = ndimage.label(near_enough & (owner_open >= params.ring.void_weak_fraction),
                                     structure=_CONN18)
-            core = np.isin(weak, np.unique(weak[core])) & (weak > 0)
-        grow = int(np.ceil(params.core_grow_m / resolution_m))
-        if grow and core.any():
+            keep = np.zeros(int(weak.max()) + 1, bool)
+            keep[np.unique(weak[core])] = True
+            keep[0] = False
+            core = keep[weak]
+        if grow:
             core = ndimage.binary_dilation(core, iterations=grow, mask=free & (labels == 0))
         comp, n = ndimage.label(core, structure=_CONN18)
         sizes = np.bincount(comp.ravel(), minlength=n + 1)
-        for k in range(1, n + 1):
-            if sizes[k] >= min_voxels:
-                label_shapes.append(shape)
-                labels[_columns(comp == k, free & (labels == 0), resolution_m)] = len(label_shapes)
-    return labels, label_shapes, ridge_code
+        for k, sl in enumerate(ndimage.find_objects(comp), start=1):
+            if sl is None or sizes[k] < min_voxels:
+                continue
+            label_shapes.append(shape)
+            _paint_columns(labels, comp, k, sl, free, len(label_shapes), reach)
+    return labels, label_shapes, ridge_code, ridge_open, n_cast
 
 
-def _columns(core: np.ndarray, free: np.ndarray, resolution_m: float, reach_m: float = 1.0) -> np.ndarray:
-    """The core extended to the free voxels above and below it (within `reach_m` of its height range):
-    a junction or chamber owns its whole height, down to the floor layer and up to the ceiling, so that
-    no passage sneaks past it along the floor. Tunnels are taken to be horizontal."""
-    zs = np.flatnonzero(core.any(axis=(0, 1)))
-    reach = int(np.ceil(reach_m / resolution_m))
-    z0, z1 = max(zs[0] - reach, 0), min(zs[-1] + reach + 1, core.shape[2])
-    out = core.copy()
+def _paint_columns(labels, comp, k, sl, free, value, reach) -> None:
+    """Label the core `comp == k` (bounding slices `sl`) and the free unlabelled voxels above and below
+    it (within `reach` voxels of its height range) with `value`: a junction or chamber owns its whole
+    height, down to the floor layer and up to the ceiling, so that no passage sneaks past it along the
+    floor. Tunnels are taken to be horizontal."""
+    sx, sy, sz = sl
+    core = comp[sx, sy, sz] == k
+    z0, z1 = max(sz.start - reach, 0), min(sz.stop + reach, labels.shape[2])
     column = core.any(axis=2)
-    out[:, :, z0:z1] |= column[:, :, None] & free[:, :, z0:z1]
-    return out
+    lab = labels[sx, sy, z0:z1]
+    lab[column[:, :, None] & free[sx, sy, z0:z1] & (lab == 0)] = value
+    labels[sx, sy, sz][core] = value
 
 
-def _neighbours(labels: np.ndarray, lab: int) -> set[int]:
-    """The labels touching label `lab` (26-neighbourhood), within its bounding box plus one."""
-    idx = np.argwhere(labels == lab)
-    lo, hi = np.maximum(idx.min(axis=0) - 1, 0), idx.max(axis=0) + 2
-    win = labels[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+def _grown(sl: tuple[slice, ...], shape: tuple[int, ...], by: int = 1) -> tuple[slice, ...]:
+    return tuple(slice(max(s.start - by, 0), min(s.stop + by, n)) for s, n in zip(sl, shape, strict=True))
+
+
+def _neighbours(labels: np.ndarray, lab: int, sl: tuple[slice, ...] | None = None) -> set[int]:
+    """The labels touching label `lab` (26-neighbourhood), within its bounding box `sl` plus one."""
+    if sl is None:
+        idx = np.argwhere(labels == lab)
+        sl = tuple(slice(int(a), int(b) + 1) for a, b in zip(idx.min(axis=0), idx.max(axis=0), strict=True))
+    win = labels[_grown(sl, labels.shape)]
     mask = win == lab
     ring = ndimage.binary_dilation(mask, structure=_CONN26) & ~mask
     return {int(v) for v in np.unique(win[ring]) if v > 0}
@@ -233,17 +313,26 @@ def _neighbours(labels: np.ndarray, lab: int) -> set[int]:
 
 def _absorb_fragments(labels: np.ndarray, small: list[int]) -> None:
     """Give each small label's voxels to the neighbouring label it touches most (or 0 if none)."""
+    objs = ndimage.find_objects(labels)
+    small_set = np.zeros(len(objs) + 1, bool)
+    small_set[[k for k in small if k <= len(objs)]] = True
     for lab in small:
-        mask = labels == lab
-        ring = ndimage.binary_dilation(mask, structure=_CONN18) & ~mask & (labels > 0)
-        neigh = labels[ring]
-        neigh = neigh[~np.isin(neigh, small)]
-        labels[mask] = np.bincount(neigh).argmax() if len(neigh) else 0
+        if lab > len(objs) or objs[lab - 1] is None:
+            continue
+        sl = _grown(objs[lab - 1], labels.shape)
+        win = labels[sl]
+        mask = win == lab
+        if not mask.any():
+            continue
+        ring = ndimage.binary_dilation(mask, structure=_CONN18) & ~mask & (win > 0)
+        neigh = win[ring]
+        neigh = neigh[~small_set[np.minimum(neigh, len(objs))] | (neigh > len(objs))]
+        win[mask] = np.bincount(neigh).argmax() if len(neigh) else 0
 
 
 def _interfaces(labels: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
     """Voxel-coordinate midpoints of every face between two different labels, grouped by label pair."""
-    found: dict[tuple[int, int], list[np.ndarray]] = {}
+    pos_all, lo_all, hi_all = [], [], []
     for axis in range(3):
         a = np.moveaxis(labels, axis, 0)[:-1]
         b = np.moveaxis(labels, axis, 0)[1:]
@@ -254,11 +343,18 @@ def _interfaces(labels: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
         pos = pos[:, np.argsort([axis] + [i for i in range(3) if i != axis])]  # back to x, y, z order
         pos[:, axis] += 0.5
         la, lb = a[m], b[m]
-        lo, hi = np.minimum(la, lb), np.maximum(la, lb)
-        for key in set(zip(lo.tolist(), hi.tolist(), strict=True)):
-            sel = (lo == key[0]) & (hi == key[1])
-            found.setdefault(key, []).append(pos[sel])
-    return {k: np.concatenate(v) for k, v in found.items()}
+        pos_all.append(pos)
+        lo_all.append(np.minimum(la, lb))
+        hi_all.append(np.maximum(la, lb))
+    if not pos_all:
+        return {}
+    pos, lo, hi = np.concatenate(pos_all), np.concatenate(lo_all), np.concatenate(hi_all)
+    key = lo.astype(np.int64) * (int(hi.max()) + 1) + hi
+    order = np.argsort(key, kind="stable")
+    key, pos, lo, hi = key[order], pos[order], lo[order], hi[order]
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    ends = np.r_[starts[1:], len(key)]
+    return {(int(lo[s0]), int(hi[s0])): pos[s0:s1] for s0, s1 in zip(starts, ends, strict=True)}
 
 
 def _touching(labels: np.ndarray, boundary_faces: np.ndarray | None, resolution_m: float,
@@ -284,46 +380,62 @@ def _touching(labels: np.ndarray, boundary_faces: np.ndarray | None, resolution_
 
 
 def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParams | None = None,
-                   boundary_faces: np.ndarray | None = None) -> Segmentation:
+                   boundary_faces: np.ndarray | None = None, ring_reuse: tuple | None = None,
+                   measure_widths: bool = True) -> Segmentation:
     """Segment the free space of `states` ((nx, ny, nz) int8) into regions with entrances.
 
     `boundary_faces`: (3, 2) bool, which faces of the grid are the map's outer bounds (a region that
-    reaches one is open to the outside)."""
+    reaches one is open to the outside). `ring_reuse`: (valid, codes, openness) grids aligned with
+    `states` (see `Segmentation.ridge_code`): ridge voxels where `valid` is True keep their earlier
+    ring instead of casting a new one. `measure_widths` False leaves the entrance widths at 0 (the
+    caller measures them on a finer map)."""
     params = params or SegmentParams()
     free = states == FREE
     clear = clearance_grid(states, resolution_m)
-    ridge = _ridge(clear, free, resolution_m, params)
-    labels, shapes, ridge_code = _cores(states, clear, ridge, resolution_m, params)
+    half = _half_width(clear, resolution_m, params)
+    ridge = _ridge(clear, free, half, resolution_m, params)
+    labels, shapes, ridge_code, ridge_open, n_cast = _cores(states, clear, ridge, half, resolution_m, params,
+                                                            ring_reuse)
     # passages, split at throats (stretches narrower than 2 x throat_half_m all round)
     rest = free & (labels == 0)
-    window = 2 * int(np.ceil(params.half_width_window_m / resolution_m)) + 1
-    throat = rest & (ndimage.maximum_filter(clear, size=window, mode="constant") < params.throat_half_m)
+    throat = rest & (half < params.throat_half_m)
     base = len(shapes)
     narrow: set[int] = set()
     for mask, is_throat in ((rest & ~throat, False), (throat, True)):
+        if not mask.any():
+            continue
         passage, n_pass = ndimage.label(mask, structure=_CONN26)
+        if not n_pass:
+            continue
         first = len(shapes)
         labels[passage > 0] = passage[passage > 0] + first
+        on_ridge = passage[ridge]
+        codes = ridge_code[ridge]
+        n_dead = np.bincount(on_ridge, weights=codes == 1, minlength=n_pass + 1)
+        n_tun = np.bincount(on_ridge, weights=codes == 2, minlength=n_pass + 1)
         for k in range(1, n_pass + 1):
-            codes = ridge_code[(passage == k) & ridge]
-            dead = (codes == 1).sum() > (codes == 2).sum()
+            dead = n_dead[k] > n_tun[k]
             shapes.append(Shape.DEAD_END if dead and not is_throat else Shape.TUNNEL)
             if is_throat:
                 narrow.add(first + k)
     sizes = np.bincount(labels.ravel(), minlength=len(shapes) + 1)
+    objs = ndimage.find_objects(labels, max_label=len(shapes))
     min_voxels = params.min_region_m3 / resolution_m**3
     small = [k for k in range(base + 1, len(shapes) + 1)
              if sizes[k] < (min_voxels if k not in narrow else 0.1 * min_voxels)]
-    small += [k for k in narrow if k not in small and len(_neighbours(labels, k)) < 2]
+    small_set = set(small)
+    small += [k for k in narrow if k not in small_set and len(_neighbours(labels, k, objs[k - 1])) < 2]
+    small_set = set(small)
     alcove = params.alcove_m3 / resolution_m**3
     for k in range(base + 1, len(shapes) + 1):  # chamber corners the void core missed, not passages
-        if k not in small and sizes[k] < alcove:
-            nb = _neighbours(labels, k)
+        if k not in small_set and sizes[k] < alcove:
+            nb = _neighbours(labels, k, objs[k - 1])
             if len(nb) == 1 and shapes[next(iter(nb)) - 1] == Shape.CHAMBER:
                 small.append(k)
     _absorb_fragments(labels, small)
     # renumber densely
-    keep = [k for k in range(1, len(shapes) + 1) if k not in set(small)]
+    small_set = set(small)
+    keep = [k for k in range(1, len(shapes) + 1) if k not in small_set]
     remap = np.zeros(len(shapes) + 1, np.int32)
     remap[keep] = np.arange(1, len(keep) + 1)
     labels = remap[labels]
@@ -334,10 +446,12 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     entrances = []
     for (a, b), pts in _interfaces(labels).items():
         centre = pts[np.argmax(clear[tuple(np.floor(pts).astype(np.int64).T)])]
-        win = window_around(centre, params.width_search_m + resolution_m, resolution_m, labels.shape)
-        la, lb = labels[win] == a, labels[win] == b
-        wa = narrowest_width(clear[win], la, lb, resolution_m, params.width_search_m)
-        wb = narrowest_width(clear[win], lb, la, resolution_m, params.width_search_m)
+        wa = wb = 0.0
+        if measure_widths:
+            win = window_around(centre, params.width_search_m + resolution_m, resolution_m, labels.shape)
+            la, lb = labels[win] == a, labels[win] == b
+            wa = narrowest_width(clear[win], la, lb, resolution_m, params.width_search_m)
+            wb = narrowest_width(clear[win], lb, la, resolution_m, params.width_search_m)
         side = a if wa <= wb else b
         entrances.append(SegmentEntrance(a, b, centre, min(wa, wb), side))
-    return Segmentation(labels, segments, entrances, clear)
+    return Segmentation(labels, segments, entrances, clear, ridge_code, ridge_open, n_cast)

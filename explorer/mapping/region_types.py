@@ -170,18 +170,75 @@ def cast_ring(states: np.ndarray, cells: np.ndarray, n_rays: int, max_range_m: f
 def count_arcs(free: np.ndarray, min_arc_rays: int) -> int:
     """Number of circular runs of True in `free` ((k,) bool) at least `min_arc_rays` long; an all-True
     ring counts as 0 arcs (open all round)."""
-    if free.all():
-        return 0
-    start = int(np.argmin(free))  # rotate so that the ring starts on a blocked ray
-    f = np.roll(free, -start).astype(np.int8)
-    edges = np.diff(np.concatenate([[0], f, [0]]))
-    lengths = np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)
-    return int(np.sum(lengths >= min_arc_rays))
+    return int(_count_arcs_nb(np.ascontiguousarray(free, np.bool_), int(min_arc_rays)))
 
 
 def openness(dist: np.ndarray, params: RingParams) -> np.ndarray:
     """(m,) float: share of each ring's rays ((m, k) metres) that run free for `void_radius_m`."""
     return (dist >= params.void_radius_m - 1e-3).mean(axis=1)
+
+
+@numba.njit(cache=True)
+def _count_arcs_nb(free, min_arc):  # pragma: no cover - compiled
+    k = free.shape[0]
+    start = -1
+    for j in range(k):
+        if not free[j]:
+            start = j
+            break
+    if start < 0:
+        return 0
+    n = 0
+    run = 0
+    for step in range(1, k + 1):  # walk once round the ring from the blocked ray `start`
+        if free[(start + step) % k]:
+            run += 1
+        else:
+            if run >= min_arc:
+                n += 1
+            run = 0
+    return n
+
+
+@numba.njit(cache=True)
+def _classify_nb(dist, ring, is_void, min_arc):  # pragma: no cover - compiled
+    m, k = dist.shape
+    out = np.empty(m, np.int8)
+    free = np.empty(k, np.bool_)
+    for i in range(m):
+        if is_void[i]:
+            out[i] = 4
+            continue
+        all_free = True
+        for j in range(k):
+            free[j] = dist[i, j] >= ring[i] - 1e-3
+            all_free = all_free and free[j]
+        n = _count_arcs_nb(free, min_arc)
+        if n == 0:
+            out[i] = 4 if all_free else 1
+        elif n == 1:
+            out[i] = 1
+        elif n == 2:
+            out[i] = 2
+        else:
+            out[i] = 3
+    return out
+
+
+SHAPE_CODES = {1: Shape.DEAD_END, 2: Shape.TUNNEL, 3: Shape.JUNCTION, 4: Shape.CHAMBER}
+
+
+def classify_codes(dist: np.ndarray, params: RingParams, half_width_m: np.ndarray | None = None) -> np.ndarray:
+    """(m,) int8 shape codes (1 dead end, 2 tunnel, 3 junction, 4 chamber; `SHAPE_CODES`) of the ring
+    centres from their ray distances ((m, k) metres): see `classify_rings`. Compiled; ~0.1 us a ring."""
+    k = dist.shape[1]
+    min_arc = max(1, int(np.ceil(params.min_arc_deg / (360.0 / k))))
+    if half_width_m is None:
+        half_width_m = np.percentile(dist, 10, axis=1) if len(dist) else np.zeros(0)
+    ring = np.clip(params.ring_factor * np.asarray(half_width_m, np.float64), params.min_ring_m,
+                   params.cast_range_m)
+    is_void = openness(dist, params) >= params.void_fraction
+    return _classify_nb(np.ascontiguousarray(dist, np.float32), ring, is_void, min_arc)
 
 
 def classify_rings(dist: np.ndarray, stop: np.ndarray, params: RingParams,
@@ -192,28 +249,7 @@ def classify_rings(dist: np.ndarray, stop: np.ndarray, params: RingParams,
     metre or so (so that a point near a dead-end wall still sees the tunnel's scale); by default the
     10th percentile of the ray distances. A ray stopped by unknown space counts as blocked: an exit
     counts once the sensor has seen into it (before that, its frontier stands for it)."""
-    k = dist.shape[1]
-    min_arc = max(1, int(np.ceil(params.min_arc_deg / (360.0 / k))))
-    if half_width_m is None:
-        half_width_m = np.percentile(dist, 10, axis=1)
-    ring = np.clip(params.ring_factor * np.asarray(half_width_m), params.min_ring_m, params.cast_range_m)
-    is_void = openness(dist, params) >= params.void_fraction
-    free_all = dist >= ring[:, None] - 1e-3
-    shapes: list[Shape] = []
-    for i in range(len(dist)):
-        if is_void[i]:
-            shapes.append(Shape.CHAMBER)
-            continue
-        n = count_arcs(free_all[i], min_arc)
-        if n == 0:
-            shapes.append(Shape.CHAMBER if free_all[i].all() else Shape.DEAD_END)
-        elif n == 1:
-            shapes.append(Shape.DEAD_END)
-        elif n == 2:
-            shapes.append(Shape.TUNNEL)
-        else:
-            shapes.append(Shape.JUNCTION)
-    return shapes
+    return [SHAPE_CODES[int(c)] for c in classify_codes(dist, params, half_width_m)]
 
 
 def eval_point(states: np.ndarray, cell: np.ndarray, resolution_m: float,

@@ -13,14 +13,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import ndimage
 
 from explorer.log import get_logger
-from explorer.mapping.region_openings import Opening, find_openings
+from explorer.mapping.region_cache import ChangeMap, labels_near, realign
+from explorer.mapping.region_openings import Opening, find_openings, opening_width
 from explorer.mapping.region_segment import (
     Segmentation,
     SegmentParams,
     clearance_grid,
-    coarsen_states,
+    coarsen_with_counts,
     narrowest_width,
     segment_states,
     window_around,
@@ -45,7 +47,9 @@ class RegionParams:
     """`coarse_factor`: the segmentation grid is this many map voxels per side (2 at 0.2 m = 0.4 m);
     openings narrower than `opening_min_width_m` are wall specks; openings within `opening_merge_m`
     are one; the probe of an opening lies `probe_m` behind it; a placeholder matches an opening
-    within `placeholder_match_m`."""
+    within `placeholder_match_m`. `incremental`: reuse ray rings, entrance widths and opening
+    geometry where the map did not change within their reach (False: recompute everything, the
+    reference)."""
 
     coarse_factor: int = 2
     segment: SegmentParams = field(default_factory=SegmentParams)
@@ -53,6 +57,7 @@ class RegionParams:
     opening_merge_m: float = 2.5
     probe_m: float = 1.0
     placeholder_match_m: float = 2.5
+    incremental: bool = True
 
 
 @dataclass
@@ -88,6 +93,12 @@ class RegionTracker:
         self._label_ids: dict[int, str] = {}
         self._clusters: dict[int, object] = {}
         self._cluster_region: dict[int, list[str]] = {}
+        self._changes = ChangeMap(vmap.resolution_m)
+        self._ridge_code = np.zeros((0, 0, 0), np.int8)
+        self._ridge_open = np.zeros((0, 0, 0), np.float32)
+        self._width_cache: dict[frozenset[str], tuple[np.ndarray, float]] = {}
+        self._geometry_cache: dict[tuple, float] = {}
+        self.last_stats: dict[str, int] = {}
 
     # ------------------------------------------------------------------ queries
     def region_at(self, point: np.ndarray) -> str | None:
@@ -136,21 +147,38 @@ class RegionTracker:
         lo, hi = box
         fine = self.vmap.dense_states(lo, hi)
         f = self.params.coarse_factor
-        coarse = coarsen_states(fine, f)
+        coarse, n_free = coarsen_with_counts(fine, f)
         shape = np.asarray(self.vmap.shape)
         faces = np.stack([lo <= 0, hi >= shape - 1], axis=1)
-        seg = segment_states(coarse, self.vmap.resolution_m * f, self.params.segment, faces)
         clo = lo // f
+        reuse = None
+        if self.params.incremental:
+            self._changes.update(fine, lo)
+            sp = self.params.segment
+            reach = sp.ring.cast_range_m + sp.half_width_window_m + 2 * f * self.vmap.resolution_m
+            reuse = (self._changes.far_grid(reach, f, coarse.shape),
+                     realign(self._ridge_code, self._clo, clo, coarse.shape, 0),
+                     realign(self._ridge_open, self._clo, clo, coarse.shape, 0.0))
+        seg = segment_states(coarse, self.vmap.resolution_m * f, self.params.segment, faces, ring_reuse=reuse,
+                             measure_widths=False)
+        self.last_stats = {"rings_cast": seg.n_cast, "ridge": int((seg.ridge_code > 0).sum()),
+                           "changed_voxels": self._changes.n_changed if reuse is not None else -1}
         ids = self._match(seg.labels, clo, result)
         self._labels, self._clo, self._coarse = seg.labels, clo, coarse
+        self._ridge_code, self._ridge_open = seg.ridge_code, seg.ridge_open
         self._label_ids = ids
         self._resolve_placeholders(result)
-        self._rebuild_regions(seg, fine, lo, time_s, result)
+        self._rebuild_regions(seg, n_free, fine, lo, time_s, result)
+        geometry = self._cached_geometry if self.params.incremental else None
+        self._geometry_seen: dict[tuple, float] = {}
         openings = find_openings(clusters, fine, lo, self.vmap.resolution_m, np.asarray(self.vmap.origin),
                                  self._labels_of, self.vmap.states_at, self.params.opening_min_width_m,
-                                 self.params.opening_merge_m, self.params.probe_m, axis_of=self._axis_of)
+                                 self.params.opening_merge_m, self.params.probe_m, axis_of=self._axis_of,
+                                 geometry=geometry)
+        self._geometry_cache = self._geometry_seen
         self._attach_openings(openings, position, time_s, result)
         self._assign_clusters(clusters)
+        self._drop_dangling()
         for rid, r in self.regions.items():
             if rid in before and before[rid] != (r.volume_m3, len(r.entrance_ids), r.known):
                 result.updated.append(rid)
@@ -174,22 +202,13 @@ class RegionTracker:
         return np.asarray(idx, np.int64) // self.params.coarse_factor
 
     def _label_at(self, points: np.ndarray, search: int = 0) -> np.ndarray:
+        """(n,) int32 labels at (n, 3) world points; 0 off every region, or, with `search`, the most
+        common label within `search` coarse voxels."""
         out = np.zeros(len(points), np.int32)
-        if self._labels.size == 0:
+        if self._labels.size == 0 or len(points) == 0:
             return out
         cells = self._coarse_index(points) - self._clo
-        shape = np.asarray(self._labels.shape)
-        for i, c in enumerate(cells):
-            if np.all((c >= 0) & (c < shape)) and self._labels[tuple(c)]:
-                out[i] = self._labels[tuple(c)]
-                continue
-            if search:
-                a, b = np.maximum(c - search, 0), np.minimum(c + search + 1, shape)
-                if np.all(b > a):
-                    win = self._labels[a[0]:b[0], a[1]:b[1], a[2]:b[2]]
-                    if win.any():
-                        vals, counts = np.unique(win[win > 0], return_counts=True)
-                        out[i] = vals[np.argmax(counts)]
+        labels_near(self._labels, np.ascontiguousarray(cells, np.int64), int(search), out)
         return out
 
     def _axis_of(self, point: np.ndarray, radius_m: float = 3.0) -> np.ndarray | None:
@@ -230,7 +249,9 @@ class RegionTracker:
                 old = self._labels[tuple(slice(x - c, y - c)
                                          for x, y, c in zip(a, b, self._clo, strict=True))]
                 both = (new > 0) & (old > 0)
-                pairs, counts = np.unique(np.stack([old[both], new[both]]), axis=1, return_counts=True)
+                key = old[both].astype(np.int64) * (n_new + 1) + new[both]
+                keys, counts = np.unique(key, return_counts=True)
+                pairs = np.stack([keys // (n_new + 1), keys % (n_new + 1)])
                 best_new: dict[int, tuple[int, int]] = {}
                 for (o, n), k in zip(pairs.T.tolist(), counts.tolist(), strict=True):
                     if o not in best_new or k > best_new[o][1]:
@@ -287,31 +308,32 @@ class RegionTracker:
             elif state == OCCUPIED:
                 self._merge(ph.id, ph.parent, result)
 
-    def _rebuild_regions(self, seg: Segmentation, fine: np.ndarray, lo: np.ndarray, time_s: float,
-                         result: RegionUpdate) -> None:
+    def _rebuild_regions(self, seg: Segmentation, n_free: np.ndarray, fine: np.ndarray, lo: np.ndarray,
+                         time_s: float, result: RegionUpdate) -> None:
+        """Region records from the coarse labels: volume = the free map voxels under each label
+        (`n_free`: free sub-voxels per coarse voxel), centroid their mean, seed the clearest voxel."""
         f = self.params.coarse_factor
         res = self.vmap.resolution_m
         for n in seg.segments:
             if n not in self._label_ids:
                 self._label_ids[n] = self._new_id()
-        up = np.repeat(np.repeat(np.repeat(seg.labels, f, 0), f, 1), f, 2)[
-            : fine.shape[0], : fine.shape[1], : fine.shape[2]]
-        free = fine == FREE
-        lab_free = up[free]
-        idx_free = np.argwhere(free)
-        counts = np.bincount(lab_free, minlength=len(seg.segments) + 1)
-        sums = np.stack([np.bincount(lab_free, weights=idx_free[:, i], minlength=len(counts))
-                         for i in range(3)], 1)
+        index = sorted(seg.segments)
         origin = np.asarray(self.vmap.origin, float)
         clo_world = origin + lo * res
-        for n, s in seg.segments.items():
+        if index:
+            counts = np.bincount(seg.labels.ravel(), weights=n_free.ravel(), minlength=max(index) + 1)
+            centres = ndimage.center_of_mass(n_free.astype(np.float32), seg.labels, index)
+            seeds = ndimage.maximum_position(seg.clearance_m, seg.labels, index)
+            objs = ndimage.find_objects(seg.labels, max_label=max(index))
+        for k, n in enumerate(index):
+            s = seg.segments[n]
             rid = self._label_ids[n]
-            cells = np.argwhere(seg.labels == n)
-            bmin = clo_world + cells.min(axis=0) * f * res
-            bmax = clo_world + (cells.max(axis=0) + 1) * f * res
-            centroid = clo_world + (sums[n] / max(counts[n], 1) + 0.5) * res
-            seed_cell = cells[np.argmax(seg.clearance_m[tuple(cells.T)])]
-            seed = clo_world + (seed_cell + 0.5) * f * res
+            sl = objs[n - 1]
+            bmin = clo_world + np.array([a.start for a in sl]) * f * res
+            bmax = clo_world + np.array([a.stop for a in sl]) * f * res
+            com = np.asarray(centres[k], float)
+            centroid = clo_world + (com + 0.5) * f * res if np.all(np.isfinite(com)) else (bmin + bmax) / 2
+            seed = clo_world + (np.asarray(seeds[k], float) + 0.5) * f * res
             rtype = RegionType.ENTRY if s.touches_bounds else SHAPE_TYPE[s.shape]
             reg = self.regions.get(rid)
             if reg is None:
@@ -322,26 +344,41 @@ class RegionTracker:
             reg.seed, reg.centroid, reg.bbox_min, reg.bbox_max = seed, centroid, bmin, bmax
             reg.volume_m3 = float(counts[n] * res**3)
             reg.entrance_ids = []
-        self._rebuild_entrances(seg, fine, up, lo)
+        self._rebuild_entrances(seg, fine, lo)
 
-    def _rebuild_entrances(self, seg: Segmentation, fine: np.ndarray, up: np.ndarray, lo: np.ndarray) -> None:
+    def _fine_labels(self, labels: np.ndarray, win: tuple[slice, ...]) -> np.ndarray:
+        """The coarse `labels` at the fine voxels of the window `win` (slices of the fine box)."""
+        f = self.params.coarse_factor
+        a = [w.start // f for w in win]
+        b = [(w.stop - 1) // f + 1 for w in win]
+        sub = labels[a[0]:b[0], a[1]:b[1], a[2]:b[2]]
+        up = np.repeat(np.repeat(np.repeat(sub, f, 0), f, 1), f, 2)
+        return up[tuple(slice(w.start - x * f, w.stop - x * f) for w, x in zip(win, a, strict=True))]
+
+    def _rebuild_entrances(self, seg: Segmentation, fine: np.ndarray, lo: np.ndarray) -> None:
         f = self.params.coarse_factor
         res = self.vmap.resolution_m
         origin = np.asarray(self.vmap.origin, float)
         keep: dict[str, Entrance] = {}
         self.connections = set()
         search = self.params.segment.width_search_m
+        reach = search + 3.0  # the width sees the map this far (its clearance window, label shifts)
+        cache: dict[frozenset[str], tuple[np.ndarray, float]] = {}
         for e in seg.entrances:
             ra, rb = self._label_ids[e.a], self._label_ids[e.b]
             if ra == rb:
                 continue
             pair = frozenset((ra, rb))
             centre = (e.index + 0.5) * f - 0.5  # fine-voxel coordinates of the interface centre
-            win = window_around(centre, search + 0.5, res, fine.shape)
-            clear = self._fine_clearance(fine, win, centre, search)
-            sa, sb = up[win] == e.a, up[win] == e.b
-            width = min(narrowest_width(clear, sa, sb, res, search),
-                        narrowest_width(clear, sb, sa, res, search))
+            width = self._cached_width(pair, centre, reach)
+            if width is None:
+                win = window_around(centre, search + 0.5, res, fine.shape)
+                clear = self._fine_clearance(fine, win, centre, search)
+                up = self._fine_labels(seg.labels, win)
+                sa, sb = up == e.a, up == e.b
+                width = min(narrowest_width(clear, sa, sb, res, search),
+                            narrowest_width(clear, sb, sa, res, search))
+            cache[pair] = (centre + lo, width) if pair not in cache or cache[pair][1] < width else cache[pair]
             eid = self._pair_entrance.get(pair)
             if eid is None:
                 eid = f"ent{self._next_entrance}"
@@ -351,6 +388,7 @@ class RegionTracker:
                 continue
             keep[eid] = Entrance(eid, origin + (lo + centre + 0.5) * res, width, (ra, rb))
             self.connections.add(pair)
+        self._width_cache = cache
         for ph in self._placeholders.values():
             keep[ph.entrance_id] = Entrance(ph.entrance_id, ph.opening.position, ph.opening.width_m,
                                             (ph.parent, ph.id))
@@ -360,6 +398,32 @@ class RegionTracker:
             for rid in ent.regions:
                 if rid in self.regions:
                     self.regions[rid].entrance_ids.append(ent.id)
+
+    def _cached_width(self, pair: frozenset[str], centre: np.ndarray, reach_m: float) -> float | None:
+        """The width measured last time at this interface, when it has not moved and the map did not
+        change within `reach_m` of it."""
+        if not self.params.incremental or pair not in self._width_cache:
+            return None
+        where, width = self._width_cache[pair]
+        moved = np.abs(where - (centre + self._changes.lo)).max() > self.params.coarse_factor
+        if moved or self._changes.changed_near(centre[None], reach_m)[0]:
+            return None
+        return width
+
+    def _cached_geometry(self, fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray, resolution_m: float,
+                         margin_vox: int) -> float:
+        """`opening_width`, reused for a cluster seen before when nothing changed near it."""
+        key = (len(voxels), tuple(voxels[0]), tuple(voxels[-1]), tuple(voxels.sum(axis=0)))
+        vlo, vhi = voxels.min(axis=0) - lo, voxels.max(axis=0) - lo
+        centre = (vlo + vhi) / 2.0
+        reach = (margin_vox + 1) * resolution_m + 0.5 * float(np.linalg.norm(vhi - vlo)) * resolution_m
+        hit = self._geometry_cache.get(key)
+        if hit is not None and not self._changes.changed_near(centre[None], reach)[0]:
+            self._geometry_seen[key] = hit
+            return hit
+        out = opening_width(fine, lo, voxels, resolution_m, margin_vox)
+        self._geometry_seen[key] = out
+        return out
 
     def _fine_clearance(self, fine: np.ndarray, win: tuple, centre: np.ndarray, search: float) -> np.ndarray:
         """Distance to the nearest occupied voxel (metres) over the window `win` of `fine`, from an EDT
@@ -408,6 +472,28 @@ class RegionTracker:
             if d <= best_d:
                 best, best_d = ph, d
         return best
+
+    def _drop_dangling(self) -> None:
+        """Entrances and connections only between regions that exist; an unexplored region whose
+        parent went is attached to nothing and goes too."""
+        for ph in list(self._placeholders.values()):
+            if ph.parent not in self.regions:
+                lab = int(self._label_at(ph.opening.position[None], search=1)[0])
+                parent = self._label_ids.get(lab)
+                if parent in self.regions and parent != ph.id:
+                    ph.parent = parent
+                    self.entrances[ph.entrance_id] = Entrance(ph.entrance_id, ph.opening.position,
+                                                              ph.opening.width_m, (parent, ph.id))
+                    self.connections.add(frozenset((parent, ph.id)))
+                    self.regions[parent].entrance_ids.append(ph.entrance_id)
+                    continue
+                self._placeholders.pop(ph.id)
+                self.regions.pop(ph.id, None)
+        self.entrances = {k: e for k, e in self.entrances.items()
+                          if all(r in self.regions for r in e.regions if r is not None)}
+        self.connections = {c for c in self.connections if all(r in self.regions for r in c)}
+        for r in self.regions.values():
+            r.entrance_ids = [e for e in r.entrance_ids if e in self.entrances]
 
     def _assign_clusters(self, clusters: list) -> None:
         self._clusters = {int(c.id): c for c in clusters}

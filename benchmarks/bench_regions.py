@@ -1,0 +1,96 @@
+"""RegionTracker.update over a scripted flight through a bundled scene: the incremental update (the
+default) and the full re-segmentation (`RegionParams(incremental=False)`, the previous behaviour)
+run side by side on the same map after every scan. Prints medians, maxima and ratios as JSON: wall
+time and CPU time of the process (on a loaded machine the CPU time is the steadier figure).
+
+The flight (benchmark scaffolding, not a mission): a depth-first walk over the scene's tunnel
+network from the start, a scan every `--step` metres along each tunnel the drone fits through.
+
+    .venv/bin/python benchmarks/bench_regions.py [--scene mine] [--step 1.0] [--only new|old]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from explorer.mapping import FrontierTracker, RegionParams, RegionTracker, VoxelMap
+from explorer.scene import load_scene
+from explorer.sim.sensor import ToFSensor
+
+
+def flight_positions(scene, step_m: float, min_width_m: float = 1.0) -> list[np.ndarray]:
+    """Scan positions every `step_m` along a depth-first walk of the network from the node nearest
+    the start (tunnels narrower than `min_width_m` are not flown; a walk back is not re-scanned)."""
+    net = scene.network
+    nodes = {k: np.asarray(v, float) for k, v in net.nodes.items()}
+    adj: dict[str, list[str]] = {k: [] for k in nodes}
+    for t in net.tunnels:
+        if t.width_m >= min_width_m:
+            adj[t.start].append(t.end)
+            adj[t.end].append(t.start)
+    start = np.asarray(scene.start, float)
+    root = min(nodes, key=lambda k: np.linalg.norm(nodes[k] - start))
+    points = [start]
+    seen_edges: set[frozenset[str]] = set()
+
+    def walk(a: str) -> None:
+        for b in adj[a]:
+            edge = frozenset((a, b))
+            if edge in seen_edges:
+                continue
+            seen_edges.add(edge)
+            pa, pb = nodes[a], nodes[b]
+            k = max(1, int(np.ceil(np.linalg.norm(pb - pa) / step_m)))
+            points.extend(pa + (pb - pa) * t for t in np.linspace(0, 1, k + 1)[1:])
+            walk(b)
+
+    walk(root)
+    return points
+
+
+def run(scene_name: str, step_m: float, only: str | None) -> dict:
+    scene = load_scene(scene_name)
+    vmap = VoxelMap(scene.bounds_min, scene.bounds_max)
+    sensor = ToFSensor(scene, seed=0)
+    frontiers = FrontierTracker(vmap)
+    modes = {"new": RegionParams(), "old": RegionParams(incremental=False)}
+    if only:
+        modes = {only: modes[only]}
+    trackers = {m: RegionTracker(vmap, scene.robot.radius_m, scene.sensor.range_m, p) for m, p in modes.items()}
+    times: dict[str, list[float]] = {m: [] for m in modes}
+    cpu: dict[str, list[float]] = {m: [] for m in modes}
+    for i, p in enumerate(flight_positions(scene, step_m)):
+        frontiers.update(vmap.insert_scan(sensor.scan(p, time_s=float(i))))
+        for m, tr in trackers.items():
+            t0, c0 = time.perf_counter(), time.process_time()
+            tr.update(p, frontiers.all_clusters, float(i))
+            times[m].append(time.perf_counter() - t0)
+            cpu[m].append(time.process_time() - c0)
+    out: dict = {"scene": scene_name, "scans": len(times[next(iter(modes))]),
+                 "known_free_m3": round(vmap.free_volume_m3, 1)}
+    for m, tr in trackers.items():
+        t = np.asarray(times[m]) * 1e3
+        c = np.asarray(cpu[m]) * 1e3
+        known = [r for r in tr.regions.values() if r.known]
+        out[m] = {"median_ms": round(float(np.median(t)), 1), "max_ms": round(float(t.max()), 1),
+                  "cpu_median_ms": round(float(np.median(c)), 1), "cpu_max_ms": round(float(c.max()), 1),
+                  "median_last_quarter_ms": round(float(np.median(t[3 * len(t) // 4:])), 1),
+                  "total_s": round(float(t.sum()) / 1e3, 2), "regions_known": len(known),
+                  "regions_unexplored": len(tr.regions) - len(known), "entrances": len(tr.entrances)}
+    if len(modes) == 2:
+        out["ratio_old_over_new"] = {k: round(out["old"][k] / max(out["new"][k], 1e-6), 1)
+                                     for k in ("median_ms", "max_ms", "cpu_median_ms", "cpu_max_ms", "total_s")}
+    return out
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--scene", default="mine")
+    parser.add_argument("--step", type=float, default=1.0)
+    parser.add_argument("--only", choices=["new", "old"], default=None)
+    args = parser.parse_args()
+    print(json.dumps(run(args.scene, args.step, args.only), indent=2))
