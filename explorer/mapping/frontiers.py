@@ -180,8 +180,8 @@ class FrontierTracker:
     def _readmit(self, lo: np.ndarray, hi: np.ndarray) -> None:
         m = self.exclude_margin_vox
         for cid in list(self._excluded):
-            blo, bhi = self._boxes.get(cid, (None, None))
-            if blo is None or (np.all(blo - m <= hi) and np.all(lo <= bhi + m)):
+            box = self._boxes.get(cid)
+            if box is None or (np.all(box[0] - m <= hi) and np.all(lo <= box[1] + m)):
                 self._excluded.discard(cid)
 
     def _cells(self, lo: np.ndarray, hi: np.ndarray):
@@ -241,11 +241,11 @@ class FrontierTracker:
         for cid in set(old_ids) - used:
             self._excluded.discard(cid)
         for n, p in enumerate(pieces):
-            cid = assigned.get(n)
-            if cid is None:
-                cid = self._next_id
+            kept_id = assigned.get(n)
+            if kept_id is None:
+                kept_id = self._next_id
                 self._next_id += 1
-            self._add(cid, p)
+            self._add(kept_id, p)
 
     def _add(self, cid: int, voxels: np.ndarray) -> None:
         lo, hi = voxels.min(axis=0), voxels.max(axis=0)

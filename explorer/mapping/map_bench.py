@@ -231,6 +231,7 @@ def run_map_bench(n_scans: int = 40, repeats: int = 3, params: OccupancyParams |
         ratios_interleaved.append(t_oct / t_ours)
     points = int(sum(len(s.endpoints) for s in flight.scans))
     ours_s, oct_s = statistics.median(ours_t), statistics.median(oct_t)
+    assert vmap is not None and tree is not None
     agree, n_known = agreement(vmap, tree)
     result = {
         "scans": len(flight.scans),
