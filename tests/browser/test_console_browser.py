@@ -1,0 +1,143 @@
+"""The real console in headless Chromium (Playwright, /usr/bin/chromium; no browser is downloaded):
+open it, load `tjunction`, start a real mission, watch the status and the graph change, click a
+region and read why it was or was not chosen, abort. Screenshots of the console and of the 3D view
+go to test-artifacts/."""
+
+from __future__ import annotations
+
+import re
+import socket
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import uvicorn
+import viser
+
+from server.app import create_app
+from server.scene3d import Scene3D
+from server.settings import Settings
+
+playwright_api = pytest.importorskip("playwright.sync_api")
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--no-first-run"]
+ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def console_url(tmp_path_factory):
+    """The whole console (uvicorn + viser + runner) on free loopback ports, as `explorer serve` runs it."""
+    if not Path(CHROMIUM).exists():
+        pytest.skip("no /usr/bin/chromium")
+    port, viser_port = _free_port(), _free_port()
+    settings = Settings(port=port, viser_port=viser_port, data_dir=tmp_path_factory.mktemp("browser"),
+                        default_scene="tjunction")
+    viser_server = viser.ViserServer(host="127.0.0.1", port=viser_port, verbose=False)
+    scene3d = Scene3D(viser_server)
+    app = create_app(settings, scene3d=scene3d)
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 20
+    while not server.started and time.monotonic() < deadline:
+        time.sleep(0.05)
+    yield {"console": f"http://127.0.0.1:{port}/", "viser": f"http://127.0.0.1:{viser_port}/"}
+    server.should_exit = True
+    thread.join(10)
+    viser_server.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with playwright_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def test_console_start_watch_inspect_abort(console_url, browser):
+    ARTIFACTS.mkdir(exist_ok=True)
+    page = browser.new_page(viewport={"width": 1500, "height": 950})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.goto(console_url["console"])
+    expect = playwright_api.expect
+    expect(page.locator("#server-badge")).to_have_text("online", timeout=20_000)
+    page.select_option("#scene-select", "tjunction")
+    expect(page.locator("#scene-facts")).to_contain_text("reachable free", timeout=30_000)
+    expect(page.locator("#scene-preview")).to_be_visible(timeout=30_000)
+
+    page.select_option("#strategy", "semantic")
+    page.select_option("#speed", "1")  # real time: slow enough to watch and click
+    page.click("#start")
+    expect(page.locator("#mission-badge")).to_contain_text("flying", timeout=20_000)
+    expect(page.locator("#abort")).to_be_enabled()
+
+    first_time = _wait_for_text(page, "#st-time", lambda t: t not in ("–", "0:00"))
+    _wait_for_text(page, "#st-time", lambda t: t != first_time)  # the simulated clock moves on
+    expect(page.locator("#st-phase")).not_to_have_text("–")
+    expect(page.locator("#graph-map [data-region]").first).to_be_visible(timeout=60_000)
+    regions_before = page.locator("#graph-map [data-region]").count()
+    expect(page.locator("#decision .formula")).to_be_visible(timeout=90_000)  # the reasoner has decided
+    assert page.locator("#graph-map [data-region]").count() >= regions_before >= 1
+
+    node = page.locator("#graph-map [data-region]").first
+    region_id = node.get_attribute("data-region")
+    node.click()
+    detail = page.locator("#region-detail")
+    expect(detail).to_contain_text(region_id)
+    expect(detail).to_contain_text("exp")
+    expect(detail.locator(".why")).not_to_be_empty()  # the explanation sentence or "says nothing"
+    page.wait_for_timeout(1500)
+    page.screenshot(path=str(ARTIFACTS / "console-during-mission.png"), timeout=90_000)
+    page.locator("#viser").screenshot(path=str(ARTIFACTS / "console-3d-iframe.png"), timeout=90_000)
+
+    page.click("#abort")
+    expect(page.locator("#st-phase")).to_have_text("aborted", timeout=30_000)
+    expect(page.locator("#mission-badge")).to_contain_text("no mission")
+    expect(page.locator("#history tbody tr").first).to_contain_text("aborted", timeout=10_000)
+    expect(page.locator("#report")).to_contain_text("aborted")
+    expect(page.locator("#start")).to_be_enabled()
+    page.screenshot(path=str(ARTIFACTS / "console-after-abort.png"), timeout=90_000)
+    assert not errors, errors
+
+
+def test_console_shows_api_errors_clearly(console_url, browser):
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page.goto(console_url["console"])
+    playwright_api.expect(page.locator("#server-badge")).to_have_text("online", timeout=20_000)
+    page.set_input_files("#scene-upload", files=[
+        {"name": "scene.yaml", "mimeType": "application/x-yaml", "buffer": b"name: [unclosed\n  start: 1"}])
+    toast = page.locator(".toast.error").first
+    playwright_api.expect(toast).to_contain_text("not valid YAML", timeout=20_000)
+
+
+def test_the_3d_view_renders(console_url, browser):
+    page = browser.new_page(viewport={"width": 1200, "height": 800})
+    page.goto(console_url["viser"])
+    playwright_api.expect(page.get_by_text("Layers")).to_be_visible(timeout=30_000)
+    playwright_api.expect(page.get_by_text(re.compile("Fused point cloud"))).to_be_visible()
+    page.wait_for_timeout(3000)
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "viser-3d-view.png"), timeout=90_000)
+
+
+def _wait_for_text(page, selector: str, ok, timeout_s: float = 60.0) -> str:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        text = page.locator(selector).inner_text()
+        if ok(text):
+            return text
+        page.wait_for_timeout(200)
+    raise AssertionError(f"{selector} never satisfied the condition (last: {text!r})")
