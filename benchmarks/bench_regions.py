@@ -1,19 +1,25 @@
-"""RegionTracker.update over a scripted flight through a bundled scene: the incremental update (the
-default) and the full re-segmentation (`RegionParams(incremental=False)`, the previous behaviour)
-run side by side on the same map after every scan. Prints medians, maxima and ratios as JSON: wall
+"""RegionTracker.update over a scripted flight through a bundled scene, side by side on the same map
+after every scan: `new` the incremental update (the default), `full` the same code recomputing
+everything (`RegionParams(incremental=False)`), `before` the tracker as it was at git commit
+`--before` (loaded from git into a temporary package). Prints medians, maxima and ratios as JSON: wall
 time and CPU time of the process (on a loaded machine the CPU time is the steadier figure).
 
 The flight (benchmark scaffolding, not a mission): a depth-first walk over the scene's tunnel
 network from the start, a scan every `--step` metres along each tunnel the drone fits through.
 
-    .venv/bin/python benchmarks/bench_regions.py [--scene mine] [--step 1.0] [--only new|old]
+    .venv/bin/python benchmarks/bench_regions.py [--scene mine] [--step 1.0] [--modes new,full,before]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -52,15 +58,34 @@ def flight_positions(scene, step_m: float, min_width_m: float = 1.0) -> list[np.
     return points
 
 
-def run(scene_name: str, step_m: float, only: str | None) -> dict:
+def load_before(commit: str):
+    """The RegionTracker/RegionParams of `commit`, from its four region modules copied out of git."""
+    root = Path(tempfile.mkdtemp(prefix="regions_before_"))
+    pkg = root / "regions_before"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    for name in ("regions", "region_types", "region_segment", "region_openings"):
+        src = subprocess.run(["git", "show", f"{commit}:explorer/mapping/{name}.py"], capture_output=True,
+                             text=True, check=True, cwd=Path(__file__).resolve().parents[1]).stdout
+        (pkg / f"{name}.py").write_text(src.replace("explorer.mapping.region_", "regions_before.region_"))
+    sys.path.insert(0, str(root))
+    mod = importlib.import_module("regions_before.regions")
+    return mod.RegionTracker, mod.RegionParams
+
+
+def run(scene_name: str, step_m: float, modes_wanted: list[str], before: str) -> dict:
     scene = load_scene(scene_name)
     vmap = VoxelMap(scene.bounds_min, scene.bounds_max)
     sensor = ToFSensor(scene, seed=0)
     frontiers = FrontierTracker(vmap)
-    modes = {"new": RegionParams(), "old": RegionParams(incremental=False)}
-    if only:
-        modes = {only: modes[only]}
-    trackers = {m: RegionTracker(vmap, scene.robot.radius_m, scene.sensor.range_m, p) for m, p in modes.items()}
+    makers = {"new": lambda: RegionTracker(vmap, scene.robot.radius_m, scene.sensor.range_m, RegionParams()),
+              "full": lambda: RegionTracker(vmap, scene.robot.radius_m, scene.sensor.range_m,
+                                            RegionParams(incremental=False))}
+    if "before" in modes_wanted:
+        tracker_cls, params_cls = load_before(before)
+        makers["before"] = lambda: tracker_cls(vmap, scene.robot.radius_m, scene.sensor.range_m, params_cls())
+    modes = [m for m in modes_wanted if m in makers]
+    trackers = {m: makers[m]() for m in modes}
     times: dict[str, list[float]] = {m: [] for m in modes}
     cpu: dict[str, list[float]] = {m: [] for m in modes}
     for i, p in enumerate(flight_positions(scene, step_m)):
@@ -81,9 +106,11 @@ def run(scene_name: str, step_m: float, only: str | None) -> dict:
                   "median_last_quarter_ms": round(float(np.median(t[3 * len(t) // 4:])), 1),
                   "total_s": round(float(t.sum()) / 1e3, 2), "regions_known": len(known),
                   "regions_unexplored": len(tr.regions) - len(known), "entrances": len(tr.entrances)}
-    if len(modes) == 2:
-        out["ratio_old_over_new"] = {k: round(out["old"][k] / max(out["new"][k], 1e-6), 1)
-                                     for k in ("median_ms", "max_ms", "cpu_median_ms", "cpu_max_ms", "total_s")}
+    for m in modes:
+        if m != "new" and "new" in modes:
+            out[f"ratio_{m}_over_new"] = {k: round(out[m][k] / max(out["new"][k], 1e-6), 1)
+                                          for k in ("median_ms", "max_ms", "cpu_median_ms", "cpu_max_ms",
+                                                    "total_s")}
     return out
 
 
@@ -91,6 +118,7 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--scene", default="mine")
     parser.add_argument("--step", type=float, default=1.0)
-    parser.add_argument("--only", choices=["new", "old"], default=None)
+    parser.add_argument("--modes", default="new,full,before")
+    parser.add_argument("--before", default="540fec2", help="git commit of the `before` tracker")
     args = parser.parse_args()
-    print(json.dumps(run(args.scene, args.step, args.only), indent=2))
+    print(json.dumps(run(args.scene, args.step, args.modes.split(","), args.before), indent=2))

@@ -46,8 +46,9 @@ class SegmentParams:
     into free space so that they cut the whole cross-section (not only its inscribed disc);
     `min_ridge_clear_m`: ridge voxels closer to a wall are not classified, nor those with less than
     `ridge_share` of the widest clearance around them; passages split at throats, where the widest
-    clearance within `half_width_window_m` is under `throat_half_m` (a squeeze; 0 = off, the default:
-    on chamber corners it splits off alcoves);
+    clearance within `half_width_window_m` is under `throat_half_m` (a squeeze narrower than about
+    twice that all round; 0 = off); a throat piece of at least `min_throat_m3` is a region of its own
+    (a narrow passage, whose entrances then measure its width), smaller ones join their neighbour;
     `alcove_m3`: smaller passage pieces that touch only a chamber are part of it;
     `width_search_m`: how far from an interface the narrowest cross-section is searched."""
 
@@ -59,7 +60,8 @@ class SegmentParams:
     half_width_window_m: float = 1.0
     core_grow_m: float = 0.4
     ridge_share: float = 0.6
-    throat_half_m: float = 0.0
+    throat_half_m: float = 0.5
+    min_throat_m3: float = 0.3
     alcove_m3: float = 15.0
 
 
@@ -120,18 +122,22 @@ def coarsen_states(states: np.ndarray, factor: int) -> np.ndarray:
     return out
 
 
-def coarsen_with_counts(states: np.ndarray, factor: int) -> tuple[np.ndarray, np.ndarray]:
-    """`coarsen_states` and, per coarse voxel, how many of its sub-voxels are free ((same shape) uint8).
-    Compiled: one pass over the fine grid."""
+def coarsen_with_counts(states: np.ndarray, factor: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`coarsen_states`, the number of free sub-voxels of each coarse voxel ((same shape) uint8), and
+    `strict` ((same shape) bool): FREE with at most one occupied sub-voxel. A wall that crosses a
+    coarse voxel (two or more occupied sub-voxels) makes it not strictly free, so that on the strict
+    grid a squeeze between two walls stays as narrow as it is even where unknown space lies behind
+    the walls (which the clearance does not count as an obstacle). Compiled: one fine-grid pass."""
     shp = tuple(-(-n // factor) for n in states.shape)
     out = np.empty(shp, np.int8)
     n_free = np.zeros(shp, np.uint8)
-    _coarsen_nb(np.ascontiguousarray(states, np.int8), factor, out, n_free)
-    return out, n_free
+    strict = np.zeros(shp, np.bool_)
+    _coarsen_nb(np.ascontiguousarray(states, np.int8), factor, out, n_free, strict)
+    return out, n_free, strict
 
 
 @numba.njit(cache=True)
-def _coarsen_nb(states, f, out, n_free):  # pragma: no cover - compiled
+def _coarsen_nb(states, f, out, n_free, strict):  # pragma: no cover - compiled
     nx, ny, nz = states.shape
     n_occ = np.zeros(out.shape, np.int32)
     for i in range(nx):
@@ -149,6 +155,7 @@ def _coarsen_nb(states, f, out, n_free):  # pragma: no cover - compiled
             for k in range(cz):
                 if 2 * n_free[i, j, k] >= half:
                     out[i, j, k] = FREE
+                    strict[i, j, k] = n_occ[i, j, k] < 2
                 elif n_occ[i, j, k] > 0:
                     out[i, j, k] = OCCUPIED
                 else:
@@ -170,26 +177,29 @@ def clearance_grid(states: np.ndarray, resolution_m: float) -> np.ndarray:
 
 
 def narrowest_width(clearance_m: np.ndarray, side: np.ndarray, other: np.ndarray, resolution_m: float,
-                    search_m: float) -> float:
+                    search_m: float, min_share: float = 0.3) -> float:
     """Twice the clearance at the narrowest cross-section of the `side` voxels ((nx,ny,nz) bool) within
     `search_m` (geodesic) of where they touch the `other` voxels (the far side of the interface).
 
     The side is walked outwards from the interface in breadth-first shells (one voxel a step); each
-    shell is a cross-section, its widest clearance the section's half-width; the narrowest counts.
-    Returns 0 when the two sides do not touch."""
+    shell is a cross-section, its widest clearance the section's half-width; the narrowest counts,
+    among the shells of at least `min_share` of the largest one's voxels (a shell that is only a
+    ragged patch of the interface, where two labels touch along part of a cross-section, is no
+    cross-section). Returns 0 when the two sides do not touch."""
     front = side & ndimage.binary_dilation(other, structure=_CONN6)
     if not front.any():
         return 0.0
     seen = front.copy()
-    narrowest = float(clearance_m[front].max())
+    shells = [(int(front.sum()), float(clearance_m[front].max()))]
     for _ in range(int(np.ceil(search_m / resolution_m))):
         grown = ndimage.binary_dilation(front, structure=_CONN6, mask=side) & ~seen
         if not grown.any():
             break
-        narrowest = min(narrowest, float(clearance_m[grown].max()))
+        shells.append((int(grown.sum()), float(clearance_m[grown].max())))
         seen |= grown
         front = grown
-    return 2.0 * narrowest
+    biggest = max(n for n, _ in shells)
+    return 2.0 * min(c for n, c in shells if n >= min_share * biggest)
 
 
 def window_around(centre: np.ndarray, radius_m: float, resolution_m: float,
@@ -235,9 +245,9 @@ def _ridge_shapes(states, cells, half, resolution_m, params, reuse) -> tuple[np.
     return codes, opn, int(todo.sum())
 
 
-def _cores(states, clear, ridge, half, resolution_m, params, reuse=None):
-    """Label the junction and chamber cores; returns (core labels, shape of each label (1-based),
-    ridge shape codes and openness grids, number of rings cast)."""
+def _cores(states, clear, ridge, half, resolution_m, params, reuse=None, squeeze=None):
+    """Label the junction and chamber cores (outside the `squeeze` voxels); returns (core labels, shape
+    of each label (1-based), ridge shape codes and openness grids, number of rings cast)."""
     cells = np.argwhere(ridge)
     codes, opn, n_cast = _ridge_shapes(states, cells, half[tuple(cells.T)], resolution_m, params, reuse)
     ridge_code = np.zeros(clear.shape, np.int8)
@@ -249,6 +259,8 @@ def _cores(states, clear, ridge, half, resolution_m, params, reuse=None):
     ridge_code[tuple(cells.T)] = codes
     ridge_open[tuple(cells.T)] = opn
     free = states == FREE
+    if squeeze is not None:
+        free = free & ~squeeze
     # Voronoi cells of the ridge: every free voxel belongs to its nearest ridge voxel (same cross-section)
     d, nearest = ndimage.distance_transform_edt(~ridge, return_indices=True)
     ny, nz = clear.shape[1], clear.shape[2]
@@ -381,24 +393,31 @@ def _touching(labels: np.ndarray, boundary_faces: np.ndarray | None, resolution_
 
 def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParams | None = None,
                    boundary_faces: np.ndarray | None = None, ring_reuse: tuple | None = None,
-                   measure_widths: bool = True) -> Segmentation:
+                   measure_widths: bool = True, strict: np.ndarray | None = None) -> Segmentation:
     """Segment the free space of `states` ((nx, ny, nz) int8) into regions with entrances.
 
     `boundary_faces`: (3, 2) bool, which faces of the grid are the map's outer bounds (a region that
     reaches one is open to the outside). `ring_reuse`: (valid, codes, openness) grids aligned with
     `states` (see `Segmentation.ridge_code`): ridge voxels where `valid` is True keep their earlier
     ring instead of casting a new one. `measure_widths` False leaves the entrance widths at 0 (the
-    caller measures them on a finer map)."""
+    caller measures them on a finer map). `strict`: (nx, ny, nz) bool, the voxels no wall crosses
+    (`coarsen_with_counts`); throats are measured on them (by default on `states`)."""
     params = params or SegmentParams()
     free = states == FREE
     clear = clearance_grid(states, resolution_m)
     half = _half_width(clear, resolution_m, params)
     ridge = _ridge(clear, free, half, resolution_m, params)
+    # throats (stretches narrower than 2 x throat_half_m all round) belong to no core: a squeeze off a
+    # chamber is an entrance, not part of the chamber
+    squeeze = np.zeros(free.shape, bool)
+    if params.throat_half_m > 0:
+        strict_states = states if strict is None else np.where(strict, FREE, OCCUPIED).astype(np.int8)
+        strict_half = _half_width(clearance_grid(strict_states, resolution_m), resolution_m, params)
+        squeeze = free & (strict_half < params.throat_half_m)
     labels, shapes, ridge_code, ridge_open, n_cast = _cores(states, clear, ridge, half, resolution_m, params,
-                                                            ring_reuse)
-    # passages, split at throats (stretches narrower than 2 x throat_half_m all round)
+                                                            ring_reuse, squeeze)
     rest = free & (labels == 0)
-    throat = rest & (half < params.throat_half_m)
+    throat = rest & squeeze
     base = len(shapes)
     narrow: set[int] = set()
     for mask, is_throat in ((rest & ~throat, False), (throat, True)):
@@ -422,13 +441,11 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     objs = ndimage.find_objects(labels, max_label=len(shapes))
     min_voxels = params.min_region_m3 / resolution_m**3
     small = [k for k in range(base + 1, len(shapes) + 1)
-             if sizes[k] < (min_voxels if k not in narrow else 0.1 * min_voxels)]
-    small_set = set(small)
-    small += [k for k in narrow if k not in small_set and len(_neighbours(labels, k, objs[k - 1])) < 2]
+             if sizes[k] < (min_voxels if k not in narrow else params.min_throat_m3 / resolution_m**3)]
     small_set = set(small)
     alcove = params.alcove_m3 / resolution_m**3
     for k in range(base + 1, len(shapes) + 1):  # chamber corners the void core missed, not passages
-        if k not in small_set and sizes[k] < alcove:
+        if k not in small_set and k not in narrow and sizes[k] < alcove:
             nb = _neighbours(labels, k, objs[k - 1])
             if len(nb) == 1 and shapes[next(iter(nb)) - 1] == Shape.CHAMBER:
                 small.append(k)

@@ -147,7 +147,7 @@ class RegionTracker:
         lo, hi = box
         fine = self.vmap.dense_states(lo, hi)
         f = self.params.coarse_factor
-        coarse, n_free = coarsen_with_counts(fine, f)
+        coarse, n_free, strict = coarsen_with_counts(fine, f)
         shape = np.asarray(self.vmap.shape)
         faces = np.stack([lo <= 0, hi >= shape - 1], axis=1)
         clo = lo // f
@@ -160,7 +160,7 @@ class RegionTracker:
                      realign(self._ridge_code, self._clo, clo, coarse.shape, 0),
                      realign(self._ridge_open, self._clo, clo, coarse.shape, 0.0))
         seg = segment_states(coarse, self.vmap.resolution_m * f, self.params.segment, faces, ring_reuse=reuse,
-                             measure_widths=False)
+                             measure_widths=False, strict=strict)
         self.last_stats = {"rings_cast": seg.n_cast, "ridge": int((seg.ridge_code > 0).sum()),
                            "changed_voxels": self._changes.n_changed if reuse is not None else -1}
         ids = self._match(seg.labels, clo, result)
