@@ -25,7 +25,8 @@ def _vec(value: Any) -> list[float]:
 
 def scene_summary(name: str, origin: str, scene: Scene) -> schemas.SceneSummary:
     presets = [schemas.PresetOut(name=p.name, budget_s=p.budget_s) for p in scene.missions.values()]
-    return schemas.SceneSummary(name=name, description=scene.description, origin=origin, presets=presets)
+    return schemas.SceneSummary.model_validate({"name": name, "description": scene.description, "origin": origin,
+                                                "presets": presets})
 
 
 def scene_detail(name: str, origin: str, scene: Scene, volumes: Any | None) -> schemas.SceneDetail:

@@ -56,8 +56,9 @@ def _detail(console: Console, record: MissionRecord) -> schemas.MissionDetail:
     downloads = {name: f"/api/missions/{record.id}/{name}" for name in DOWNLOADS if (folder / name).is_file()}
     if base["state"] != "running" and (folder / "map.ply").is_file():
         downloads["report"] = f"/api/missions/{record.id}/report"
-    return schemas.MissionDetail(**base, status=status, last_decision=decision, coverage_curve=list(curve),
-                                 event_count=count, downloads=downloads if base["state"] != "running" else {})
+    return schemas.MissionDetail.model_validate({
+        **base, "status": status, "last_decision": decision, "coverage_curve": list(curve), "event_count": count,
+        "downloads": downloads if base["state"] != "running" else {}})
 
 
 def _config(console: Console, body: schemas.MissionCreate) -> tuple[Any, MissionConfig]:
@@ -125,7 +126,8 @@ def _control(console: Console, mission_id: str, action: str) -> schemas.ControlO
             "recall requested: the drone flies home now"
     else:
         message = f"mission {mission_id} is not flying ({state}); nothing to {action}"
-    return schemas.ControlOut(id=mission_id, action=action, accepted=accepted, state=state, message=message)
+    return schemas.ControlOut.model_validate({"id": mission_id, "action": action, "accepted": accepted,
+                                              "state": state, "message": message})
 
 
 @router.post("/{mission_id}/abort", response_model=schemas.ControlOut)

@@ -95,7 +95,7 @@ class Scene3D:
         with self.server.gui.add_folder("Layers"):
             for name, _, label, default in LAYERS:
                 box = self.server.gui.add_checkbox(label, initial_value=default)
-                box.on_update(lambda ev, n=name: self.set_layer_visible(n, bool(ev.target.value)))
+                box.on_update(self._checkbox_callback(name))
                 self._checkboxes[name] = box
         self._status = self.server.gui.add_markdown("*No mission yet.*")
         self._cut_slider: Any = None
@@ -127,6 +127,12 @@ class Scene3D:
         if self._cut_z is None or len(points) == 0:
             return points
         return points[points[:, 2] <= self._cut_z]
+
+    def _checkbox_callback(self, name: str) -> Any:
+        def on_update(event: Any) -> None:
+            self.set_layer_visible(name, bool(event.target.value))
+
+        return on_update
 
     def layers(self) -> list[dict[str, Any]]:
         return [{"name": n, "label": label, "visible": self._visible[n]} for n, _, label, _ in LAYERS]
@@ -186,7 +192,7 @@ class Scene3D:
                                          thickness_units="screen", visible=False)
         h["trajectory"] = sc.add_line_segments("/trajectory/line", _EMPTY_SEGMENT, (60, 220, 255),
                                                thickness=3.0, thickness_units="screen", visible=False)
-        start = tuple(float(v) for v in scene.start)
+        start = _tuple(scene.start)
         h["drone"] = sc.add_icosphere("/drone/body", radius=max(scene.robot.radius_m, 0.15),
                                       color=(255, 90, 40), position=start)
         h["range"] = sc.add_icosphere("/drone/range", radius=scene.sensor.range_m, color=(255, 140, 60),
@@ -394,7 +400,7 @@ class Scene3D:
 
     def _add_hazard(self, hz: Hazard) -> None:
         kind = "gas" if hz.gas == "flammable" else "vision"
-        centre = tuple(float(v) for v in (hz.box.min + hz.box.max) / 2)
+        centre = _tuple((hz.box.min + hz.box.max) / 2)
         sc = self.server.scene
         box = sc.add_box(f"/hazards/{hz.name}", color=HAZARD_COLOURS[kind], dimensions=_tuple(hz.box.size),
                          opacity=0.25, position=centre, cast_shadow=False, receive_shadow=False)
