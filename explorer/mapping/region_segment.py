@@ -49,7 +49,9 @@ class SegmentParams:
     clearance within `half_width_window_m` is under `throat_half_m` (a squeeze narrower than about
     twice that all round; 0 = off); a throat piece of at least `min_throat_m3` is a region of its own
     (a narrow passage, whose entrances then measure its width), smaller ones join their neighbour;
-    `alcove_m3`: smaller passage pieces that touch only a chamber are part of it;
+    `alcove_m3`: smaller passage pieces that touch only a chamber are part of it; smaller passage
+    pieces than `isolated_m3` that touch no other region are dropped (free specks seen through an
+    obscurant);
     `width_search_m`: how far from an interface the narrowest cross-section is searched."""
 
     ring: RingParams = field(default_factory=RingParams)
@@ -62,6 +64,7 @@ class SegmentParams:
     ridge_share: float = 0.6
     throat_half_m: float = 0.5
     min_throat_m3: float = 0.3
+    isolated_m3: float = 4.0
     alcove_m3: float = 15.0
 
 
@@ -449,6 +452,11 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
             nb = _neighbours(labels, k, objs[k - 1])
             if len(nb) == 1 and shapes[next(iter(nb)) - 1] == Shape.CHAMBER:
                 small.append(k)
+    small_set = set(small)
+    isolated = params.isolated_m3 / resolution_m**3
+    for k in range(base + 1, len(shapes) + 1):  # specks seen through smoke or fog, joined to nothing
+        if k not in small_set and sizes[k] < isolated and not _neighbours(labels, k, objs[k - 1]):
+            small.append(k)
     _absorb_fragments(labels, small)
     # renumber densely
     small_set = set(small)

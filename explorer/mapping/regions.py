@@ -45,15 +45,16 @@ log = get_logger(__name__)
 @dataclass(frozen=True)
 class RegionParams:
     """`coarse_factor`: the segmentation grid is this many map voxels per side (2 at 0.2 m = 0.4 m);
-    openings narrower than `opening_min_width_m` are wall specks; openings within `opening_merge_m`
-    are one; the probe of an opening lies `probe_m` behind it; a placeholder matches an opening
-    within `placeholder_match_m`. `incremental`: reuse ray rings, entrance widths and opening
-    geometry where the map did not change within their reach (False: recompute everything, the
-    reference)."""
+    openings narrower than `opening_min_width_m` are wall specks (holes the sensor left in a wall
+    measure 0.4-0.6 m; nothing narrower than the drone, 0.6 m, could be flown through anyway);
+    openings within `opening_merge_m` are one; the probe of an opening lies `probe_m` behind it; a
+    placeholder matches an opening within `placeholder_match_m`. `incremental`: reuse ray rings,
+    entrance widths and opening widths where the map did not change within their reach (False:
+    recompute everything, the reference)."""
 
     coarse_factor: int = 2
     segment: SegmentParams = field(default_factory=SegmentParams)
-    opening_min_width_m: float = 0.45
+    opening_min_width_m: float = 0.6
     opening_merge_m: float = 2.5
     probe_m: float = 1.0
     placeholder_match_m: float = 2.5
@@ -437,6 +438,7 @@ class RegionTracker:
                          result: RegionUpdate) -> None:
         """Each opening updates the unexplored region it already stands for, or becomes a new one."""
         here = self.region_at(position)
+        matched: set[str] = set()
         for o in openings:
             parent = self._label_ids.get(o.parent_label) if o.parent_label else here
             if parent is None:
@@ -454,9 +456,14 @@ class RegionTracker:
                 result.added.append(rid)
                 log.debug("new unexplored region %s behind %s (width %.2f m)", rid, parent, o.width_m)
             ph.opening, ph.parent = o, parent
+            matched.add(ph.id)
             ent = Entrance(ph.entrance_id, o.position, o.width_m, (parent, ph.id))
             self.entrances[ent.id] = ent
             self.connections.add(frozenset((parent, ph.id)))
+        for ph in sorted(self._placeholders.values(), key=lambda p: _id_number(p.id)):
+            if ph.id not in matched:  # its frontier is gone or no longer an opening: nothing behind it
+                self._merge(ph.id, ph.parent, result)
+                self.entrances.pop(ph.entrance_id, None)
         for ph in self._placeholders.values():
             self.regions[ph.id].entrance_ids = [ph.entrance_id]
             parent = self.regions.get(ph.parent)

@@ -14,7 +14,17 @@ from explorer.scene import load_scene
 from explorer.sim.sensor import ToFSensor
 
 
-def _fly(name: str, route: list[str], margin_m: float = 0.0, step_m: float = 4.0) -> RegionTracker:
+def _assert_no_dangling(tracker: RegionTracker) -> None:
+    for e in tracker.entrances.values():
+        assert all(r in tracker.regions for r in e.regions if r is not None), e
+    for c in tracker.connections:
+        assert all(r in tracker.regions for r in c), c
+    for r in tracker.regions.values():
+        assert all(e in tracker.entrances for e in r.entrance_ids), r
+
+
+def _fly(name: str, route: list[str], margin_m: float = 0.0, step_m: float = 4.0,
+         extra: tuple = ()) -> RegionTracker:
     scene = load_scene(name)
     nodes = scene.network.nodes
     vmap = VoxelMap(scene.bounds_min - margin_m, scene.bounds_max + margin_m)
@@ -26,9 +36,11 @@ def _fly(name: str, route: list[str], margin_m: float = 0.0, step_m: float = 4.0
         pa, pb = np.asarray(nodes[a], float), np.asarray(nodes[b], float)
         k = max(1, int(np.ceil(np.linalg.norm(pb - pa) / step_m)))
         points += [pa + (pb - pa) * t for t in np.linspace(0, 1, k + 1)[1:]]
+    points += [np.asarray(p, float) for p in extra]
     for i, p in enumerate(points):
         frontiers.update(vmap.insert_scan(sensor.scan(p, time_s=float(i))))
         tracker.update(p, frontiers.clusters, float(i))
+        _assert_no_dangling(tracker)
     return tracker
 
 
@@ -63,4 +75,35 @@ def test_mine_loops_loops_are_cycles_without_duplicates():
     assert len(set(at.values())) == 4
     assert all(tracker.regions[r].shape == Shape.JUNCTION for r in at.values())
     # no two regions share space: their volumes add up to at most the mapped free volume
+    assert sum(r.volume_m3 for r in known) <= tracker.vmap.free_volume_m3 + 1e-6
+
+
+@pytest.mark.timeout(120)
+def test_mine_chamber_is_a_void_and_the_squeeze_an_entrance_narrower_than_the_drone():
+    # west portal -> a -> b -> the chamber at c, then towards its east wall, where the 0.5 m passage
+    # to n0 leaves (scene.yaml: c -> n0, width 0.5, height 0.6)
+    tracker = _fly("mine", ["west", "a", "b", "c"], extra=([33.0, 16.0, 1.3], [34.0, 16.0, 1.3]))
+    scene = load_scene("mine")
+    nodes = {k: np.asarray(v, float) for k, v in scene.network.nodes.items()}
+    chamber = tracker.region_at(nodes["c"])
+    assert tracker.regions[chamber].type == RegionType.VOID
+    for n in "ab":
+        r = tracker.regions[tracker.region_at(nodes[n])]
+        assert r.type == RegionType.BRANCH and r.shape == Shape.JUNCTION
+    tunnel = tracker.region_at((nodes["a"] + nodes["b"]) / 2)
+    assert tracker.regions[tunnel].type == RegionType.BRANCH and tracker.regions[tunnel].shape == Shape.TUNNEL
+    assert len({tracker.region_at(nodes[n]) for n in "abc"} | {tunnel}) == 4
+    # the squeeze: an entrance of the chamber narrower than the drone (diameter 0.6 m), leading to a
+    # known region that reaches beyond the chamber's east wall (x = 35 m)
+    narrow = [e for e in tracker.entrances.values() if chamber in e.regions and e.width_m < 0.6
+              and abs(e.position[1] - 16.0) < 1.0 and e.position[0] > 34.0]
+    assert len(narrow) == 1
+    beyond = next(r for r in narrow[0].regions if r != chamber)
+    assert tracker.regions[beyond].known and tracker.regions[beyond].bbox_max[0] > 36.5
+    assert frozenset((chamber, beyond)) in tracker.connections
+    # the 3 m tunnels' entrances measure about their width (twice the inscribed radius; 2.6 m high)
+    route = {tracker.region_at(nodes[n]) for n in "abc"} | {tunnel, tracker.region_at((nodes["b"] + nodes["c"]) / 2)}
+    wide = [e for e in tracker.entrances.values() if set(e.regions) <= route]
+    assert len(wide) >= 4 and all(2.1 <= e.width_m <= 3.75 for e in wide)
+    known = [r for r in tracker.regions.values() if r.known]
     assert sum(r.volume_m3 for r in known) <= tracker.vmap.free_volume_m3 + 1e-6
