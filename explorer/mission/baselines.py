@@ -17,7 +17,7 @@ import numpy as np
 from explorer.mapping import FrontierCluster
 from explorer.mission.context import MissionContext, MissionStop
 from explorer.mission.events import DecisionEvent, Event, StatusEvent
-from explorer.mission.explore import usable_clusters
+from explorer.mission.explore import note_visit, usable_clusters
 from explorer.mission.high_level import initial_scans
 from explorer.mission.knowledge_sync import update_regions
 from explorer.planning import GeodesicField, NavGoal, NavResult, cluster_target, navigate
@@ -61,6 +61,7 @@ def frontier_loop(ctx: MissionContext, rank: Ranker, label: str) -> Generator[Ev
             outcome = yield from navigate(ctx.nav, NavGoal(region_type=None, clusters=[cluster]))
             if outcome.result is NavResult.EXECUTED:
                 moved = True
+                note_visit(ctx, outcome)
                 break
             if outcome.result is NavResult.PATH_NOT_FOUND:
                 ctx.frontiers.exclude(cluster.id)

@@ -99,6 +99,7 @@ class MissionContext:
     explored: set[str] = field(default_factory=set)
     explore_calls: Counter = field(default_factory=Counter)
     goal_failures: Counter = field(default_factory=Counter)
+    goal_visits: Counter = field(default_factory=Counter)
     banned_goals: list[np.ndarray] = field(default_factory=list)
     entrance_seen_from: dict[str, float] = field(default_factory=dict)
     current_region: str | None = None
@@ -106,6 +107,7 @@ class MissionContext:
     reasoning_time_s: float = 0.0
     region_time_s: float = 0.0
     unreachable: set[str] = field(default_factory=set)
+    inspections: Counter = field(default_factory=Counter)
     decisions: int = 0
     last_decision: dict[str, Any] | None = None
     steps: int = 0

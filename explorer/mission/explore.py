@@ -23,8 +23,14 @@ from explorer.planning import NavGoal, NavOutcome, NavResult, navigate
 
 log = get_logger(__name__)
 
-MAX_GOALS_PER_REGION = 60
+MAX_GOALS_PER_REGION = 40
 BANNED_GOAL_RADIUS_M = 1.0
+# A small frontier patch facing straight up or down is a pocket of floor or ceiling the camera's
+# vertical field of view has not covered yet (right under a hover point); it is seen as soon as the
+# drone flies on, and chasing it costs a flight for a few litres of volume.
+LOCAL_RADIUS_M = 6.0
+POCKET_MAX_VOXELS = 40
+POCKET_MIN_VERTICAL = 0.8
 
 
 class ExploreResult(Enum):
@@ -34,12 +40,14 @@ class ExploreResult(Enum):
 
 
 def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[FrontierCluster]:
-    """FindFrontier's filter: frontiers the drone may go to. Not excluded (PathNotFound), not inside a
-    no-fly zone of a sensed hazard, not at a goal that already failed twice."""
+    """FindFrontier's filter: frontiers the drone may go to. Not excluded (PathNotFound), not a floor
+    or ceiling pocket, not inside a no-fly zone of a sensed hazard, not at a banned goal."""
     excluded = ctx.frontiers.excluded_ids
     out = []
     for c in clusters:
         if c.id in excluded:
+            continue
+        if c.size <= POCKET_MAX_VOXELS and abs(float(np.asarray(c.direction)[2])) >= POCKET_MIN_VERTICAL:
             continue
         centroid = np.asarray(c.centroid, dtype=np.float64)
         if not ctx.hazards.empty and ctx.hazards.too_close(centroid[None], ctx.hazards.margin_m + 0.5)[0]:
@@ -50,14 +58,40 @@ def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> lis
     return out
 
 
+def local_first(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[FrontierCluster]:
+    """The region's frontiers within LOCAL_RADIUS_M of the drone when there are any, else all of them:
+    SetGoal's "as far as possible" then sweeps what is around the drone before it crosses the region,
+    instead of flying back and forth between the region's two ends."""
+    p = ctx.drone.position
+    near = [c for c in clusters if np.linalg.norm(np.asarray(c.centroid) - p) <= LOCAL_RADIUS_M]
+    return near or clusters
+
+
+def goal_key(target: np.ndarray) -> tuple[int, int, int]:
+    """Goals are counted per cell of BANNED_GOAL_RADIUS_M, so that a frontier that persists in the
+    same place counts as the same goal."""
+    return tuple(int(v) for v in np.round(np.asarray(target, dtype=np.float64) / BANNED_GOAL_RADIUS_M))
+
+
+def note_visit(ctx: MissionContext, outcome: NavOutcome) -> None:
+    """A frontier the drone was sent to twice and that is still there cannot be seen from where
+    the drone can fly (a floor pocket, a sensor blind cone): banned, so the drone never oscillates."""
+    goal = outcome.goal
+    if goal is None or goal.cluster_id is None:
+        return
+    key = goal_key(goal.target)
+    ctx.goal_visits[key] += 1
+    if ctx.goal_visits[key] >= 2:
+        ctx.banned_goals.append(np.asarray(goal.target, dtype=np.float64))
+
+
 def note_failure(ctx: MissionContext, outcome: NavOutcome, clusters: list[FrontierCluster]) -> None:
     """PathNotFound: exclude the frontier (until the map around it changes); a goal that fails twice
     is banned for the rest of the mission, so the drone never oscillates between two failing goals."""
     goal = outcome.goal
     if goal is not None and goal.cluster_id is not None:
         ctx.frontiers.exclude(goal.cluster_id)
-        target = np.round(np.asarray(goal.target) / BANNED_GOAL_RADIUS_M).astype(int)
-        key = tuple(int(v) for v in target)
+        key = goal_key(goal.target)
         ctx.goal_failures[key] += 1
         if ctx.goal_failures[key] >= 2:
             ctx.banned_goals.append(np.asarray(goal.target, dtype=np.float64))
@@ -83,10 +117,11 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         if not frontier_clusters:
             break
         region = ctx.regions.regions[region_id]
-        outcome = yield from navigate(ctx.nav, NavGoal(region_type=region.type, clusters=frontier_clusters,
-                                                       region_id=region_id))
+        outcome = yield from navigate(ctx.nav, NavGoal(region_type=region.type, region_id=region_id,
+                                                       clusters=local_first(ctx, frontier_clusters)))
         if outcome.result is NavResult.EXECUTED:
             reached = True
+            note_visit(ctx, outcome)
             continue
         if outcome.result is NavResult.PATH_NOT_FOUND:
             note_failure(ctx, outcome, frontier_clusters)

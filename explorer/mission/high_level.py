@@ -19,16 +19,16 @@ from explorer.mapping.region_types import RegionType
 from explorer.mission.context import MissionContext, MissionStop
 from explorer.mission.events import DecisionEvent, Event, StatusEvent
 from explorer.mission.explore import ExploreResult, explore, note_failure
-from explorer.mission.knowledge_sync import region_costs, update_regions
+from explorer.mission.knowledge_sync import region_anchor_points, region_costs, update_regions
 from explorer.planning import NavGoal, NavParams, NavResult, navigate
-from explorer.planning.navigate import _move_and_scan
+from explorer.planning.navigate import expand_map
 
 log = get_logger(__name__)
 
 
 def initial_scans(ctx: MissionContext) -> Generator[Event, None, None]:
     """FusePC + GetInitMap: scan at the start (the camera sees 360 degrees at once)."""
-    yield from _move_and_scan(ctx.nav, ctx.drone.position.copy(), ctx.nav.stats, [])
+    yield from expand_map(ctx.nav)
 
 
 def decide(ctx: MissionContext, home: bool = False) -> Generator[Event, None, Decision]:
@@ -93,6 +93,10 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
         yield from update_regions(ctx)
         decision = yield from decide(ctx)
         if decision.chosen is None:
+            inspected = yield from inspect_unknown_hazards(ctx, decision)
+            if inspected:
+                region_id = None
+                continue
             return "explored"
         target = decision.chosen
         result = yield from go_to_region(ctx, target)
@@ -111,6 +115,40 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
             continue
         yield from update_regions(ctx)
         region_id = target if target in ctx.regions.regions else ctx.current_region
+
+
+def inspectable(decision: Decision) -> list[str]:
+    """Regions the rules reject only because a hazard value is still unknown: worth a closer look."""
+    out = []
+    for rid, reasons in decision.explanation.items():
+        rejections = [r for r in reasons if r.startswith("rejected(")]
+        if rejections and all(",gas(unknown)" in r or ",vision(unknown)" in r for r in rejections):
+            out.append(rid)
+    return out
+
+
+def inspect_unknown_hazards(ctx: MissionContext, decision: Decision) -> Generator[Event, None, bool]:
+    """The gas detector reads only a few metres: before giving up on a region whose gas (or vision)
+    is unknown, fly towards its entrance, without entering, so the sensors can tell. Each region is
+    inspected at most twice. Returns whether an inspection flight was made."""
+    todo = [rid for rid in inspectable(decision)
+            if ctx.inspections[rid] < 2 and rid in ctx.regions.regions and rid not in ctx.unreachable]
+    if not todo:
+        return False
+    anchors = {rid: region_anchor_points(ctx, ctx.regions.regions[rid]) for rid in todo}
+    rid = min(todo, key=lambda r: float(np.min(np.linalg.norm(anchors[r] - ctx.drone.position, axis=1))))
+    ctx.inspections[rid] += 1
+    target = anchors[rid][int(np.argmin(np.linalg.norm(anchors[rid] - ctx.drone.position, axis=1)))]
+    yield StatusEvent(ctx.clock.time_s, phase="inspecting",
+                      message=f"{rid}: hazard values unknown; approaching its entrance to sense them",
+                      current_region=ctx.current_region)
+    outcome = yield from navigate(ctx.nav, NavGoal.point(target))
+    if outcome.result is NavResult.ABORTED:
+        ctx.checkpoint()
+        raise MissionStop("abort")
+    if outcome.result is NavResult.BATTERY_LIMIT:
+        return False
+    return True
 
 
 def go_home(ctx: MissionContext, reason: str) -> Generator[Event, None, bool]:
