@@ -146,9 +146,7 @@ def inspect_unknown_hazards(ctx: MissionContext, decision: Decision) -> Generato
     if outcome.result is NavResult.ABORTED:
         ctx.checkpoint()
         raise MissionStop("abort")
-    if outcome.result is NavResult.BATTERY_LIMIT:
-        return False
-    return True
+    return outcome.result is not NavResult.BATTERY_LIMIT
 
 
 def go_home(ctx: MissionContext, reason: str) -> Generator[Event, None, bool]:
