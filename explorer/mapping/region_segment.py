@@ -15,6 +15,7 @@ A full segmentation of a 1,500 m3 mine on a 0.4 m grid takes a few tens of milli
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass, field
 
 import numba
@@ -221,6 +222,21 @@ def _half_width(clear: np.ndarray, resolution_m: float, params: SegmentParams) -
     return ndimage.maximum_filter(clear, size=window, mode="constant", cval=0.0)
 
 
+def _squeeze(strict: np.ndarray, free: np.ndarray, resolution_m: float, params: SegmentParams) -> np.ndarray:
+    """(nx, ny, nz) bool: the free voxels where the widest clearance within `half_width_window_m`,
+    measured on the `strict` free voxels (everything else an obstacle), is under `throat_half_m`."""
+    if params.throat_half_m <= 0:
+        return np.zeros(free.shape, bool)
+    window = 2 * int(np.ceil(params.half_width_window_m / resolution_m)) + 1
+    if params.throat_half_m <= resolution_m * np.sqrt(2.0):
+        # clearance >= throat_half_m exactly where all six face neighbours are strictly free (the grid's
+        # outside is no obstacle): an erosion and a dilation instead of a distance transform
+        wide = ndimage.binary_erosion(strict, structure=_CONN6, border_value=1)
+        return free & ~ndimage.maximum_filter(wide, size=window, mode="constant", cval=False)
+    states = np.where(strict, FREE, OCCUPIED).astype(np.int8)
+    return free & (_half_width(clearance_grid(states, resolution_m), resolution_m, params) < params.throat_half_m)
+
+
 def _ridge(clear: np.ndarray, free: np.ndarray, half: np.ndarray, resolution_m: float,
            params: SegmentParams) -> np.ndarray:
     """Centre voxels: local clearance maxima that are also near the widest clearance within
@@ -248,6 +264,60 @@ def _ridge_shapes(states, cells, half, resolution_m, params, reuse) -> tuple[np.
     return codes, opn, int(todo.sum())
 
 
+def geodesic_nearest(mask: np.ndarray, seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest seed of every `mask` voxel through the mask (26-neighbour steps of length 1, sqrt 2,
+    sqrt 3): distance (nx, ny, nz) float32 in voxels (inf where unreached) and the flat index of the
+    seed (int64, -1 where unreached). Compiled Dijkstra over the mask voxels only."""
+    dist = np.full(mask.shape, np.inf, np.float32)
+    owner = np.full(mask.shape, -1, np.int64)
+    src = np.flatnonzero(seeds.ravel() & mask.ravel())
+    if len(src):
+        _geodesic_nb(np.ascontiguousarray(mask), src, dist, owner)
+    return dist, owner
+
+
+@numba.njit(cache=True)
+def _geodesic_nb(mask, src, dist, owner):  # pragma: no cover - compiled
+    nx, ny, nz = mask.shape
+    heap = [(np.float32(0.0), np.int64(0))]
+    heap.pop()
+    for s in src:
+        x, r = divmod(s, ny * nz)
+        y, z = divmod(r, nz)
+        dist[x, y, z] = 0.0
+        owner[x, y, z] = s
+        heap.append((np.float32(0.0), s))
+    heapq.heapify(heap)
+    while heap:
+        d, s = heapq.heappop(heap)
+        x, r = divmod(s, ny * nz)
+        y, z = divmod(r, nz)
+        if d > dist[x, y, z]:
+            continue
+        o = owner[x, y, z]
+        for dx in range(-1, 2):
+            a = x + dx
+            if a < 0 or a >= nx:
+                continue
+            for dy in range(-1, 2):
+                b = y + dy
+                if b < 0 or b >= ny:
+                    continue
+                for dz in range(-1, 2):
+                    c = z + dz
+                    if c < 0 or c >= nz or not mask[a, b, c]:
+                        continue
+                    k = abs(dx) + abs(dy) + abs(dz)
+                    if k == 0:
+                        continue
+                    step = 1.0 if k == 1 else (1.4142135 if k == 2 else 1.7320508)
+                    nd = np.float32(d + step)
+                    if nd < dist[a, b, c]:
+                        dist[a, b, c] = nd
+                        owner[a, b, c] = o
+                        heapq.heappush(heap, (nd, (a * ny + b) * nz + c))
+
+
 def _cores(states, clear, ridge, half, resolution_m, params, reuse=None, squeeze=None):
     """Label the junction and chamber cores (outside the `squeeze` voxels); returns (core labels, shape
     of each label (1-based), ridge shape codes and openness grids, number of rings cast)."""
@@ -264,12 +334,13 @@ def _cores(states, clear, ridge, half, resolution_m, params, reuse=None, squeeze
     free = states == FREE
     if squeeze is not None:
         free = free & ~squeeze
-    # Voronoi cells of the ridge: every free voxel belongs to its nearest ridge voxel (same cross-section)
-    d, nearest = ndimage.distance_transform_edt(~ridge, return_indices=True)
-    ny, nz = clear.shape[1], clear.shape[2]
-    nearest = ((nearest[0].astype(np.int64) * ny + nearest[1]) * nz + nearest[2]).ravel()
-    owner_code = ridge_code.ravel()[nearest].reshape(clear.shape)
-    near_enough = free & (d <= 2.0 * clear.ravel()[nearest].reshape(clear.shape) / resolution_m + 1.0)
+    # Voronoi cells of the ridge: every free voxel belongs to its nearest ridge voxel through free space
+    # (the same cross-section; geodesic, so never across a wall)
+    d, nearest = geodesic_nearest(free | ridge, ridge)
+    reached = nearest >= 0
+    nearest = np.where(reached, nearest, 0).ravel()
+    owner_code = np.where(reached, ridge_code.ravel()[nearest].reshape(clear.shape), 0)
+    near_enough = free & reached & (d <= 2.0 * clear.ravel()[nearest].reshape(clear.shape) / resolution_m + 1.0)
     min_voxels = params.min_core_m3 / resolution_m**3
     reach = int(np.ceil(1.0 / resolution_m))
     grow = int(np.ceil(params.core_grow_m / resolution_m))
@@ -412,11 +483,7 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     ridge = _ridge(clear, free, half, resolution_m, params)
     # throats (stretches narrower than 2 x throat_half_m all round) belong to no core: a squeeze off a
     # chamber is an entrance, not part of the chamber
-    squeeze = np.zeros(free.shape, bool)
-    if params.throat_half_m > 0:
-        strict_states = states if strict is None else np.where(strict, FREE, OCCUPIED).astype(np.int8)
-        strict_half = _half_width(clearance_grid(strict_states, resolution_m), resolution_m, params)
-        squeeze = free & (strict_half < params.throat_half_m)
+    squeeze = _squeeze(free if strict is None else strict, free, resolution_m, params)
     labels, shapes, ridge_code, ridge_open, n_cast = _cores(states, clear, ridge, half, resolution_m, params,
                                                             ring_reuse, squeeze)
     rest = free & (labels == 0)
