@@ -129,3 +129,38 @@ def labels_near(labels, cells, search, out):  # pragma: no cover - compiled
             if cnt > best_n or (cnt == best_n and vals[p] < best):
                 best, best_n = vals[p], cnt
         out[i] = best
+
+
+@numba.njit(cache=True)
+def label_stats(labels, weights, clear, n):  # pragma: no cover - compiled
+    """Per label 1..n of the (nx, ny, nz) `labels`: weighted count (n+1,), weighted index sums
+    (n+1, 3), bounding box lo/hi (n+1, 3) int64 (hi exclusive) and the index of its largest `clear`
+    value (n+1, 3) int64. One pass; labels above n are ignored."""
+    cnt = np.zeros(n + 1)
+    sums = np.zeros((n + 1, 3))
+    lo = np.full((n + 1, 3), 1 << 40, np.int64)
+    hi = np.zeros((n + 1, 3), np.int64)
+    best = np.full(n + 1, -1.0)
+    arg = np.zeros((n + 1, 3), np.int64)
+    nx, ny, nz = labels.shape
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                v = labels[i, j, k]
+                if v <= 0 or v > n:
+                    continue
+                w = weights[i, j, k]
+                cnt[v] += w
+                sums[v, 0] += w * i
+                sums[v, 1] += w * j
+                sums[v, 2] += w * k
+                lo[v, 0] = min(lo[v, 0], i)
+                lo[v, 1] = min(lo[v, 1], j)
+                lo[v, 2] = min(lo[v, 2], k)
+                hi[v, 0] = max(hi[v, 0], i + 1)
+                hi[v, 1] = max(hi[v, 1], j + 1)
+                hi[v, 2] = max(hi[v, 2], k + 1)
+                if clear[i, j, k] > best[v]:
+                    best[v] = clear[i, j, k]
+                    arg[v, 0], arg[v, 1], arg[v, 2] = i, j, k
+    return cnt, sums, lo, hi, arg

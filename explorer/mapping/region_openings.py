@@ -87,7 +87,8 @@ def opening_geometry(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray,
 
 def find_openings(clusters: list[ClusterLike], fine: np.ndarray, lo: np.ndarray, resolution_m: float,
                   origin: np.ndarray, labels_of, state_at, min_width_m: float, merge_m: float,
-                  probe_m: float, max_vertical: float = 0.7, axis_of=None, geometry=None) -> list[Opening]:
+                  probe_m: float, max_vertical: float = 0.7, axis_of=None, geometry=None,
+                  direction_of=None) -> list[Opening]:
     """Openings among `clusters`.
 
     fine/lo: dense fine states of the known box and its map index offset; origin: (3,) world
@@ -99,15 +100,16 @@ def find_openings(clusters: list[ClusterLike], fine: np.ndarray, lo: np.ndarray,
     in the same label are merged. `axis_of(point (3,)) -> (3,) unit | None`: the local passage axis
     (None where the space is not elongated); in a passage only openings looking along it count, a
     frontier on a side wall is a patch the sensor missed, not an exit. `geometry`: stands in for
-    `opening_width` (same arguments; a caching wrapper)."""
+    `opening_width` (same arguments; a caching wrapper), `direction_of` for `opening_direction`."""
     width_of = geometry or opening_width
+    direction_of = direction_of or opening_direction
     margin = int(np.ceil(1.5 / resolution_m))
     found: list[Opening] = []
     for c in clusters:
         vox = np.asarray(c.voxels, np.int64)
         if len(vox) == 0:
             continue
-        direction = opening_direction(fine, lo, vox)
+        direction = direction_of(fine, lo, vox)
         if not direction.any() or abs(direction[2]) > max_vertical:
             continue
         centre = (vox.mean(axis=0) + 0.5) * resolution_m + origin

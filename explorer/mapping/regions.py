@@ -13,11 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from explorer.log import get_logger
-from explorer.mapping.region_cache import ChangeMap, labels_near, realign
-from explorer.mapping.region_openings import Opening, find_openings, opening_width
+from explorer.mapping.region_cache import ChangeMap, label_stats, labels_near, realign
+from explorer.mapping.region_openings import Opening, find_openings, opening_direction, opening_width
 from explorer.mapping.region_segment import (
     Segmentation,
     SegmentParams,
@@ -98,7 +97,7 @@ class RegionTracker:
         self._ridge_code = np.zeros((0, 0, 0), np.int8)
         self._ridge_open = np.zeros((0, 0, 0), np.float32)
         self._width_cache: dict[frozenset[str], tuple[np.ndarray, float]] = {}
-        self._geometry_cache: dict[tuple, float] = {}
+        self._geometry_cache: dict[tuple, object] = {}
         self.last_stats: dict[str, int] = {}
 
     # ------------------------------------------------------------------ queries
@@ -171,11 +170,12 @@ class RegionTracker:
         self._resolve_placeholders(result)
         self._rebuild_regions(seg, n_free, fine, lo, time_s, result)
         geometry = self._cached_geometry if self.params.incremental else None
-        self._geometry_seen: dict[tuple, float] = {}
+        self._geometry_seen: dict[tuple, object] = {}
         openings = find_openings(clusters, fine, lo, self.vmap.resolution_m, np.asarray(self.vmap.origin),
                                  self._labels_of, self.vmap.states_at, self.params.opening_min_width_m,
                                  self.params.opening_merge_m, self.params.probe_m, axis_of=self._axis_of,
-                                 geometry=geometry)
+                                 geometry=geometry,
+                                 direction_of=self._cached_direction if self.params.incremental else None)
         self._geometry_cache = self._geometry_seen
         self._attach_openings(openings, position, time_s, result)
         self._assign_clusters(clusters)
@@ -321,20 +321,15 @@ class RegionTracker:
         index = sorted(seg.segments)
         origin = np.asarray(self.vmap.origin, float)
         clo_world = origin + lo * res
-        if index:
-            counts = np.bincount(seg.labels.ravel(), weights=n_free.ravel(), minlength=max(index) + 1)
-            centres = ndimage.center_of_mass(n_free.astype(np.float32), seg.labels, index)
-            seeds = ndimage.maximum_position(seg.clearance_m, seg.labels, index)
-            objs = ndimage.find_objects(seg.labels, max_label=max(index))
-        for k, n in enumerate(index):
+        n_max = max(index) if index else 0
+        counts, sums, box_lo, box_hi, seeds = label_stats(seg.labels, n_free, seg.clearance_m, n_max)
+        for n in index:
             s = seg.segments[n]
             rid = self._label_ids[n]
-            sl = objs[n - 1]
-            bmin = clo_world + np.array([a.start for a in sl]) * f * res
-            bmax = clo_world + np.array([a.stop for a in sl]) * f * res
-            com = np.asarray(centres[k], float)
-            centroid = clo_world + (com + 0.5) * f * res if np.all(np.isfinite(com)) else (bmin + bmax) / 2
-            seed = clo_world + (np.asarray(seeds[k], float) + 0.5) * f * res
+            bmin = clo_world + box_lo[n] * f * res
+            bmax = clo_world + box_hi[n] * f * res
+            centroid = clo_world + (sums[n] / counts[n] + 0.5) * f * res if counts[n] > 0 else (bmin + bmax) / 2
+            seed = clo_world + (seeds[n] + 0.5) * f * res
             rtype = RegionType.ENTRY if s.touches_bounds else SHAPE_TYPE[s.shape]
             reg = self.regions.get(rid)
             if reg is None:
@@ -425,6 +420,18 @@ class RegionTracker:
         out = opening_width(fine, lo, voxels, resolution_m, margin_vox)
         self._geometry_seen[key] = out
         return out
+
+    def _cached_direction(self, fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray) -> np.ndarray:
+        """`opening_direction` (which reads the face neighbours of the cluster only), reused for a
+        cluster seen before when nothing changed within a block of it."""
+        key = ("dir", len(voxels), tuple(voxels[0]), tuple(voxels[-1]), tuple(voxels.sum(axis=0)))
+        vlo, vhi = voxels.min(axis=0) - lo, voxels.max(axis=0) - lo
+        reach = (0.5 * float(np.linalg.norm(vhi - vlo)) + 1.0) * self.vmap.resolution_m
+        hit = self._geometry_cache.get(key)
+        if hit is None or self._changes.changed_near(((vlo + vhi) / 2.0)[None], reach)[0]:
+            hit = opening_direction(fine, lo, voxels)
+        self._geometry_seen[key] = hit
+        return hit
 
     def _fine_clearance(self, fine: np.ndarray, win: tuple, centre: np.ndarray, search: float) -> np.ndarray:
         """Distance to the nearest occupied voxel (metres) over the window `win` of `fine`, from an EDT
