@@ -321,10 +321,20 @@ def _envelope_1d(f, n, out, v, z):
 
 @njit(cache=True)
 def _edt_pass_z(free, big, out):
-    """Squared 1D distance along z to the nearest obstacle (two sweeps), saturating at `big`."""
+    """Squared 1D distance along z to the nearest obstacle (two sweeps), saturating at `big`; lines
+    without a free voxel are zero-filled without the sweeps."""
     nx, ny, nz = free.shape
     for i in range(nx):
         for j in range(ny):
+            any_free = False
+            for k in range(nz):
+                if free[i, j, k]:
+                    any_free = True
+                    break
+            if not any_free:
+                for k in range(nz):
+                    out[i, j, k] = 0.0
+                continue
             d = big
             for k in range(nz):
                 d = min(d + 1.0, big) if free[i, j, k] else 0.0
@@ -337,26 +347,72 @@ def _edt_pass_z(free, big, out):
 
 
 @njit(cache=True)
-def _edt_pass(out, axis, f, g, v, z):
-    """Lower envelope of parabolas along axis 0 or 1 of `out`, in place; lines without free voxels
-    (all zero) are skipped."""
+def _edt_line(line, n, f, g, v, z):
+    """Lower envelope of parabolas along one line (a 1D view of `out`), in place, run by run: a zero is
+    an obstacle voxel, and no parabola beyond an obstacle can beat the obstacle's own ((q-p)^2 + f[p] >=
+    (q-r)^2 for an obstacle r between q and p), so each run of non-zero values is solved with only its
+    bounding zeros. The result equals the whole-line transform exactly; the cost follows the free
+    voxels, not the window."""
+    q = 0
+    while q < n:
+        if line[q] == 0.0:
+            q += 1
+            continue
+        s = q
+        while q < n and line[q] != 0.0:
+            q += 1
+        a0 = s - 1 if s > 0 else s
+        b0 = q + 1 if q < n else q
+        m = b0 - a0
+        for t in range(m):
+            f[t] = line[a0 + t]
+        _envelope_1d(f, m, g, v, z)
+        for t in range(s - a0, q - a0):
+            line[a0 + t] = g[t]
+
+
+@njit(cache=True)
+def _free_extents(free):
+    """Per line along y ((nx, nz)) and along x ((ny, nz)): the first and last free index (lo > hi when
+    the line has none), in one contiguous pass, so the strided passes touch only lines and spans that
+    hold free voxels."""
+    nx, ny, nz = free.shape
+    ylo = np.full((nx, nz), ny, np.int64)
+    yhi = np.full((nx, nz), -1, np.int64)
+    xlo = np.full((ny, nz), nx, np.int64)
+    xhi = np.full((ny, nz), -1, np.int64)
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                if free[i, j, k]:
+                    if j < ylo[i, k]:
+                        ylo[i, k] = j
+                    if j > yhi[i, k]:
+                        yhi[i, k] = j
+                    if i < xlo[j, k]:
+                        xlo[j, k] = i
+                    if i > xhi[j, k]:
+                        xhi[j, k] = i
+    return ylo, yhi, xlo, xhi
+
+
+@njit(cache=True)
+def _edt_pass(out, axis, lo, hi, f, g, v, z):
+    """Lower envelope of parabolas along axis 0 or 1 of `out`, in place, over the runs of free voxels;
+    lo/hi: the free span of each line (outside it everything is an obstacle and stays 0)."""
     nx, ny, nz = out.shape
     n_line = nx if axis == 0 else ny
     n_a = ny if axis == 0 else nx
     for a in range(n_a):
         for k in range(nz):
-            any_free = False
-            for q in range(n_line):
-                f[q] = out[q, a, k] if axis == 0 else out[a, q, k]
-                any_free = any_free or f[q] > 0.0
-            if not any_free:
+            if hi[a, k] < lo[a, k]:
                 continue
-            _envelope_1d(f, n_line, g, v, z)
-            for q in range(n_line):
-                if axis == 0:
-                    out[q, a, k] = g[q]
-                else:
-                    out[a, q, k] = g[q]
+            s = max(lo[a, k] - 1, 0)
+            e = min(hi[a, k] + 2, n_line)
+            if axis == 1:
+                _edt_line(out[a, s:e, k], e - s, f, g, v, z)
+            else:
+                _edt_line(out[s:e, a, k], e - s, f, g, v, z)
 
 
 @njit(cache=True)
@@ -366,15 +422,80 @@ def squared_edt_kernel(free, big):
     more than the squared cap) mean "no obstacle that close"; below it they are exact."""
     nx, ny, nz = free.shape
     out = np.empty((nx, ny, nz), np.float64)
-    m = max(nx, ny, nz)
+    m = max(nx, ny, nz) + 2
     f = np.empty(m, np.float64)
     g = np.empty(m, np.float64)
     v = np.empty(m, np.int64)
     z = np.empty(m + 1, np.float64)
+    ylo, yhi, xlo, xhi = _free_extents(free)
     _edt_pass_z(free, big, out)
-    _edt_pass(out, 1, f, g, v, z)
-    _edt_pass(out, 0, f, g, v, z)
+    _edt_pass(out, 1, ylo, yhi, f, g, v, z)
+    _edt_pass(out, 0, xlo, xhi, f, g, v, z)
     return out
+
+
+@njit(cache=True)
+def free_window_kernel(wlo, whi, shape, btab, state, out):
+    """out (whi - wlo + 1) bool, pre-filled False: True where the voxel of the window is FREE. The
+    window may stick out of the grid (outside stays False); the loop runs over allocated blocks only.
+    Returns (6,) int64: the inclusive window-index box of the free voxels (lo > hi when there is none)."""
+    box = np.empty(6, np.int64)
+    box[:3] = out.shape
+    box[3:] = -1
+    lo0, lo1, lo2 = max(wlo[0], 0), max(wlo[1], 0), max(wlo[2], 0)
+    hi0, hi1, hi2 = min(whi[0], shape[0] - 1), min(whi[1], shape[1] - 1), min(whi[2], shape[2] - 1)
+    if hi0 < lo0 or hi1 < lo1 or hi2 < lo2:
+        return box
+    for bx in range(lo0 >> BLOCK_SHIFT, (hi0 >> BLOCK_SHIFT) + 1):
+        x0, x1 = max(lo0, bx << BLOCK_SHIFT), min(hi0, (bx << BLOCK_SHIFT) + BLOCK_MASK)
+        for by in range(lo1 >> BLOCK_SHIFT, (hi1 >> BLOCK_SHIFT) + 1):
+            y0, y1 = max(lo1, by << BLOCK_SHIFT), min(hi1, (by << BLOCK_SHIFT) + BLOCK_MASK)
+            for bz in range(lo2 >> BLOCK_SHIFT, (hi2 >> BLOCK_SHIFT) + 1):
+                b = btab[bx, by, bz]
+                if b < 0:
+                    continue
+                z0, z1 = max(lo2, bz << BLOCK_SHIFT), min(hi2, (bz << BLOCK_SHIFT) + BLOCK_MASK)
+                for ix in range(x0, x1 + 1):
+                    for iy in range(y0, y1 + 1):
+                        for iz in range(z0, z1 + 1):
+                            if state[b, _local(ix, iy, iz)] == FREE:
+                                jx, jy, jz = ix - wlo[0], iy - wlo[1], iz - wlo[2]
+                                out[jx, jy, jz] = True
+                                box[0] = min(box[0], jx)
+                                box[1] = min(box[1], jy)
+                                box[2] = min(box[2], jz)
+                                box[3] = max(box[3], jx)
+                                box[4] = max(box[4], jy)
+                                box[5] = max(box[5], jz)
+    return box
+
+
+@njit(cache=True)
+def store_clearance_kernel(sq, org, lo, hi, btab, pool, res, cap, step):
+    """Write capped clearance into the box [lo, hi] of the uint8 clearance pool from a squared EDT `sq`
+    whose voxel [0, 0, 0] is grid voxel `org` (outside `sq`: not free, 0):
+    rint(min(sqrt(sq) * res, cap) / step), in float32 like `ClearanceField.compute` followed by the
+    quantisation."""
+    step32 = np.float32(step)
+    n0, n1, n2 = sq.shape
+    for ix in range(lo[0], hi[0] + 1):
+        bx = ix >> BLOCK_SHIFT
+        jx = ix - org[0]
+        for iy in range(lo[1], hi[1] + 1):
+            by = iy >> BLOCK_SHIFT
+            jy = iy - org[1]
+            for iz in range(lo[2], hi[2] + 1):
+                b = btab[bx, by, iz >> BLOCK_SHIFT]
+                if b < 0:
+                    continue
+                jz = iz - org[2]
+                q = np.uint8(0)
+                if 0 <= jx < n0 and 0 <= jy < n1 and 0 <= jz < n2:
+                    d = sq[jx, jy, jz]
+                    if d > 0.0:
+                        v = np.float32(min(np.sqrt(d) * res, cap))
+                        q = np.uint8(np.rint(v / step32))
+                pool[b, _local(ix, iy, iz)] = q
 
 
 @njit(cache=True)
@@ -392,3 +513,87 @@ def lookup_points_kernel(points, grid_origin, res, shape, btab, pool, fill, oob)
         b = btab[ix >> BLOCK_SHIFT, iy >> BLOCK_SHIFT, iz >> BLOCK_SHIFT]
         out[i] = fill if b < 0 else pool[b, _local(ix, iy, iz)]
     return out
+
+
+@njit(cache=True)
+def describe_cluster_kernel(voxels, shape, btab, state):
+    """The shape of a frontier cluster in one pass. voxels (k, 3) int64 indices. Returns (13,) float64:
+    [0:3] mean of the offsets to unknown 6-neighbours inside the grid (towards the unknown), [3:6] mean
+    voxel index, [6:9] eigenvalues (ascending) of the covariance projected on the plane perpendicular
+    to the direction, [9:12] the direction (unit; the covariance's least axis when the offsets cancel),
+    [12] 1 when the direction came from the offsets."""
+    k = voxels.shape[0]
+    out = np.zeros(13, np.float64)
+    push = np.zeros(3, np.int64)
+    mean = np.zeros(3, np.float64)
+    for i in range(k):
+        x, y, z = voxels[i, 0], voxels[i, 1], voxels[i, 2]
+        mean[0] += x
+        mean[1] += y
+        mean[2] += z
+        for d in range(6):
+            ax = d >> 1
+            sgn = 1 if (d & 1) == 0 else -1
+            n0 = x + sgn if ax == 0 else x
+            n1 = y + sgn if ax == 1 else y
+            n2 = z + sgn if ax == 2 else z
+            if n0 < 0 or n1 < 0 or n2 < 0 or n0 >= shape[0] or n1 >= shape[1] or n2 >= shape[2]:
+                continue
+            b = btab[n0 >> BLOCK_SHIFT, n1 >> BLOCK_SHIFT, n2 >> BLOCK_SHIFT]
+            s = UNKNOWN if b < 0 else state[b, _local(n0, n1, n2)]
+            if s == UNKNOWN:
+                push[ax] += sgn
+    for j in range(3):
+        mean[j] /= k
+    cov = np.zeros((3, 3), np.float64)
+    for i in range(k):
+        c0, c1, c2 = voxels[i, 0] - mean[0], voxels[i, 1] - mean[1], voxels[i, 2] - mean[2]
+        cov[0, 0] += c0 * c0
+        cov[0, 1] += c0 * c1
+        cov[0, 2] += c0 * c2
+        cov[1, 1] += c1 * c1
+        cov[1, 2] += c1 * c2
+        cov[2, 2] += c2 * c2
+    cov[1, 0], cov[2, 0], cov[2, 1] = cov[0, 1], cov[0, 2], cov[1, 2]
+    cov /= k
+    p = push.astype(np.float64) / k
+    norm = np.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+    if norm > 1e-9:
+        direction = p / norm
+        out[12] = 1.0
+    else:
+        _, vecs = np.linalg.eigh(cov)
+        direction = vecs[:, 0].copy()
+    proj = np.eye(3) - np.outer(direction, direction)
+    evals = np.linalg.eigvalsh(proj @ cov @ proj)
+    out[0:3] = p
+    out[3:6] = mean
+    out[6:9] = evals
+    out[9:12] = direction
+    return out
+
+
+@njit(cache=True)
+def split_side_kernel(voxels):
+    """For halving a cluster along its main PCA axis: (k,) bool, the voxels on the positive side of the
+    plane through the mean perpendicular to the covariance's largest axis."""
+    k = voxels.shape[0]
+    mean = np.zeros(3, np.float64)
+    for i in range(k):
+        for j in range(3):
+            mean[j] += voxels[i, j]
+    mean /= k
+    cov = np.zeros((3, 3), np.float64)
+    for i in range(k):
+        for a in range(3):
+            ca = voxels[i, a] - mean[a]
+            for b in range(3):
+                cov[a, b] += ca * (voxels[i, b] - mean[b])
+    _, vecs = np.linalg.eigh(cov)
+    side = np.empty(k, np.bool_)
+    for i in range(k):
+        t = 0.0
+        for j in range(3):
+            t += (voxels[i, j] - mean[j]) * vecs[j, 2]
+        side[i] = t >= 0.0
+    return side

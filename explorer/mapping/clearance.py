@@ -53,33 +53,56 @@ class ClearanceField:
         c = self.cap_voxels
         return self._map._clip_box(np.asarray(lo) - c, np.asarray(hi) + c)
 
+    def _squared_window(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+        """Squared EDT (voxel units) for the free voxels of [lo, hi], exact below the cap, and the grid
+        index of its voxel [0, 0, 0]; None when nothing in [lo, hi] is free.
+
+        The states come from the window [lo - c, hi + c], c = cap + 1 voxels, and the transform runs on
+        the bounding box of its free voxels grown by one voxel: that shell holds no free voxel, and for
+        a free voxel q any obstacle p outside the shell is no nearer than p clamped onto the shell, so
+        the crop changes no value (in a tunnel it is a tenth of the window)."""
+        vmap = self._map
+        c = self.cap_voxels + 1
+        wlo, whi = lo - c, hi + c
+        free = np.zeros(tuple(int(n) for n in whi - wlo + 1), dtype=bool)
+        box = K.free_window_kernel(wlo, whi, vmap.shape, vmap._btab, vmap._state, free)
+        # any free voxel of the inner part [lo, hi]?
+        if np.any(box[3:] < c) or np.any(box[:3] > np.asarray(free.shape) - 1 - c) or not \
+                free[c:-c, c:-c, c:-c].any():
+            return None, wlo
+        a = np.maximum(box[:3] - 1, 0)
+        b = np.minimum(box[3:] + 2, np.asarray(free.shape))
+        sub = np.ascontiguousarray(free[a[0]:b[0], a[1]:b[1], a[2]:b[2]])
+        big = float((self.cap_voxels + 2) ** 2)
+        return K.squared_edt_kernel(sub, big), wlo + a
+
     def compute(self, lo, hi) -> np.ndarray:
         """(nx, ny, nz) float32 exact capped clearance of the inclusive box [lo, hi] from the states
         (not the stored values): the reference the incremental store must equal."""
         vmap = self._map
         lo, hi = vmap._clip_box(lo, hi)
-        c = self.cap_voxels + 1
-        wlo, whi = lo - c, hi + c
-        free = np.zeros(tuple(int(n) for n in whi - wlo + 1), dtype=bool)
-        clo, chi = vmap._clip_box(wlo, whi)
-        if np.all(chi >= clo):
-            sub = vmap.dense_states(clo, chi) == K.FREE
-            o = clo - wlo
-            free[o[0] : o[0] + sub.shape[0], o[1] : o[1] + sub.shape[1], o[2] : o[2] + sub.shape[2]] = sub
-        inner = free[c:-c, c:-c, c:-c]
-        if not inner.any():
-            return np.zeros(inner.shape, np.float32)
-        big = float((self.cap_voxels + 2) ** 2)
-        sq = K.squared_edt_kernel(free, big)[c:-c, c:-c, c:-c]
-        return np.minimum(np.sqrt(sq) * vmap.resolution_m, self.cap_m).astype(np.float32)
+        out = np.zeros(tuple(int(n) for n in hi - lo + 1), np.float32)
+        sq, org = self._squared_window(lo, hi)
+        if sq is None:
+            return out
+        a = np.maximum(lo, org)
+        b = np.minimum(hi + 1, org + np.asarray(sq.shape))
+        if np.all(b > a):
+            part = sq[a[0] - org[0]:b[0] - org[0], a[1] - org[1]:b[1] - org[1], a[2] - org[2]:b[2] - org[2]]
+            out[a[0] - lo[0]:b[0] - lo[0], a[1] - lo[1]:b[1] - lo[1], a[2] - lo[2]:b[2] - lo[2]] = np.minimum(
+                np.sqrt(part) * vmap.resolution_m, self.cap_m).astype(np.float32)
+        return out
 
     def update(self, lo, hi) -> None:
         """Refresh the stored clearance after states changed in the inclusive index box [lo, hi]."""
         ilo, ihi = self.window_for(lo, hi)
         if np.any(ihi < ilo):
             return
-        values = np.rint(self.compute(ilo, ihi) / self.step_m).astype(np.uint8)
-        K.scatter_kernel(ilo, ihi, self._map._btab, self._pool, values)
+        sq, org = self._squared_window(ilo, ihi)
+        if sq is None:
+            sq = np.zeros((0, 0, 0), np.float64)
+        K.store_clearance_kernel(sq, org, ilo, ihi, self._map._btab, self._pool, self._res, self.cap_m,
+                                 self.step_m)
 
     def recompute_all(self) -> None:
         """Recompute the whole known box (reference; cost grows with the map)."""

@@ -94,9 +94,7 @@ def _split(voxels: np.ndarray, max_extent_vox: float) -> list[np.ndarray]:
         if len(v) < 2 or float(np.max(v.max(axis=0) - v.min(axis=0))) + 1 <= max_extent_vox:
             out.append(v)
             continue
-        c = v - v.mean(axis=0)
-        _, vecs = np.linalg.eigh(c.T @ c)
-        side = c @ vecs[:, -1] >= 0
+        side = K.split_side_kernel(v)
         if side.all() or not side.any():
             out.append(v)
             continue
@@ -118,6 +116,7 @@ class FrontierTracker:
         self._info: dict[int, FrontierCluster] = {}  # reported ones (>= min_cluster_voxels)
         self._hash: dict[tuple[int, int, int], set[int]] = {}
         self._excluded: set[int] = set()
+        self._pending: list[tuple[np.ndarray, np.ndarray]] = []  # noted change boxes, not yet applied
         self._next_id = 1
         self.last_rechecked_voxels = 0  # voxels whose frontier status the last update re-checked
         self.last_touched_clusters = 0  # clusters the last update re-clustered
@@ -126,35 +125,80 @@ class FrontierTracker:
     @property
     def all_clusters(self) -> list[FrontierCluster]:
         """Every reported cluster, excluded ones included, by id."""
+        self.flush()
         return [self._info[i] for i in sorted(self._info)]
 
     @property
     def clusters(self) -> list[FrontierCluster]:
         """The reported clusters that are not excluded, by id."""
+        self.flush()
         return [self._info[i] for i in sorted(self._info) if i not in self._excluded]
 
     @property
     def excluded_ids(self) -> set[int]:
+        self.flush()
         return set(self._excluded)
 
     def exclude(self, cluster_id: int) -> None:
         """Leave this cluster out (PathNotFound) until the map changes within its box + margin."""
+        self.flush()
         if cluster_id in self._voxels:
             self._excluded.add(cluster_id)
 
     def frontier_voxel_indices(self) -> np.ndarray:
         """(k, 3) int64: every frontier voxel the tracker holds (sorted lexicographically)."""
+        self.flush()
         if not self._voxels:
             return np.zeros((0, 3), np.int64)
         v = np.concatenate(list(self._voxels.values()))
         return v[np.lexsort((v[:, 2], v[:, 1], v[:, 0]))]
 
-    def update(self, update: MapUpdate) -> list[FrontierCluster]:
-        """Re-check frontier voxels in the update box + 1 voxel; re-cluster the clusters touching it."""
+    def note(self, update: MapUpdate) -> None:
+        """Record what an insertion changed; the clusters catch up when next read (lazy). Boxes of
+        consecutive scans overlap almost entirely, so they are merged while the union costs no more
+        than the parts: ten scans 0.2 m apart then cost about one update. Exclusions are re-admitted
+        here, against the boxes the clusters had when the map changed."""
         if update.empty:
-            return self.clusters
-        lo, hi = self.vmap._clip_box(update.lo - 1, update.hi + 1)
+            return
         self._readmit(update.lo, update.hi)
+        lo, hi = self.vmap._clip_box(update.lo - 1, update.hi + 1)
+        if np.any(hi < lo):
+            return
+        self._pending_box(lo, hi)
+
+    def update(self, update: MapUpdate) -> list[FrontierCluster]:
+        """Re-check frontier voxels in the update box + 1 voxel; re-cluster the clusters touching it
+        (eager: `note` then read the clusters)."""
+        self.note(update)
+        return self.clusters
+
+    @property
+    def pending(self) -> int:
+        """Changed boxes noted but not yet applied."""
+        return len(self._pending)
+
+    def flush(self) -> None:
+        """Apply every pending change box (each read does this first)."""
+        while self._pending:
+            lo, hi = self._pending.pop(0)
+            self._apply_box(lo, hi)
+
+    def _pending_box(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        merged = True
+        while merged:
+            merged = False
+            vol = float(np.prod(hi - lo + 1))
+            for k, (plo, phi) in enumerate(self._pending):
+                ulo, uhi = np.minimum(lo, plo), np.maximum(hi, phi)
+                if float(np.prod(uhi - ulo + 1)) <= vol + float(np.prod(phi - plo + 1)):
+                    del self._pending[k]
+                    lo, hi, merged = ulo, uhi, True
+                    break
+        self._pending.append((lo, hi))
+
+    def _apply_box(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Re-check the frontier voxels of the inclusive box [lo, hi] (already grown by one voxel around
+        the state changes) and re-cluster the clusters that touch it."""
         fresh = frontier_voxels_in_box(self.vmap, lo, hi)
         touched = self._clusters_touching(lo - 1, hi + 1)
         self.last_rechecked_voxels = int(np.prod(hi - lo + 1))
@@ -166,11 +210,11 @@ class FrontierTracker:
             kept.append(v[outside])
         pool = np.concatenate([fresh, *kept]) if kept else fresh
         self._rebuild(touched, pool)
-        return self.clusters
 
     def recompute_all(self) -> list[FrontierCluster]:
         """Recompute every frontier voxel and cluster over the known box (reference; grows with the map).
         Ids of overlapping clusters persist; exclusions of vanished clusters are dropped."""
+        self._pending.clear()
         lo, hi = self.vmap.known_index_box()
         fresh = frontier_voxels_in_box(self.vmap, lo - 1, hi + 1)
         self._rebuild(list(self._voxels), fresh)
@@ -259,24 +303,16 @@ class FrontierTracker:
     def _describe(self, cid: int, voxels: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> FrontierCluster:
         vmap = self.vmap
         res = vmap.resolution_m
-        nb = (voxels[:, None, :] + _SIX[None, :, :]).reshape(-1, 3)
-        inside = np.all((nb >= 0) & (nb < vmap.shape), axis=1)
-        unknown = (vmap.states(nb) == UNKNOWN) & inside
-        push = (unknown.reshape(-1, 6, 1) * _SIX[None, :, :]).sum(axis=1).mean(axis=0).astype(np.float64)
-        centered = voxels - voxels.mean(axis=0)
-        cov = centered.T @ centered / len(voxels)
-        norm = float(np.linalg.norm(push))
-        direction = push / norm if norm > 1e-9 else np.linalg.eigh(cov)[1][:, 0]
-        proj = np.eye(3) - np.outer(direction, direction)
-        evals = np.clip(np.linalg.eigvalsh(proj @ cov @ proj), 0.0, None)
+        d = K.describe_cluster_kernel(voxels, vmap.shape, vmap._btab, vmap._state)
+        evals = np.clip(d[6:9], 0.0, None)
         width = (np.sqrt(12.0 * evals[-1]) + 1.0) * res
         minor = (np.sqrt(12.0 * evals[-2]) + 1.0) * res
-        centroid = vmap.index_to_world(voxels.mean(axis=0)[None])[0]
+        centroid = vmap.origin + (d[3:6] + 0.5) * res
         cvox = np.floor((centroid - vmap.origin) / res).astype(np.int64)
         cap_v = vmap.clearance.cap_voxels
-        d = K.nearest_state_distance(cvox, cap_v, vmap.shape, vmap._btab, vmap._state, np.int8(OCCUPIED))
-        obstacle = min(float(d) * res, vmap.params.clearance_cap_m)
-        return FrontierCluster(cid, voxels, centroid, len(voxels), float(width), direction, obstacle,
+        dist = K.nearest_state_distance(cvox, cap_v, vmap.shape, vmap._btab, vmap._state, np.int8(OCCUPIED))
+        obstacle = min(float(dist) * res, vmap.params.clearance_cap_m)
+        return FrontierCluster(cid, voxels, centroid, len(voxels), float(width), d[9:12].copy(), obstacle,
                                float(minor), lo.copy(), hi.copy())
 
 

@@ -122,7 +122,9 @@ class NavParams:
     between scans (None: speed / sensor rate). reserve_s / reserve_fraction / allowance_s: CheckPower.
     think_time_s: simulated hover per decision (None: the measured compute time; set it for
     deterministic runs). planning_time_s: OMPL time limit (None: the planner's). home_coarsen: grid
-    coarsening of the way-home field. max_recovery_m: how far a drifted start may be moved."""
+    coarsening of the way-home field. max_recovery_m: how far a drifted start may be moved.
+    frontiers_event_period_s: simulated seconds between two FrontiersEvents while flying (the frontier
+    tracker is lazy: reading its clusters for the event is what costs; 0 = every scan)."""
 
     max_replans: int = 5
     scan_spacing_m: float | None = None
@@ -135,6 +137,7 @@ class NavParams:
     home_coarsen: int = 1
     max_recovery_m: float = 1.5
     display_points: int = 2000
+    frontiers_event_period_s: float = 1.0
 
 
 @dataclass
@@ -142,7 +145,8 @@ class NavContext:
     """What Navigate works with. vmap: VoxelMap; drone: explorer.sim.Drone; sensor: explorer.sim.ToFSensor;
     clock: SimClock-like; home: (3,) metres; frontiers: optional FrontierTracker updated after each
     scan; should_abort: polled between steps; on_map_update(scan, update) may return extra events
-    (e.g. regions); stats: accumulated over all navigate calls."""
+    (e.g. regions); stats: accumulated over all navigate calls; last_frontiers_event_s /
+    frontiers_stale: when the last FrontiersEvent went out and whether the map changed since."""
 
     vmap: Any
     planner: MotionPlanner
@@ -155,6 +159,8 @@ class NavContext:
     should_abort: Callable[[], bool] = lambda: False
     on_map_update: Callable[[Any, Any], Sequence[Event] | None] | None = None
     stats: NavStats = field(default_factory=NavStats)
+    last_frontiers_event_s: float = -np.inf
+    frontiers_stale: bool = False
 
 
 NavGen = Generator[Event, None, NavOutcome]
@@ -168,6 +174,8 @@ def navigate(ctx: NavContext, goal: NavGoal | np.ndarray) -> NavGen:
     flown = [start]
     request = goal if isinstance(goal, NavGoal) else NavGoal.point(goal)
     outcome = yield from _navigate(ctx, request, stats, flown)
+    if ctx.frontiers_stale:  # the flight is over: the console gets the frontiers as they are now
+        yield frontiers_event(ctx, stats)
     stats.validity_checks += ctx.planner.validity.checks - checks0
     outcome.stats, outcome.flown = stats, np.array(flown)
     ctx.stats.add(stats)
@@ -353,11 +361,14 @@ def move_to_conf(ctx: NavContext, q: np.ndarray, stats: NavStats | None = None) 
     return seconds
 
 
-def expand_map(ctx: NavContext, stats: NavStats | None = None) -> Generator[Event, None, Any]:
+def expand_map(ctx: NavContext, stats: NavStats | None = None,
+               emit_frontiers: bool = False) -> Generator[Event, None, Any]:
     """ExpandMap: one scan at the drone's position, fused into the map (the planner's validity is told
-    what changed), frontiers updated, `on_map_update` called. Yields Scan/MapUpdate/Frontiers events
-    (and the callback's), returns the MapUpdate. Use it for scans outside Navigate too (the first
-    scan at the start), so that the planner's snapshot stays in step with the map."""
+    what changed), the change noted by the frontier tracker, `on_map_update` called. Yields Scan and
+    MapUpdate events (and the callback's), and a FrontiersEvent at most once per
+    `params.frontiers_event_period_s` of simulated time (always with `emit_frontiers`), returns the
+    MapUpdate. Use it for scans outside Navigate too (the first scan at the start), so that the
+    planner's snapshot stays in step with the map."""
     stats = stats or ctx.stats
     scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s)
     update = ctx.vmap.insert_scan(scan)
@@ -374,12 +385,28 @@ def expand_map(ctx: NavContext, stats: NavStats | None = None) -> Generator[Even
                          changed_min=ctx.vmap.origin + lo * res, changed_max=ctx.vmap.origin + (hi + 1) * res)
     if ctx.frontiers is not None and not getattr(update, "empty", False):
         t0 = time.perf_counter()
-        clusters = ctx.frontiers.update(update)
+        if hasattr(ctx.frontiers, "note"):
+            ctx.frontiers.note(update)  # lazy: the clusters catch up when someone reads them
+        else:
+            ctx.frontiers.update(update)
         stats.frontier_time_s += time.perf_counter() - t0
-        yield FrontiersEvent(ctx.clock.time_s, clusters=[_cluster_dict(c) for c in clusters])
+        ctx.frontiers_stale = True
+    if ctx.frontiers_stale and (emit_frontiers or ctx.clock.time_s - ctx.last_frontiers_event_s
+                                >= ctx.params.frontiers_event_period_s - 1e-9):
+        yield frontiers_event(ctx, stats)
     if ctx.on_map_update is not None:
         yield from ctx.on_map_update(scan, update) or ()
     return update
+
+
+def frontiers_event(ctx: NavContext, stats: NavStats | None = None) -> FrontiersEvent:
+    """The FrontiersEvent of the clusters now (reading them brings the lazy tracker up to date)."""
+    t0 = time.perf_counter()
+    clusters = ctx.frontiers.clusters
+    (stats or ctx.stats).frontier_time_s += time.perf_counter() - t0
+    ctx.last_frontiers_event_s = float(ctx.clock.time_s)
+    ctx.frontiers_stale = False
+    return FrontiersEvent(ctx.clock.time_s, clusters=[_cluster_dict(c) for c in clusters])
 
 
 def _cluster_dict(cluster: Any) -> dict[str, Any]:
