@@ -104,6 +104,7 @@ def run(scene_name: str, step_m: float, modes_wanted: list[str], before: str) ->
         out[m] = {"median_ms": round(float(np.median(t)), 1), "max_ms": round(float(t.max()), 1),
                   "cpu_median_ms": round(float(np.median(c)), 1), "cpu_max_ms": round(float(c.max()), 1),
                   "median_last_quarter_ms": round(float(np.median(t[3 * len(t) // 4:])), 1),
+                  "cpu_median_last_quarter_ms": round(float(np.median(c[3 * len(c) // 4:])), 1),
                   "total_s": round(float(t.sum()) / 1e3, 2), "regions_known": len(known),
                   "regions_unexplored": len(tr.regions) - len(known), "entrances": len(tr.entrances)}
     for m in modes:

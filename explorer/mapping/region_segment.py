@@ -185,25 +185,74 @@ def narrowest_width(clearance_m: np.ndarray, side: np.ndarray, other: np.ndarray
     """Twice the clearance at the narrowest cross-section of the `side` voxels ((nx,ny,nz) bool) within
     `search_m` (geodesic) of where they touch the `other` voxels (the far side of the interface).
 
-    The side is walked outwards from the interface in breadth-first shells (one voxel a step); each
-    shell is a cross-section, its widest clearance the section's half-width; the narrowest counts,
-    among the shells of at least `min_share` of the largest one's voxels (a shell that is only a
-    ragged patch of the interface, where two labels touch along part of a cross-section, is no
-    cross-section). Returns 0 when the two sides do not touch."""
-    front = side & ndimage.binary_dilation(other, structure=_CONN6)
-    if not front.any():
+    The side is walked outwards from the interface in breadth-first shells (one voxel a step, face
+    neighbours); each shell is a cross-section, its widest clearance the section's half-width; the
+    narrowest counts, among the shells of at least `min_share` of the largest one's voxels (a shell
+    that is only a ragged patch of the interface, where two labels touch along part of a
+    cross-section, is no cross-section). Returns 0 when the two sides do not touch. Compiled."""
+    steps = int(np.ceil(search_m / resolution_m))
+    counts = np.zeros(steps + 1, np.int64)
+    widest = np.zeros(steps + 1, np.float64)
+    n = _shells_nb(np.ascontiguousarray(clearance_m, np.float32), np.ascontiguousarray(side),
+                   np.ascontiguousarray(other), steps, counts, widest)
+    if n == 0:
         return 0.0
-    seen = front.copy()
-    shells = [(int(front.sum()), float(clearance_m[front].max()))]
-    for _ in range(int(np.ceil(search_m / resolution_m))):
-        grown = ndimage.binary_dilation(front, structure=_CONN6, mask=side) & ~seen
-        if not grown.any():
-            break
-        shells.append((int(grown.sum()), float(clearance_m[grown].max())))
-        seen |= grown
-        front = grown
-    biggest = max(n for n, _ in shells)
-    return 2.0 * min(c for n, c in shells if n >= min_share * biggest)
+    counts, widest = counts[:n], widest[:n]
+    return 2.0 * float(widest[counts >= min_share * counts.max()].min())
+
+
+_FACE_OFFSETS = np.array([[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]], np.int64)
+
+
+@numba.njit(cache=True)
+def _front_nb(side, other, offs, level, cur):  # pragma: no cover - compiled
+    """The `side` voxels face-adjacent to `other` into `cur` (level 0); returns how many."""
+    nx, ny, nz = side.shape
+    m = 0
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                if not side[i, j, k]:
+                    continue
+                for d in range(6):
+                    a, b, c = i + offs[d, 0], j + offs[d, 1], k + offs[d, 2]
+                    if 0 <= a < nx and 0 <= b < ny and 0 <= c < nz and other[a, b, c]:
+                        level[i, j, k] = 0
+                        cur[m, 0], cur[m, 1], cur[m, 2] = i, j, k
+                        m += 1
+                        break
+    return m
+
+
+@numba.njit(cache=True)
+def _shells_nb(clear, side, other, steps, counts, widest):  # pragma: no cover - compiled
+    """Breadth-first shells of `side` from its voxels face-adjacent to `other`: per shell its voxel
+    count and largest clearance; returns the number of shells."""
+    nx, ny, nz = side.shape
+    offs = _FACE_OFFSETS
+    level = np.full(side.shape, -1, np.int32)
+    cur = np.empty((side.size, 3), np.int64)
+    nxt = np.empty((side.size, 3), np.int64)
+    m = _front_nb(side, other, offs, level, cur)
+    shells = 0
+    while m > 0 and shells <= steps:
+        best = 0.0
+        for q in range(m):
+            best = max(best, clear[cur[q, 0], cur[q, 1], cur[q, 2]])
+        counts[shells] = m
+        widest[shells] = best
+        shells += 1
+        mn = 0
+        for q in range(m if shells <= steps else 0):
+            for d in range(6):
+                a, b, c = cur[q, 0] + offs[d, 0], cur[q, 1] + offs[d, 1], cur[q, 2] + offs[d, 2]
+                if 0 <= a < nx and 0 <= b < ny and 0 <= c < nz and side[a, b, c] and level[a, b, c] < 0:
+                    level[a, b, c] = shells
+                    nxt[mn, 0], nxt[mn, 1], nxt[mn, 2] = a, b, c
+                    mn += 1
+        cur, nxt = nxt, cur
+        m = mn
+    return shells
 
 
 def window_around(centre: np.ndarray, radius_m: float, resolution_m: float,

@@ -9,7 +9,7 @@ import pytest
 
 from explorer.mapping import FrontierTracker, VoxelMap
 from explorer.mapping.region_types import RegionType, Shape
-from explorer.mapping.regions import RegionTracker
+from explorer.mapping.regions import RegionParams, RegionTracker
 from explorer.scene import load_scene
 from explorer.sim.sensor import ToFSensor
 
@@ -107,3 +107,29 @@ def test_mine_chamber_is_a_void_and_the_squeeze_an_entrance_narrower_than_the_dr
     assert len(wide) >= 4 and all(2.1 <= e.width_m <= 3.75 for e in wide)
     known = [r for r in tracker.regions.values() if r.known]
     assert sum(r.volume_m3 for r in known) <= tracker.vmap.free_volume_m3 + 1e-6
+
+
+def test_incremental_update_matches_a_full_recomputation():
+    # the reused rings, widths and opening geometry must give what recomputing everything gives
+    scene = load_scene("mine-loops")
+    nodes = scene.network.nodes
+    vmap = VoxelMap(scene.bounds_min, scene.bounds_max)
+    sensor = ToFSensor(scene, seed=0)
+    frontiers = FrontierTracker(vmap)
+    inc = RegionTracker(vmap, scene.robot.radius_m, scene.sensor.range_m)
+    full = RegionTracker(vmap, scene.robot.radius_m, scene.sensor.range_m, RegionParams(incremental=False))
+    route = ["west", "a", "b", "c", "f"]
+    points = [np.asarray(scene.start, float)]
+    for a, b in zip(route[:-1], route[1:], strict=True):
+        pa, pb = np.asarray(nodes[a], float), np.asarray(nodes[b], float)
+        points += [pa + (pb - pa) * t for t in np.linspace(0, 1, 5)[1:]]
+    for i, p in enumerate(points):
+        frontiers.update(vmap.insert_scan(sensor.scan(p, time_s=float(i))))
+        inc.update(p, frontiers.clusters, float(i))
+        full.update(p, frontiers.clusters, float(i))
+        assert sorted(inc.regions) == sorted(full.regions)
+        assert {k: r.shape for k, r in inc.regions.items()} == {k: r.shape for k, r in full.regions.items()}
+        widths = {k: e.width_m for k, e in inc.entrances.items()}
+        assert widths.keys() == {k for k in full.entrances}
+        assert all(abs(widths[k] - e.width_m) < 0.05 for k, e in full.entrances.items())
+    assert inc.last_stats["rings_cast"] < inc.last_stats["ridge"]  # some rings were reused
