@@ -86,3 +86,23 @@ def test_clearance_in_the_middle_of_the_tunnel():
     assert vmap.clearance_at([[4.5, 1.5, 1.3]])[0] == np.float32(1.0)
     near_wall = vmap.clearance_at([[4.5, 0.45, 1.3]])[0]
     assert 0.3 <= near_wall <= 0.5
+
+
+def test_squared_edt_kernel_equals_scipy_below_the_cap():
+    """The compiled transform (runs of free voxels only, lines without free voxels skipped) equals scipy's
+    exact EDT wherever the distance is under the cap (both see only the obstacles inside the array)."""
+    from scipy import ndimage
+
+    from explorer.mapping import _kernels as K
+
+    rng = np.random.default_rng(5)
+    for density in (0.5, 0.9, 0.98):
+        free = rng.random((23, 17, 11)) < density
+        free[:, :, :2] = False
+        free[5:9] = True  # long runs
+        big = 36.0
+        got = K.squared_edt_kernel(free, big)
+        want = ndimage.distance_transform_edt(free) ** 2  # obstacles inside the array only
+        close = want < big
+        assert np.allclose(got[close], want[close])
+        assert np.all(got[~close] >= big - 1e-9)

@@ -136,3 +136,26 @@ def test_update_cost_follows_the_scan_not_the_map():
     assert len(tracker.all_clusters) >= 20
     assert max(touched[-5:]) < 0.5 * len(tracker.all_clusters)
     assert np.array_equal(tracker.frontier_voxel_indices(), full_frontier_set(vmap))
+
+
+def test_lazy_notes_merge_and_equal_eager_updates():
+    """`note` only records the change boxes (overlapping ones merged); the first read applies them, and
+    the frontier voxels then equal an eager tracker's and a full recomputation's."""
+    vmap = new_map()
+    lazy = FrontierTracker(vmap, min_cluster_voxels=4)
+    eager = FrontierTracker(vmap, min_cluster_voxels=4)
+    for x in np.arange(2.0, 6.0, 0.2):
+        update = vmap.insert_scan(tunnel_scan((x, 1.5, 1.2)))
+        lazy.note(update)
+        eager.update(update)
+    assert lazy.pending == 1  # 20 scans 0.2 m apart: one merged box
+    clusters = lazy.clusters
+    assert lazy.pending == 0 and clusters
+    assert np.array_equal(lazy.frontier_voxel_indices(), eager.frontier_voxel_indices())
+    assert np.array_equal(lazy.frontier_voxel_indices(), full_frontier_set(vmap))
+    far = vmap.insert_scan(tunnel_scan((25.0, 1.5, 1.2), max_range=2.0))
+    near = vmap.insert_scan(tunnel_scan((6.5, 1.5, 1.2)))
+    lazy.note(far)
+    lazy.note(near)
+    assert lazy.pending == 2  # far apart: not merged
+    assert np.array_equal(lazy.frontier_voxel_indices(), full_frontier_set(vmap))

@@ -196,3 +196,28 @@ def test_expand_map_scans_in_place_and_keeps_the_snapshot_in_step(corridor):
     assert [type(e) for e in events][:2] == [ScanEvent, MapUpdateEvent]
     assert ctx.stats.scans == 1 and ctx.drone.path_length_m == 0.0
     assert update.changed_voxels == 0 or ctx.planner.validity._dirty  # noted for the next snapshot
+
+
+def test_frontiers_are_noted_each_scan_and_sent_once_per_simulated_second(corridor):
+    """The frontier tracker is lazy: Navigate notes each scan's change and sends a FrontiersEvent at most
+    once per simulated second (plus one when the flight ends); the clusters read then are what an
+    eager update every scan gives."""
+    from explorer.mapping import FrontierTracker
+    from explorer.mission.events import FrontiersEvent
+
+    _, vmap, sensor = corridor
+    ctx = make_ctx(vmap, sensor, scan_spacing_m=None)
+    ctx.frontiers = FrontierTracker(vmap)
+    ctx.frontiers.recompute_all()
+    events, out = run(navigate(ctx, np.array([9.0, 1.4, 1.0])))
+    assert out.result is NavResult.EXECUTED, out.message
+    sent = [e for e in events if isinstance(e, FrontiersEvent)]
+    scans = [e for e in events if isinstance(e, ScanEvent)]
+    assert len(scans) >= 30 and 2 <= len(sent) < len(scans) / 3
+    times = [e.time_s for e in sent]
+    assert all(b - a >= 1.0 - 1e-6 for a, b in zip(times[:-2], times[1:-1], strict=True))
+    assert events[-1] is sent[-1] or not ctx.frontiers_stale
+    eager = FrontierTracker(vmap)
+    eager.recompute_all()
+    assert np.array_equal(eager.frontier_voxel_indices(), ctx.frontiers.frontier_voxel_indices())
+    assert {c["id"] for c in sent[-1].clusters} == {c.id for c in ctx.frontiers.clusters}
