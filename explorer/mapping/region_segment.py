@@ -313,6 +313,19 @@ def _ridge_shapes(states, cells, half, resolution_m, params, reuse) -> tuple[np.
     return codes, opn, int(todo.sum())
 
 
+def label_cropped(mask: np.ndarray, structure: np.ndarray) -> tuple[np.ndarray, int]:
+    """`ndimage.label` of `mask` computed on its bounding box only (a junction core, a throat, a
+    chamber are small next to the grid): (labels (same shape) int32, count)."""
+    out = np.zeros(mask.shape, np.int32)
+    axes = [np.flatnonzero(mask.any(axis=tuple(a for a in range(3) if a != k))) for k in range(3)]
+    if any(len(a) == 0 for a in axes):
+        return out, 0
+    box = tuple(slice(int(a[0]), int(a[-1]) + 1) for a in axes)
+    sub, n = ndimage.label(mask[box], structure=structure)
+    out[box] = sub
+    return out, int(n)
+
+
 def geodesic_nearest(mask: np.ndarray, seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Nearest seed of every `mask` voxel through the mask (26-neighbour steps of length 1, sqrt 2,
     sqrt 3): distance (nx, ny, nz) float32 in voxels (inf where unreached) and the flat index of the
@@ -407,7 +420,7 @@ def _cores(states, clear, ridge, half, resolution_m, params, reuse=None, squeeze
             core = keep[weak]
         if grow:
             core = ndimage.binary_dilation(core, iterations=grow, mask=free & (labels == 0))
-        comp, n = ndimage.label(core, structure=_CONN18)
+        comp, n = label_cropped(core, _CONN18)
         sizes = np.bincount(comp.ravel(), minlength=n + 1)
         for k, sl in enumerate(ndimage.find_objects(comp), start=1):
             if sl is None or sizes[k] < min_voxels:
@@ -542,7 +555,7 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     for mask, is_throat in ((rest & ~throat, False), (throat, True)):
         if not mask.any():
             continue
-        passage, n_pass = ndimage.label(mask, structure=_CONN26)
+        passage, n_pass = label_cropped(mask, _CONN26)
         if not n_pass:
             continue
         first = len(shapes)
