@@ -16,7 +16,7 @@ import numpy as np
 
 from explorer.log import get_logger
 from explorer.mapping.region_cache import ChangeMap, label_stats, labels_near, realign
-from explorer.mapping.region_openings import Opening, find_openings, opening_direction, opening_width
+from explorer.mapping.region_openings import find_openings
 from explorer.mapping.region_segment import (
     Segmentation,
     SegmentParams,
@@ -28,15 +28,14 @@ from explorer.mapping.region_segment import (
 )
 from explorer.mapping.region_types import (
     FREE,
-    OCCUPIED,
     SHAPE_TYPE,
     Entrance,
     Region,
     RegionType,
     RegionUpdate,
-    Shape,
     eval_point,
 )
+from explorer.mapping.region_unexplored import UnexploredMixin, _id_number, _Placeholder
 
 log = get_logger(__name__)
 
@@ -60,18 +59,7 @@ class RegionParams:
     incremental: bool = True
 
 
-@dataclass
-class _Placeholder:
-    """An unexplored region seen only through its opening; `parent` the region it was seen from."""
-
-    id: str
-    parent: str
-    opening: Opening
-    entrance_id: str
-    time_s: float
-
-
-class RegionTracker:
+class RegionTracker(UnexploredMixin):
     """Regions of `vmap` (the VoxelMap contract) for a robot of `robot_radius_m`."""
 
     def __init__(self, vmap, robot_radius_m: float, sensor_range_m: float,
@@ -287,28 +275,6 @@ class RegionTracker:
             if rid == old:
                 self._label_ids[n] = kept
 
-    def _resolve_placeholders(self, result: RegionUpdate) -> None:
-        """An unexplored region whose probe is now seen becomes the region there (or merges into it);
-        when the probe turned out to be rock, the opening was none and it goes."""
-        for ph in sorted(self._placeholders.values(), key=lambda p: _id_number(p.id)):
-            state = int(self.vmap.states_at(ph.opening.probe[None])[0])
-            if state == FREE:
-                lab = int(self._label_at(ph.opening.probe[None], search=1)[0])
-                if not lab:
-                    continue
-                target = self._label_ids.get(lab)
-                if target is None:
-                    self._label_ids[lab] = ph.id
-                    self._placeholders.pop(ph.id)
-                elif _id_number(ph.id) < _id_number(target) and target != ph.parent:
-                    self._label_ids[lab] = ph.id
-                    self._placeholders.pop(ph.id)
-                    self._merge(target, ph.id, result)
-                else:
-                    self._merge(ph.id, target, result)
-            elif state == OCCUPIED:
-                self._merge(ph.id, ph.parent, result)
-
     def _rebuild_regions(self, seg: Segmentation, n_free: np.ndarray, fine: np.ndarray, lo: np.ndarray,
                          time_s: float, result: RegionUpdate) -> None:
         """Region records from the coarse labels: volume = the free map voxels under each label
@@ -406,33 +372,6 @@ class RegionTracker:
             return None
         return width
 
-    def _cached_geometry(self, fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray, resolution_m: float,
-                         margin_vox: int) -> float:
-        """`opening_width`, reused for a cluster seen before when nothing changed near it."""
-        key = (len(voxels), tuple(voxels[0]), tuple(voxels[-1]), tuple(voxels.sum(axis=0)))
-        vlo, vhi = voxels.min(axis=0) - lo, voxels.max(axis=0) - lo
-        centre = (vlo + vhi) / 2.0
-        reach = (margin_vox + 1) * resolution_m + 0.5 * float(np.linalg.norm(vhi - vlo)) * resolution_m
-        hit = self._geometry_cache.get(key)
-        if hit is not None and not self._changes.changed_near(centre[None], reach)[0]:
-            self._geometry_seen[key] = hit
-            return hit
-        out = opening_width(fine, lo, voxels, resolution_m, margin_vox)
-        self._geometry_seen[key] = out
-        return out
-
-    def _cached_direction(self, fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray) -> np.ndarray:
-        """`opening_direction` (which reads the face neighbours of the cluster only), reused for a
-        cluster seen before when nothing changed within a block of it."""
-        key = ("dir", len(voxels), tuple(voxels[0]), tuple(voxels[-1]), tuple(voxels.sum(axis=0)))
-        vlo, vhi = voxels.min(axis=0) - lo, voxels.max(axis=0) - lo
-        reach = (0.5 * float(np.linalg.norm(vhi - vlo)) + 1.0) * self.vmap.resolution_m
-        hit = self._geometry_cache.get(key)
-        if hit is None or self._changes.changed_near(((vlo + vhi) / 2.0)[None], reach)[0]:
-            hit = opening_direction(fine, lo, voxels)
-        self._geometry_seen[key] = hit
-        return hit
-
     def _fine_clearance(self, fine: np.ndarray, win: tuple, centre: np.ndarray, search: float) -> np.ndarray:
         """Distance to the nearest occupied voxel (metres) over the window `win` of `fine`, from an EDT
         over a window large enough (the clearance cap beyond) not to see its own edges."""
@@ -440,74 +379,6 @@ class RegionTracker:
         big = window_around(centre, search + 2.0, res, fine.shape)
         inner = tuple(slice(w.start - g.start, w.stop - g.start) for w, g in zip(win, big, strict=True))
         return clearance_grid(fine[big], res)[inner]
-
-    def _attach_openings(self, openings: list[Opening], position: np.ndarray, time_s: float,
-                         result: RegionUpdate) -> None:
-        """Each opening updates the unexplored region it already stands for, or becomes a new one."""
-        here = self.region_at(position)
-        matched: set[str] = set()
-        for o in openings:
-            parent = self._label_ids.get(o.parent_label) if o.parent_label else here
-            if parent is None:
-                continue
-            ph = self._matching_placeholder(o, parent)
-            if ph is None:
-                rid = self._new_id()
-                eid = f"ent{self._next_entrance}"
-                self._next_entrance += 1
-                ph = _Placeholder(rid, parent, o, eid, time_s)
-                self._placeholders[rid] = ph
-                self.regions[rid] = Region(rid, RegionType.ENTRY, o.probe, o.probe, o.probe.copy(),
-                                           o.probe.copy(), 0.0, known=False, discovered_time_s=time_s,
-                                           shape=Shape.UNEXPLORED)
-                result.added.append(rid)
-                log.debug("new unexplored region %s behind %s (width %.2f m)", rid, parent, o.width_m)
-            ph.opening, ph.parent = o, parent
-            matched.add(ph.id)
-            ent = Entrance(ph.entrance_id, o.position, o.width_m, (parent, ph.id))
-            self.entrances[ent.id] = ent
-            self.connections.add(frozenset((parent, ph.id)))
-        for ph in sorted(self._placeholders.values(), key=lambda p: _id_number(p.id)):
-            if ph.id not in matched:  # its frontier is gone or no longer an opening: nothing behind it
-                self._merge(ph.id, ph.parent, result)
-                self.entrances.pop(ph.entrance_id, None)
-        for ph in self._placeholders.values():
-            self.regions[ph.id].entrance_ids = [ph.entrance_id]
-            parent = self.regions.get(ph.parent)
-            if parent is not None and ph.entrance_id not in parent.entrance_ids:
-                parent.entrance_ids.append(ph.entrance_id)
-
-    def _matching_placeholder(self, o: Opening, parent: str) -> _Placeholder | None:
-        best, best_d = None, self.params.placeholder_match_m
-        for ph in self._placeholders.values():
-            if set(ph.opening.cluster_ids) & set(o.cluster_ids) and ph.parent == parent:
-                return ph
-            d = float(np.linalg.norm(ph.opening.position - o.position))
-            if d <= best_d:
-                best, best_d = ph, d
-        return best
-
-    def _drop_dangling(self) -> None:
-        """Entrances and connections only between regions that exist; an unexplored region whose
-        parent went is attached to nothing and goes too."""
-        for ph in list(self._placeholders.values()):
-            if ph.parent not in self.regions:
-                lab = int(self._label_at(ph.opening.position[None], search=1)[0])
-                parent = self._label_ids.get(lab)
-                if parent in self.regions and parent != ph.id:
-                    ph.parent = parent
-                    self.entrances[ph.entrance_id] = Entrance(ph.entrance_id, ph.opening.position,
-                                                              ph.opening.width_m, (parent, ph.id))
-                    self.connections.add(frozenset((parent, ph.id)))
-                    self.regions[parent].entrance_ids.append(ph.entrance_id)
-                    continue
-                self._placeholders.pop(ph.id)
-                self.regions.pop(ph.id, None)
-        self.entrances = {k: e for k, e in self.entrances.items()
-                          if all(r in self.regions for r in e.regions if r is not None)}
-        self.connections = {c for c in self.connections if all(r in self.regions for r in c)}
-        for r in self.regions.values():
-            r.entrance_ids = [e for e in r.entrance_ids if e in self.entrances]
 
     def _assign_clusters(self, clusters: list) -> None:
         self._clusters = {int(c.id): c for c in clusters}
@@ -522,7 +393,3 @@ class RegionTracker:
             self._cluster_region[int(c.id)] = rids
         for r in self.regions.values():
             r.frontier_ids = sorted(c for c, rids in self._cluster_region.items() if r.id in rids)
-
-
-def _id_number(rid: str) -> int:
-    return int(rid[3:])
