@@ -1,16 +1,20 @@
 """Split known free space into regions at their entrances: pure functions on dense voxel grids.
 
 Pipeline (all on one dense `states` grid, int8 UNKNOWN/FREE/OCCUPIED):
-1. clearance = distance from each free voxel to the nearest occupied one (scipy EDT);
+1. clearance = distance from each free voxel to the nearest occupied one (compiled exact EDT);
 2. ridge voxels = local maxima of the clearance (the medial axis, the tunnel centre lines);
-3. each ridge voxel is classified by a horizontal ray ring (`region_types.classify_rings`): dead end,
-   tunnel, junction or chamber;
-4. a junction or chamber *core* is the union of the inscribed balls of its ridge voxels; the free
-   space outside the cores splits into connected passages (tunnels between cores, dead ends);
-5. entrances are the interfaces between two labels; the width is twice the clearance at the
+3. each ridge voxel is classified by a horizontal ray ring (`region_types.classify_codes`): dead end,
+   tunnel, junction or chamber (rings whose surroundings did not change can be reused);
+4. throats: free voxels where the widest clearance within a metre, measured on the *strict* grid
+   (voxels no wall crosses), is under `throat_half_m`: a squeeze, which no core may take;
+5. a junction or chamber *core* is the free space owned (geodesic nearest ridge voxel) by its ridge
+   voxels; the free space outside the cores splits into connected passages (tunnels between cores,
+   dead ends) and throats (narrow passages, regions of their own);
+6. entrances are the interfaces between two labels; the width is twice the clearance at the
    narrowest cross-section of the narrower side within a few metres of the interface.
 
-A full segmentation of a 1,500 m3 mine on a 0.4 m grid takes a few tens of milliseconds.
+A segmentation of the 1,100 m3 `mine` (150 x 115 x 13 voxels at 0.4 m) takes about 60 ms of CPU
+when the rings are reused (benchmarks/bench_regions.py).
 """
 
 from __future__ import annotations

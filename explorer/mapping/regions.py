@@ -5,7 +5,13 @@ segments to the regions it knew by voxel overlap (a region keeps its id; segment
 known regions, a loop closing, merge into the older id), measures entrance widths on the fine map,
 and turns frontier openings into unexplored regions (`known=False`, type `entry`) connected to the
 region they were seen from (NewEntry). An unexplored region resolves when the space behind its
-opening is seen: into the new region there (which takes its id), or into a known region (merge).
+opening is seen: into the new region there (which takes its id), or into a known region (merge);
+when its opening is no longer seen (the frontier was a hole in a wall, since seen), it merges back
+into the region it was seen from.
+
+The update is incremental where that is exact enough (`RegionParams.incremental`, `region_cache`):
+the fine states are compared with the previous update's, and the ray rings of ridge voxels, the
+entrance widths and the opening geometry are reused wherever nothing changed within their reach.
 """
 
 from __future__ import annotations
