@@ -70,7 +70,8 @@ def local_first(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[Fr
 def goal_key(target: np.ndarray) -> tuple[int, int, int]:
     """Goals are counted per cell of BANNED_GOAL_RADIUS_M, so that a frontier that persists in the
     same place counts as the same goal."""
-    return tuple(int(v) for v in np.round(np.asarray(target, dtype=np.float64) / BANNED_GOAL_RADIUS_M))
+    x, y, z = (int(v) for v in np.round(np.asarray(target, dtype=np.float64) / BANNED_GOAL_RADIUS_M))
+    return x, y, z
 
 
 def note_visit(ctx: MissionContext, outcome: NavOutcome) -> None:

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from explorer.knowledge import RegionCosts, RegionNode, SemanticGraph
+from explorer.knowledge import Gas, RegionCosts, RegionNode, SemanticGraph, Vision
 from explorer.mapping.region_types import Region, RegionType
 from explorer.mission.context import MissionContext
 from explorer.mission.events import RegionEvent
@@ -76,10 +76,11 @@ def region_node(ctx: MissionContext, region: Region, hazards: dict[str, str], ho
     vision = hazards.get("vision", "clear" if seen_from <= ctx.sensor.spec.range_m else "unknown")
     gas = hazards.get("gas", "notFlammable" if seen_from <= ctx.sensor.gas_range_m + 0.5 else "unknown")
     rtype = region.type.value if isinstance(region.type, RegionType) else str(region.type)
+    cx, cy, cz = (float(c) for c in region.centroid)
     return RegionNode(id=region.id, type=rtype, entrance_width_m=entrance_width(ctx, region),
-                      centroid=tuple(float(c) for c in region.centroid), volume_m3=float(region.volume_m3),
+                      centroid=(cx, cy, cz), volume_m3=float(region.volume_m3),
                       discovered_time_s=float(region.discovered_time_s), home=region.id == home_id,
-                      vision=vision, gas=gas)
+                      vision=Vision(vision), gas=Gas(gas))
 
 
 def sync_graph(ctx: MissionContext, merged: list[tuple[str, str]] | None = None) -> list[RegionEvent]:

@@ -93,8 +93,12 @@ def run_plan_bench(scene_name: str = "mine", queries: int = 30, planner: str = "
     spread = float(np.linalg.norm(valid_pts.max(axis=0) - valid_pts.min(axis=0)))
     min_separation_m = min(10.0, 0.5 * spread)
     rng = np.random.default_rng(seed)
-    times, checks, lengths, statuses, direct = [], [], [], [], 0
-    snap_times = []
+    times: list[float] = []
+    checks: list[int] = []
+    lengths: list[float] = []
+    statuses: list[str] = []
+    direct = 0
+    snap_times: list[float] = []
     while len(times) < queries:
         a, b = valid_pts[rng.choice(len(valid_pts), 2, replace=False)]
         if np.linalg.norm(a - b) < min_separation_m:
