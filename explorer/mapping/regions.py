@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from explorer.log import get_logger
+from explorer.mapping.region_bridges import find_bridges
 from explorer.mapping.region_cache import ChangeMap, label_stats, labels_near, realign
 from explorer.mapping.region_openings import find_openings
 from explorer.mapping.region_segment import (
@@ -357,6 +358,17 @@ class RegionTracker(UnexploredMixin):
             keep[eid] = Entrance(eid, origin + (lo + centre + 0.5) * res, width, (ra, rb))
             self.connections.add(pair)
         self._width_cache = cache
+        pairs = [(e.a, e.b) for e in seg.entrances]
+        for br in find_bridges(seg.labels, pairs, fine, f, res):
+            ra, rb = self._label_ids[br.a], self._label_ids[br.b]
+            pair = frozenset((ra, rb))
+            if ra == rb or pair in self.connections:
+                continue
+            eid = self._pair_entrance.setdefault(pair, f"ent{self._next_entrance}")
+            if eid == f"ent{self._next_entrance}":
+                self._next_entrance += 1
+            keep[eid] = Entrance(eid, origin + (lo + br.index + 0.5) * res, br.width_m, (ra, rb))
+            self.connections.add(pair)
         for ph in self._placeholders.values():
             keep[ph.entrance_id] = Entrance(ph.entrance_id, ph.opening.position, ph.opening.width_m,
                                             (ph.parent, ph.id))

@@ -62,7 +62,7 @@ def test_tjunction_from_its_centre_is_three_branches_at_one_junction():
 
 @pytest.mark.timeout(120)
 def test_mine_loops_loops_are_cycles_without_duplicates():
-    tracker = _fly("mine-loops", ["west", "a", "b", "e", "f", "c", "d", "a"])
+    tracker = _fly("mine-loops", ["west", "a", "b", "e", "f", "c", "d", "a"], extra=([35.0, 12.0, 1.2], [37.0, 12.0, 1.2]))
     known = [r for r in tracker.regions.values() if r.known]
     graph = nx.Graph()
     graph.add_nodes_from(r.id for r in known)
@@ -76,6 +76,15 @@ def test_mine_loops_loops_are_cycles_without_duplicates():
     assert all(tracker.regions[r].shape == Shape.JUNCTION for r in at.values())
     # no two regions share space: their volumes add up to at most the mapped free volume
     assert sum(r.volume_m3 for r in known) <= tracker.vmap.free_volume_m3 + 1e-6
+    # the 0.5 m passage f -> n0 (scene.yaml) is an entrance narrower than the drone (0.6 m) from the
+    # region at f to a known region that reaches into the passage (f is at x = 36 m, n0 at 42 m)
+    at_f = tracker.region_at(np.asarray(scene.network.nodes["f"], float))
+    narrow = [e for e in tracker.entrances.values() if at_f in e.regions and e.width_m < 0.6
+              and e.position[0] > 36.5 and abs(e.position[1] - 12.0) < 1.0]
+    assert len(narrow) == 1
+    beyond = next(r for r in narrow[0].regions if r != at_f)
+    assert tracker.regions[beyond].known and tracker.regions[beyond].bbox_max[0] > 39.0
+    assert frozenset((at_f, beyond)) in tracker.connections
 
 
 @pytest.mark.timeout(120)
