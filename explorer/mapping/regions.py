@@ -226,7 +226,14 @@ class RegionTracker(UnexploredMixin):
         return np.array([evecs[0, 1], evecs[1, 1], 0.0])
 
     def _labels_of(self, points: np.ndarray) -> np.ndarray:
-        return self._label_at(points, search=1)
+        """Labels at opening centres: the region within 1.2 m (a frontier lies on the edge of the known
+        space, often on voxels no region covers), so that an opening is attached to the region it
+        looks out of rather than to wherever the robot is."""
+        labs = self._label_at(points, search=1)
+        miss = labs == 0
+        if miss.any():
+            labs[miss] = self._label_at(points[miss], search=3)
+        return labs
 
     def _new_id(self) -> str:
         rid = f"rgn{self._next_region}"
