@@ -62,14 +62,18 @@ class HazardAwareValidity(ValidityChecker):
         res = self.resolution_m
         reach = int(np.ceil((self.hazards.margin_m + self.hazards.cell_m) / res))
         idx, _ = self.vmap.world_to_index(cells)
-        for c in np.asarray(idx, np.int64):
-            a = np.maximum(c - reach - lo, 0)
-            b = np.minimum(c + reach + 1 - lo, np.asarray(mask.shape))
-            if np.any(b <= a):
-                continue
-            sub = np.argwhere(mask[a[0]:b[0], a[1]:b[1], a[2]:b[2]]) + a
-            if not len(sub):
-                continue
+        idx = np.asarray(idx, np.int64).reshape(-1, 3)
+        # the valid voxels within `reach` of some cell, tested once each (not once per cell)
+        a_all = np.maximum(idx - reach - lo, 0)
+        b_all = np.minimum(idx + reach + 1 - lo, np.asarray(mask.shape))
+        hits = np.flatnonzero(np.all(b_all > a_all, axis=1))
+        if not len(hits):
+            return mask
+        near = np.zeros(mask.shape, bool)
+        for a, b in zip(a_all[hits], b_all[hits], strict=True):
+            near[a[0]:b[0], a[1]:b[1], a[2]:b[2]] = True
+        sub = np.argwhere(mask & near)
+        if len(sub):
             centres = np.asarray(self.vmap.index_to_world(sub + lo))
             bad = sub[self.hazards.too_close(centres)]
             mask[bad[:, 0], bad[:, 1], bad[:, 2]] = False

@@ -374,9 +374,10 @@ def expand_map(ctx: NavContext, stats: NavStats | None = None,
     update = ctx.vmap.insert_scan(scan)
     ctx.planner.validity.note_update(update)
     stats.scans += 1
-    points = scan.points
-    step = max(1, len(points) // max(ctx.params.display_points, 1))
-    yield ScanEvent(ctx.clock.time_s, origin=np.asarray(scan.origin).copy(), points=points[::step],
+    returns = np.flatnonzero(scan.hit)  # scan.points[::step] without copying every return first
+    step = max(1, len(returns) // max(ctx.params.display_points, 1))
+    yield ScanEvent(ctx.clock.time_s, origin=np.asarray(scan.origin).copy(),
+                    points=np.asarray(scan.endpoints)[returns[::step]],
                     vision=scan.vision, gas=scan.gas)
     res = float(ctx.vmap.resolution_m)
     lo, hi = np.asarray(update.lo), np.asarray(update.hi)
