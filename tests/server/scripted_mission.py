@@ -118,14 +118,15 @@ class ScriptedMission:
         goal = start + [self.steps * self.step_m, 0, 0]
         yield PlanEvent(time_s=s.time_s, status="EXACT", path=np.vstack([start, goal]), goal=goal)
         reason = "explored"
-        for i in range(1, 2 * self.steps + 1):
+        out, direction, flown = 0, 1, 0
+        while not (out == 0 and direction < 0):
             if self._abort.is_set():
                 reason = "aborted"
                 break
-            if self._recall.is_set() and i <= self.steps:
-                reason = "recalled"
-                i = 2 * self.steps - i  # noqa: PLW2901 (turn round now)
-            out = i if i <= self.steps else 2 * self.steps - i
+            if self._recall.is_set() and direction > 0:
+                reason, direction = "recalled", -1  # turn round now
+            out += direction
+            flown += 1
             pos = start + [out * self.step_m, 0.0, 0.0]
             self._tick(pos)
             wall = np.array([[pos[0], start[1] + 1.5, start[2]], [pos[0], start[1] - 1.5, start[2]]])
@@ -141,8 +142,9 @@ class ScriptedMission:
             frontier = {"id": 1, "centroid": (pos + [1, 0, 0]).tolist()}
             yield FrontiersEvent(time_s=s.time_s, clusters=[frontier])
             yield MoveEvent(time_s=s.time_s, position=pos, battery_remaining_s=s.battery_remaining_s,
-                            path_length_m=i * self.step_m)
-            if i == self.steps:
+                            path_length_m=flown * self.step_m)
+            if out == self.steps and direction > 0:
+                direction = -1
                 self.graph.set_explored("rgn2", s.time_s)
                 s.current_region = "rgn1"
                 yield RegionEvent(time_s=s.time_s, change="explored", region={"id": "rgn2"})
