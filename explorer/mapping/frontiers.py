@@ -267,21 +267,24 @@ class FrontierTracker:
         keys, labs = keys[order], labs[order]
         max_vox = self.max_cluster_extent_m / self.vmap.resolution_m
         pieces = [p for comp in _components(pool) for p in _split(comp, max_vox)]
-        candidates = []
-        for n, p in enumerate(pieces):
-            if len(keys):
-                k = (p[:, 0] * shape[1] + p[:, 1]) * shape[2] + p[:, 2]
-                pos = np.clip(np.searchsorted(keys, k), 0, len(keys) - 1)
-                hit = keys[pos] == k
-                if hit.any():
-                    ids, counts = np.unique(labs[pos[hit]], return_counts=True)
-                    candidates += [(-int(c), n, int(i)) for i, c in zip(ids, counts, strict=True)]
         assigned: dict[int, int] = {}
         used: set[int] = set()
-        for _, n, cid in sorted(candidates):
-            if n not in assigned and cid not in used:
-                assigned[n] = cid
-                used.add(cid)
+        if len(keys) and pieces:
+            # overlap counts of every (piece, old id) pair at once; greedy by count, then piece, then id
+            allv = np.concatenate(pieces)
+            piece_of = np.repeat(np.arange(len(pieces), dtype=np.int64), [len(p) for p in pieces])
+            k = (allv[:, 0] * shape[1] + allv[:, 1]) * shape[2] + allv[:, 2]
+            pos = np.clip(np.searchsorted(keys, k), 0, len(keys) - 1)
+            hit = keys[pos] == k
+            if hit.any():
+                m = int(labs.max()) + 1
+                pairs, counts = np.unique(piece_of[hit] * m + labs[pos[hit]], return_counts=True)
+                piece_n, old_id = pairs // m, pairs % m
+                for j in np.lexsort((old_id, piece_n, -counts)):
+                    n, cid = int(piece_n[j]), int(old_id[j])
+                    if n not in assigned and cid not in used:
+                        assigned[n] = cid
+                        used.add(cid)
         for cid in set(old_ids) - used:
             self._excluded.discard(cid)
         for n, p in enumerate(pieces):
