@@ -7,12 +7,13 @@ the first `--scans` of them. Per scan, as `expand_map` / `_execute` do:
 
 - sensor: `ToFSensor.scan` (shared by both code paths: the same scan goes into both maps);
 - insert: `VoxelMap.insert_rays` (occupancy);
-- clearance: `ClearanceField.update` of the changed box;
+- clearance: `ClearanceField.update` of the changed box (`new`: marks blocks dirty, the reads below
+  recompute what they need);
 - frontiers: `new` notes the update (lazy) and reads the clusters once per simulated second (the
   FrontiersEvent's rate) and before each "plan" (every `--plan-every` scans); `before` updates eagerly
   every scan, as Navigate did;
-- validity: `note_update` plus CheckCollision of the remaining path (the next `--lookahead-m` of the
-  flight), as `_execute` does before every move;
+- validity: `note_update`, the planner's snapshot before each "plan", and CheckCollision of the
+  remaining path (the next `--lookahead-m` of the flight), as `_execute` does before every move;
 - total: the sum, and the real-time factor = flight seconds per scan (step / speed) / total.
 
 With `--compare` the map, clearance, frontier and validity modules of git commit `--before` are loaded
@@ -119,11 +120,11 @@ class Pipeline:
         self.cpu[stage].append(time.process_time() - c0)
         return out
 
-    def step(self, scan, read_frontiers: bool, remaining: np.ndarray) -> None:
+    def step(self, scan, read_frontiers: bool, plan: bool, remaining: np.ndarray) -> None:
         update = self._timed("insert", self.vmap.insert_rays, scan.origin, scan.endpoints, scan.hit)
         self._timed("clearance", self._clearance, update)
-        self._timed("frontiers", self._frontiers, update, read_frontiers)
-        self._timed("validity", self._validity, update, remaining)
+        self._timed("frontiers", self._frontiers, update, read_frontiers or plan)
+        self._timed("validity", self._validity, update, plan, remaining)
 
     def _clearance(self, update) -> None:
         if not update.empty:
@@ -137,8 +138,10 @@ class Pipeline:
         elif not update.empty:
             self.frontiers.update(update)
 
-    def _validity(self, update, remaining: np.ndarray) -> None:
+    def _validity(self, update, plan: bool, remaining: np.ndarray) -> None:
         self.validity.note_update(update)
+        if plan:
+            self.validity.snapshot()  # what the motion planner reads
         self.validity.first_invalid(remaining)
 
     def finish(self) -> list:
@@ -178,15 +181,17 @@ def run(args) -> dict:
     look = max(1, int(round(args.lookahead_m / args.step)))
     warm = sensor.scan(points[0], time_s=0.0)  # compile / warm every code path on a throw-away map
     for p in pipelines.values():
-        Pipeline(scene, type(p.vmap), type(p.frontiers), type(p.validity), p.lazy).step(warm, True, points[:5])
+        Pipeline(scene, type(p.vmap), type(p.frontiers), type(p.validity), p.lazy).step(warm, True, True,
+                                                                                        points[:5])
     sensor_ms = []
     for i, q in enumerate(points):
         t0 = time.perf_counter()
         scan = sensor.scan(q, time_s=i * flight_s)
         sensor_ms.append((time.perf_counter() - t0) * 1e3)
-        read = i % read_every == 0 or i % args.plan_every == 0 or i == len(points) - 1
+        read = i % read_every == 0 or i == len(points) - 1
+        plan = i % args.plan_every == 0
         for p in pipelines.values():
-            p.step(scan, read, points[i : i + look])
+            p.step(scan, read, plan, points[i : i + look])
     sensor_arr = np.asarray(sensor_ms)
     out: dict = {"scene": args.scene, "scans": len(points), "step_m": args.step,
                  "flight_s_per_scan": flight_s, "free_m3": round(pipelines["new"].vmap.free_volume_m3, 1),

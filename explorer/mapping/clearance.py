@@ -6,9 +6,13 @@ voxel that is occupied, unknown, or outside the grid (unknown space is not flown
 index box [lo, hi] can only change clearance within that box grown by c = ceil(cap / resolution)
 voxels, and those values depend only on states within a further c voxels: the update recomputes an
 exact Euclidean distance transform (Felzenszwalb-Huttenlocher, compiled) on that window and writes
-back the inner part. Values are stored
-as uint8 steps of cap / 250 (8 mm at the 2 m default) in pool rows aligned with the occupancy blocks,
-so a look-up is an array read.
+back the inner part. Values are stored as uint8 steps of cap / 250 (8 mm at the 2 m default) in pool
+rows aligned with the occupancy blocks, so a look-up is an array read.
+
+Lazy: an insertion only marks the blocks of that window dirty; a read recomputes the dirty blocks it
+needs first (grouped into a few boxes), so consecutive scans that change almost the same space cost
+one transform when the planner reads it, and CheckCollision's look-ups along the remaining path
+recompute only the blocks the path crosses. Every value read is exact for the map as it is.
 """
 
 from __future__ import annotations
@@ -38,6 +42,9 @@ class ClearanceField:
         self._o = [float(v) for v in vmap.origin]
         self._res = float(vmap.resolution_m)
         self._shape = [int(v) for v in vmap.shape]
+        self._dirty = np.zeros(vmap._btab.shape, bool)  # blocks whose stored values may be stale
+        self._n_dirty = 0
+        self.recomputed_blocks = 0  # blocks brought up to date so far (cost counter)
 
     @property
     def row_nbytes(self) -> int:
@@ -94,32 +101,99 @@ class ClearanceField:
         return out
 
     def update(self, lo, hi) -> None:
-        """Refresh the stored clearance after states changed in the inclusive index box [lo, hi]."""
+        """States changed in the inclusive index box [lo, hi]: the blocks whose clearance that can change
+        are marked dirty (recomputed when read)."""
         ilo, ihi = self.window_for(lo, hi)
         if np.any(ihi < ilo):
             return
+        blo, bhi = ilo >> K.BLOCK_SHIFT, ihi >> K.BLOCK_SHIFT
+        self._dirty[blo[0]:bhi[0] + 1, blo[1]:bhi[1] + 1, blo[2]:bhi[2] + 1] = True
+        self._n_dirty = -1  # unknown: recounted when needed
+
+    def _store(self, ilo: np.ndarray, ihi: np.ndarray) -> None:
+        """Recompute and store the exact clearance of the inclusive index box [ilo, ihi] (in the grid)."""
         sq, org = self._squared_window(ilo, ihi)
         if sq is None:
             sq = np.zeros((0, 0, 0), np.float64)
         K.store_clearance_kernel(sq, org, ilo, ihi, self._map._btab, self._pool, self._res, self.cap_m,
                                  self.step_m)
 
+    @property
+    def dirty_blocks(self) -> int:
+        """Blocks whose stored clearance waits for a recomputation."""
+        if self._n_dirty < 0:
+            self._n_dirty = int(np.count_nonzero(self._dirty))
+        return self._n_dirty
+
+    def refresh(self, lo=None, hi=None) -> None:
+        """Bring the stored values of the inclusive index box [lo, hi] (default: everything) up to date."""
+        if self.dirty_blocks == 0:
+            return
+        if lo is None or hi is None:
+            self._refresh_blocks(np.argwhere(self._dirty))
+            return
+        lo, hi = self._map._clip_box(lo, hi)
+        if np.any(hi < lo):
+            return
+        blo, bhi = lo >> K.BLOCK_SHIFT, hi >> K.BLOCK_SHIFT
+        sub = self._dirty[blo[0]:bhi[0] + 1, blo[1]:bhi[1] + 1, blo[2]:bhi[2] + 1]
+        if sub.any():
+            self._refresh_blocks(np.argwhere(sub) + blo)
+
+    def _refresh_points(self, idx: np.ndarray) -> None:
+        """Refresh the dirty blocks holding the (n, 3) in-grid voxel indices `idx`."""
+        if self.dirty_blocks == 0 or not len(idx):
+            return
+        b = idx >> K.BLOCK_SHIFT
+        d = self._dirty[b[:, 0], b[:, 1], b[:, 2]]
+        if d.any():
+            self._refresh_blocks(np.unique(b[d], axis=0))
+
+    def _refresh_blocks(self, blocks: np.ndarray) -> None:
+        """Recompute the (k, 3) dirty block coordinates in boxes at least half full of them (a box is
+        halved across its longest side until it is), then mark them clean."""
+        boxes = [np.asarray(blocks, np.int64)]
+        while boxes:
+            bl = boxes.pop()
+            lo, hi = bl.min(axis=0), bl.max(axis=0)
+            span = hi - lo + 1
+            if len(bl) > 1 and 2 * len(bl) < int(np.prod(span)):
+                ax = int(np.argmax(span))
+                left = bl[:, ax] < lo[ax] + span[ax] // 2
+                boxes += [bl[left], bl[~left]]
+                continue
+            vlo, vhi = self._map._clip_box(lo << K.BLOCK_SHIFT, ((hi + 1) << K.BLOCK_SHIFT) - 1)
+            self._store(vlo, vhi)
+            self._dirty[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1, lo[2]:hi[2] + 1] = False
+            self.recomputed_blocks += int(np.prod(span))
+        self._n_dirty = -1
+
     def recompute_all(self) -> None:
-        """Recompute the whole known box (reference; cost grows with the map)."""
-        lo, hi = self._map.known_index_box()
-        if np.all(hi >= lo):
-            self.update(lo, hi)
+        """Recompute every allocated block now (reference; cost grows with the map)."""
+        rows = int(self._map._nalloc[0])
+        if rows:
+            self._dirty[:] = False
+            coords = self._map._block_coords[:rows].astype(np.int64)
+            self._dirty[coords[:, 0], coords[:, 1], coords[:, 2]] = True
+            self._n_dirty = -1
+            self.refresh()
 
     def at(self, points) -> np.ndarray:
         """(n,) float32 metres at (n, 3) world points; 0 outside the grid or where not free."""
         vmap = self._map
         p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        if self.dirty_blocks:
+            idx, inside = vmap.world_to_index(p)
+            self._refresh_points(idx[inside])
         vals = K.lookup_points_kernel(p, vmap.origin, self._res, vmap.shape, vmap._btab, self._pool,
                                       np.uint8(0), np.uint8(0))
         return vals.astype(np.float32) * np.float32(self.step_m)
 
     def at_index(self, idx) -> np.ndarray:
         i = np.ascontiguousarray(idx, dtype=np.int64).reshape(-1, 3)
+        if self.dirty_blocks:
+            inside = np.all((i >= 0) & (i < self._map.shape), axis=1)
+            self._refresh_points(i[inside])
         vals = K.lookup_kernel(i, self._map.shape, self._map._btab, self._pool, np.uint8(0), np.uint8(0))
         return vals.astype(np.float32) * np.float32(self.step_m)
 
@@ -131,11 +205,14 @@ class ClearanceField:
         iz = math.floor((z - o[2]) / res)
         if not (0 <= ix < s[0] and 0 <= iy < s[1] and 0 <= iz < s[2]):
             return 0.0
-        b = self._map._btab.item(ix >> 3, iy >> 3, iz >> 3)  # BLOCK_SHIFT = 3
+        if self._n_dirty and self._dirty.item(ix >> 3, iy >> 3, iz >> 3):  # BLOCK_SHIFT = 3
+            self._refresh_blocks(np.array([[ix >> 3, iy >> 3, iz >> 3]], np.int64))
+        b = self._map._btab.item(ix >> 3, iy >> 3, iz >> 3)
         if b < 0:
             return 0.0
         return self._pool.item(b, ((ix & 7) << 6) | ((iy & 7) << 3) | (iz & 7)) * self.step_m
 
     def dense(self, lo, hi) -> np.ndarray:
         """(nx, ny, nz) float32 stored clearance over the inclusive index box, clipped to the grid."""
+        self.refresh(lo, hi)
         return self._map.dense(self._pool, lo, hi, 0).astype(np.float32) * np.float32(self.step_m)
