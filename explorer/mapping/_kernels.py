@@ -597,3 +597,44 @@ def split_side_kernel(voxels):
             t += (voxels[i, j] - mean[j]) * vecs[j, 2]
         side[i] = t >= 0.0
     return side
+
+
+@njit(cache=True)
+def clear_of_within_kernel(points, grid_origin, res, shape, btab, state, max_sq):
+    """(n,) bool for (n, 3) world points (metres): the point's voxel is inside the grid and no voxel
+    that is not FREE (occupied, unknown, outside the grid) lies within squared voxel distance `max_sq`
+    of it (its own voxel included, at distance 0). Read from the states directly: the answer to
+    "clearance above a threshold" without the clearance store."""
+    n = points.shape[0]
+    out = np.zeros(n, np.bool_)
+    r = int(np.sqrt(max_sq))
+    while (r + 1) * (r + 1) <= max_sq:
+        r += 1
+    for i in range(n):
+        cx = int(np.floor((points[i, 0] - grid_origin[0]) / res))
+        cy = int(np.floor((points[i, 1] - grid_origin[1]) / res))
+        cz = int(np.floor((points[i, 2] - grid_origin[2]) / res))
+        if not (0 <= cx < shape[0] and 0 <= cy < shape[1] and 0 <= cz < shape[2]):
+            continue
+        ok = True
+        for dx in range(-r, r + 1):
+            if not ok:
+                break
+            ix = cx + dx
+            for dy in range(-r, r + 1):
+                if not ok:
+                    break
+                iy = cy + dy
+                for dz in range(-r, r + 1):
+                    if dx * dx + dy * dy + dz * dz > max_sq:
+                        continue
+                    iz = cz + dz
+                    if ix < 0 or iy < 0 or iz < 0 or ix >= shape[0] or iy >= shape[1] or iz >= shape[2]:
+                        ok = False
+                        break
+                    b = btab[ix >> BLOCK_SHIFT, iy >> BLOCK_SHIFT, iz >> BLOCK_SHIFT]
+                    if b < 0 or state[b, _local(ix, iy, iz)] != FREE:
+                        ok = False
+                        break
+        out[i] = ok
+    return out

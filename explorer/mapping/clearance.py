@@ -189,6 +189,39 @@ class ClearanceField:
                                       np.uint8(0), np.uint8(0))
         return vals.astype(np.float32) * np.float32(self.step_m)
 
+    def at_least(self, points, threshold_m: float) -> np.ndarray:
+        """(n,) bool: `at(points) >= threshold_m`, without recomputing dirty blocks: while any block is
+        dirty the answer comes from the states (no voxel that is not free within the distance that
+        the stored, quantised clearance would need to fall below the threshold), which is exact and
+        costs ~100 look-ups per point, far less than a transform for CheckCollision's few hundred."""
+        p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        if self.dirty_blocks == 0:
+            return np.asarray(self.at(p), dtype=np.float64) >= threshold_m
+        max_sq = self._max_sq_below(float(threshold_m))
+        if max_sq is None:  # the threshold is above the cap: nothing qualifies
+            return np.zeros(len(p), bool)
+        vmap = self._map
+        return K.clear_of_within_kernel(p, vmap.origin, self._res, vmap.shape, vmap._btab, vmap._state,
+                                        max_sq)
+
+    def _max_sq_below(self, threshold_m: float) -> int | None:
+        """The largest squared voxel distance n whose stored clearance (as `at` returns it) is below
+        `threshold_m` (the stored value grows with n); None when even the cap is below it."""
+        cache = self.__dict__.setdefault("_max_sq_cache", {})
+        if threshold_m not in cache:
+            step32, cap32 = np.float32(self.step_m), np.float32(self.cap_m)
+            found = None
+            for n in range(0, (self.cap_voxels + 2) ** 2 + 1):
+                v = np.float32(min(math.sqrt(n) * self._res, self.cap_m))
+                stored = np.float32(np.uint8(np.rint(v / step32))) * step32
+                if float(stored) >= threshold_m:
+                    found = n - 1
+                    break
+            if found is None and float(np.float32(np.uint8(np.rint(cap32 / step32))) * step32) >= threshold_m:
+                found = (self.cap_voxels + 2) ** 2
+            cache[threshold_m] = found
+        return cache[threshold_m]
+
     def at_index(self, idx) -> np.ndarray:
         i = np.ascontiguousarray(idx, dtype=np.int64).reshape(-1, 3)
         if self.dirty_blocks:

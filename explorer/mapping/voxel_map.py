@@ -221,6 +221,11 @@ class VoxelMap:
         voxel centre, capped at clearance_cap_m; 0 where the voxel is not free."""
         return self.clearance.at(points)
 
+    def clearance_at_least(self, points, threshold_m: float) -> np.ndarray:
+        """(n,) bool: clearance_at(points) >= threshold_m, computed without refreshing stale clearance
+        blocks (from the states near each point): what CheckCollision asks after every scan."""
+        return self.clearance.at_least(points, threshold_m)
+
     def clearance_at_point(self, x: float, y: float, z: float) -> float:
         """Fast path of `clearance_at` for one point (the planner's validity callback)."""
         return self.clearance.at_point(x, y, z)

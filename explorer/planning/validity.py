@@ -138,6 +138,9 @@ class ValidityChecker:
         """(n,) bool: which of the (n, 3) world points are valid drone positions now."""
         p = np.atleast_2d(np.asarray(points, dtype=np.float64))
         self.checks += len(p)
+        at_least = getattr(self.vmap, "clearance_at_least", None)
+        if at_least is not None:  # the same answer without bringing stale clearance up to date
+            return np.asarray(at_least(p, self.required_clearance_m), dtype=bool)
         return np.asarray(self.vmap.clearance_at(p), dtype=np.float64) >= self.required_clearance_m
 
     def first_invalid(self, path: np.ndarray, step_m: float | None = None) -> int | None:

@@ -106,3 +106,23 @@ def test_squared_edt_kernel_equals_scipy_below_the_cap():
         close = want < big
         assert np.allclose(got[close], want[close])
         assert np.all(got[~close] >= big - 1e-9)
+
+
+def test_lazy_blocks_and_threshold_queries_equal_the_refreshed_store():
+    """Insertions only mark blocks dirty; `clearance_at_least` answers from the states while blocks are
+    dirty, and equals the stored clearance compared with the threshold once everything is refreshed."""
+    vmap = mapped_tunnel(stops=(2.0, 4.5))
+    vmap.clearance.refresh()
+    vmap.insert_scan(tunnel_scan((7.0, 1.5, 1.3)))
+    assert vmap.clearance.dirty_blocks > 0
+    rng = np.random.default_rng(8)
+    free = vmap.free_voxel_indices()
+    pts = np.concatenate([rng.uniform(vmap.origin, vmap.bounds_max, size=(300, 3)),
+                          vmap.index_to_world(free[rng.choice(len(free), 600)])])
+    thresholds = (0.199, 0.3, 0.499, 0.8, 1.0, 1.2)
+    fast = {t: vmap.clearance_at_least(pts, t) for t in thresholds}
+    assert vmap.clearance.dirty_blocks > 0  # answered without refreshing
+    stored = vmap.clearance_at(pts)  # refreshes the blocks these points are in
+    for t in thresholds:
+        assert np.array_equal(fast[t], stored >= t), t
+    assert fast[0.499].any() and not fast[0.499].all() and not fast[1.2].any()
