@@ -4,7 +4,10 @@ A frontier voxel is a free voxel with at least one unknown 6-neighbour inside th
 is not unknown: there is nothing to explore there). After an insertion whose state changes lie in the
 index box [lo, hi], only voxels in [lo - 1, hi + 1] can change frontier status; the tracker re-checks
 that box and re-clusters only the clusters that touch it (found through a coarse spatial hash), as FUEL
-does, so an update costs what the scan changed, not what the map holds.
+does, so an update costs what the scan changed, not what the map holds. The tracker is lazy: `note`
+records the change box (merging it with pending boxes it overlaps), and the clusters are brought up to
+date when next read (`clusters`, `all_clusters`, `excluded_ids`, `exclude`, `frontier_voxel_indices`),
+so ten scans 0.2 m apart between two reads cost about one update.
 
 Clusters are 26-connected components of frontier voxels, split in two along their main PCA axis while
 their extent exceeds `max_cluster_extent_m`; clusters under `min_cluster_voxels` are kept (they may
