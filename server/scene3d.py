@@ -207,7 +207,7 @@ class Scene3D:
         cam = self.server.initial_camera
         cam.look_at = _tuple(centre)
         reach = float(max(size[:2]))
-        cam.position = (float(centre[0]), float(centre[1]) - 0.9 * reach, float(centre[2]) + reach)
+        cam.position = (float(centre[0]), float(centre[1]) - 0.55 * reach, float(centre[2]) + 0.6 * reach)
         cam.up = (0.0, 0.0, 1.0)
 
     # -- events (runner thread) -----------------------------------------------------------------------
@@ -391,7 +391,7 @@ class Scene3D:
             box = sc.add_box(f"/regions/{rid}/box", color=colour, dimensions=_tuple(dims), wireframe=True,
                              position=_tuple(centre))
             label = sc.add_label(f"/regions/{rid}/label", text, position=_tuple(node["position"]),
-                                 anchor="bottom-center", font_screen_scale=0.8)
+                                 anchor="bottom-center", font_screen_scale=0.65)
             self._region_nodes[rid] = (box, label)
             return
         box, label = self._region_nodes[rid]

@@ -38,6 +38,7 @@ def run_serve(args: argparse.Namespace) -> int:
 
     for label, port in (("--port", args.port), ("--viser-port", args.viser_port)):
         with socket.socket() as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn does: TIME_WAIT is fine
             try:
                 probe.bind((args.host, port))
             except OSError as exc:

@@ -63,7 +63,7 @@ export class GraphMap {
     }
     for (const n of nodes) {
       const [cx, cy] = where[n.id];
-      const r = n.type === "void" ? 11 : 8;
+      const r = n.type === "void" ? 10 : n.type === "entry" ? 5 : 7;
       if (n.id === view.robot_region) el("circle", { cx, cy, r: r + 5, class: "robot" }, svg);
       const classes = ["node"];
       if (n.chosen) classes.push("chosen");
@@ -78,7 +78,7 @@ export class GraphMap {
       const title = el("title", {}, shape);
       title.textContent = `${n.label} (${n.state})`;
       shape.addEventListener("click", () => { this.selected = n.id; this.onSelect(n); this.draw(this.view); });
-      el("text", { x: cx + r + 4, y: cy + 4, class: "label" }, svg).textContent = n.label;
+      el("text", { x: cx + r + 3, y: cy + 4, class: "label" }, svg).textContent = n.id;
     }
   }
 }
