@@ -47,6 +47,8 @@ class ChangeMap:
         self.lo = np.zeros(3, np.int64)
         self.block_dist_m = np.zeros((0, 0, 0), np.float32)
         self.n_changed = 0
+        self.previous = np.zeros((0, 0, 0), np.int8)
+        self.current = np.zeros((0, 0, 0), np.int8)
 
     def update(self, fine: np.ndarray, lo: np.ndarray) -> int:
         """Compare `fine` with the previous states; returns the number of changed voxels."""
@@ -55,6 +57,8 @@ class ChangeMap:
         nb = tuple(-(-n // b) for n in fine.shape)
         blocks = np.zeros(nb, bool)
         n = _changed_blocks(fine, prev, b, blocks)
+        self.previous = prev  # the previous update's states, aligned with `fine`
+        self.current = fine
         self._prev, self._prev_lo, self.lo = fine, np.asarray(lo, np.int64).copy(), np.asarray(lo, np.int64)
         self.n_changed = n
         if not blocks.any():
@@ -66,6 +70,10 @@ class ChangeMap:
             # a changed voxel in a block d blocks away is at least (d - sqrt 3) blocks from any voxel here
             self.block_dist_m = (np.maximum(d - np.sqrt(3.0), 0.0) * b * self.resolution_m).astype(np.float32)
         return n
+
+    def unchanged(self, win: tuple[slice, ...]) -> bool:
+        """True when no fine voxel in the window `win` (slices of the current box) changed."""
+        return bool(np.array_equal(self.current[win], self.previous[win]))
 
     def changed_near(self, idx: np.ndarray, radius_m: float) -> np.ndarray:
         """(n,) bool for (n, 3) fine voxel coordinates of the current box (floats are floored)."""

@@ -338,7 +338,7 @@ class RegionTracker(UnexploredMixin):
         keep: dict[str, Entrance] = {}
         self.connections = set()
         search = self.params.segment.width_search_m
-        reach = search + 3.0  # the width sees the map this far (its clearance window, label shifts)
+        reach = search + 2.0  # the width sees the map this far (its clearance window)
         cache: dict[frozenset[str], tuple[np.ndarray, float]] = {}
         for e in seg.entrances:
             ra, rb = self._label_ids[e.a], self._label_ids[e.b]
@@ -387,15 +387,16 @@ class RegionTracker(UnexploredMixin):
                     self.regions[rid].entrance_ids.append(ent.id)
 
     def _cached_width(self, pair: frozenset[str], centre: np.ndarray, reach_m: float) -> float | None:
-        """The width measured last time at this interface, when it has not moved and the map did not
-        change within `reach_m` of it."""
+        """The width measured last time at this interface, when it has not moved and no map voxel
+        changed within `reach_m` of it (the window its clearance is computed on)."""
         if not self.params.incremental or pair not in self._width_cache:
             return None
         where, width = self._width_cache[pair]
         moved = np.abs(where - (centre + self._changes.lo)).max() > self.params.coarse_factor
-        if moved or self._changes.changed_near(centre[None], reach_m)[0]:
+        if moved:
             return None
-        return width
+        win = window_around(centre, reach_m, self.vmap.resolution_m, self._changes.current.shape)
+        return width if self._changes.unchanged(win) else None
 
     def _fine_clearance(self, fine: np.ndarray, win: tuple, centre: np.ndarray, search: float) -> np.ndarray:
         """Distance to the nearest occupied voxel (metres) over the window `win` of `fine`, from an EDT
