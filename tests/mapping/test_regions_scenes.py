@@ -62,7 +62,9 @@ def test_tjunction_from_its_centre_is_three_branches_at_one_junction():
 
 @pytest.mark.timeout(120)
 def test_mine_loops_loops_are_cycles_without_duplicates():
-    tracker = _fly("mine-loops", ["west", "a", "b", "e", "f", "c", "d", "a"], extra=([35.0, 12.0, 1.2], [37.0, 12.0, 1.2]))
+    # ... then back to f and up to the mouth of the 0.5 m passage to n0
+    tracker = _fly("mine-loops", ["west", "a", "b", "e", "f", "c", "d", "a"],
+                   extra=([35.0, 12.0, 1.2], [37.0, 12.0, 1.2]))
     known = [r for r in tracker.regions.values() if r.known]
     graph = nx.Graph()
     graph.add_nodes_from(r.id for r in known)
