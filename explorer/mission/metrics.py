@@ -2,6 +2,8 @@
 
 Times are simulated seconds unless the name says `wall`. Volumes are m3 of the drone's own map;
 `coverage` and `entered_hazard` are scored against ground truth, which the drone never reads.
+`coverage` is the share of the feasible free space (the voxels a perfect map at the same resolution
+marks free: see `explorer.mission.scoring.coverage_target`) that the drone's map marks free.
 """
 
 from __future__ import annotations

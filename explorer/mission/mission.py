@@ -25,7 +25,7 @@ from explorer.mission.events import EndEvent, Event, MoveEvent, StatusEvent
 from explorer.mission.explore import usable_clusters
 from explorer.mission.high_level import go_home, semantic_strategy
 from explorer.mission.metrics import Metrics, time_to_coverage
-from explorer.mission.scoring import coverage, entered_hazard
+from explorer.mission.scoring import coverage, coverage_target, entered_hazard
 from explorer.scene.model import Scene
 from explorer.sim.ground_truth import GroundTruth, compute_ground_truth
 
@@ -71,6 +71,7 @@ class Mission:
         self.preset = preset
         self.ctx = build_context(scene, self.config)
         self._truth: GroundTruth | None = None
+        self._coverage_target: np.ndarray | None = None
         self.coverage_curve: list[tuple[float, float]] = []
         self._coverage = 0.0
         self._next_sample_s = 0.0
@@ -164,7 +165,9 @@ class Mission:
     def _sample_coverage(self, force: bool = False) -> None:
         now = self.ctx.clock.time_s
         if force or now >= self._next_sample_s:
-            self._coverage = coverage(self.ctx.vmap, self.truth)
+            if self._coverage_target is None:
+                self._coverage_target = coverage_target(self.truth)
+            self._coverage = coverage(self.ctx.vmap, self.truth, self._coverage_target)
             self.coverage_curve.append((now, self._coverage))
             self._next_sample_s = now + COVERAGE_SAMPLE_S
 

@@ -9,16 +9,27 @@ from explorer.mapping import VoxelMap
 from explorer.sim.ground_truth import GroundTruth
 
 
-def coverage(vmap: VoxelMap, truth: GroundTruth) -> float:
-    """Explored free volume of the feasible space over its ground-truth volume (0..1)."""
-    if truth.feasible_free_volume_m3 <= 0:
-        return 0.0
+def coverage_target(truth: GroundTruth) -> np.ndarray:
+    """(nx, ny, nz) bool: the feasible free voxels that a perfect occupancy map at the ground truth's
+    resolution marks free, those whose centre lies more than half a voxel from every wall. The voxels
+    that straddle a wall are occupied in any occupancy map (OctoMap's too), so counting them would cap
+    coverage at about 0.85 in a 3 m tunnel at 0.2 m; scanning from every feasible point reaches 0.99+
+    of this target."""
+    return truth.feasible & truth.interior
+
+
+def coverage(vmap: VoxelMap, truth: GroundTruth, target: np.ndarray | None = None) -> float:
+    """Share of `coverage_target(truth)` that the drone's map marks free (0..1)."""
+    target = coverage_target(truth) if target is None else target
+    total = int(np.count_nonzero(target))
     idx = vmap.free_voxel_indices()
-    if not len(idx):
+    if total == 0 or not len(idx):
         return 0.0
-    centres = vmap.index_to_world(idx)
-    covered = np.count_nonzero(truth.is_feasible_at(centres)) * vmap.voxel_volume_m3
-    return float(min(1.0, covered / truth.feasible_free_volume_m3))
+    cells = np.floor((vmap.index_to_world(idx) - truth.origin) / truth.resolution_m).astype(np.int64)
+    inside = np.all((cells >= 0) & (cells < np.array(target.shape)), axis=1)
+    cells = cells[inside]
+    covered = int(np.count_nonzero(target[cells[:, 0], cells[:, 1], cells[:, 2]]))
+    return float(min(1.0, covered / total))
 
 
 def entered_hazard(trajectory: np.ndarray, truth: GroundTruth, step_m: float = 0.1) -> bool:

@@ -29,13 +29,15 @@ def test_abort_stops_the_mission_where_the_drone_is():
     assert mission.state.finished
 
 
-def test_recall_from_another_thread_brings_the_drone_home():
+def test_recall_from_another_thread_brings_the_drone_home(tjunction_mission):
     mission = Mission(load_scene("tjunction"), MissionConfig(think_time_s=0.05))
-    it, events = _fly_until_moves(mission, 25)
+    it, events = _fly_until_moves(mission, 10)
     threading.Thread(target=mission.request_recall).start()
     rest = list(it)
     end = rest[-1]
     assert isinstance(end, EndEvent)
     assert end.reason == "recalled"
     assert end.returned_home
-    assert mission.metrics().coverage < 0.95
+    full, _ = tjunction_mission
+    assert mission.metrics().path_length_m < full.metrics().path_length_m
+    assert mission.metrics().exploration_time_s < full.metrics().exploration_time_s
