@@ -66,9 +66,35 @@ def browser():
         b.close()
 
 
-def test_console_start_watch_inspect_abort(console_url, browser):
+@pytest.fixture
+def new_page(browser):
+    """Pages are closed after each test: a page showing the 3D view keeps software WebGL busy."""
+    pages = []
+
+    def make(width: int, height: int):
+        page = browser.new_page(viewport={"width": width, "height": height})
+        pages.append(page)
+        return page
+
+    yield make
+    for page in pages:
+        page.close()
+
+
+def test_the_3d_view_renders(console_url, new_page):
+    """First, while the scene is still light: the viser client loads with the console's layer panel."""
+    page = new_page(1200, 760)
+    page.goto(console_url["viser"])
+    playwright_api.expect(page.get_by_text("Layers")).to_be_visible(timeout=60_000)
+    playwright_api.expect(page.get_by_text(re.compile("Fused point cloud"))).to_be_visible()
+    page.wait_for_timeout(1500)
     ARTIFACTS.mkdir(exist_ok=True)
-    page = browser.new_page(viewport={"width": 1500, "height": 950})
+    page.screenshot(path=str(ARTIFACTS / "viser-3d-view.png"), timeout=90_000)
+
+
+def test_console_start_watch_inspect_abort(console_url, new_page):
+    ARTIFACTS.mkdir(exist_ok=True)
+    page = new_page(1500, 950)
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
     page.goto(console_url["console"])
@@ -113,24 +139,14 @@ def test_console_start_watch_inspect_abort(console_url, browser):
     assert not errors, errors
 
 
-def test_console_shows_api_errors_clearly(console_url, browser):
-    page = browser.new_page(viewport={"width": 1400, "height": 900})
+def test_console_shows_api_errors_clearly(console_url, new_page):
+    page = new_page(1400, 900)
     page.goto(console_url["console"])
     playwright_api.expect(page.locator("#server-badge")).to_have_text("online", timeout=20_000)
     page.set_input_files("#scene-upload", files=[
         {"name": "scene.yaml", "mimeType": "application/x-yaml", "buffer": b"name: [unclosed\n  start: 1"}])
     toast = page.locator(".toast.error").first
     playwright_api.expect(toast).to_contain_text("not valid YAML", timeout=20_000)
-
-
-def test_the_3d_view_renders(console_url, browser):
-    page = browser.new_page(viewport={"width": 1200, "height": 800})
-    page.goto(console_url["viser"])
-    playwright_api.expect(page.get_by_text("Layers")).to_be_visible(timeout=30_000)
-    playwright_api.expect(page.get_by_text(re.compile("Fused point cloud"))).to_be_visible()
-    page.wait_for_timeout(3000)
-    ARTIFACTS.mkdir(exist_ok=True)
-    page.screenshot(path=str(ARTIFACTS / "viser-3d-view.png"), timeout=90_000)
 
 
 def _wait_for_text(page, selector: str, ok, timeout_s: float = 60.0) -> str:
