@@ -33,13 +33,12 @@ def densify(path: np.ndarray, step_m: float) -> np.ndarray:
     path = np.asarray(path, dtype=np.float64).reshape(-1, 3)
     if len(path) < 2:
         return path.copy()
-    pieces = []
-    for a, b in zip(path[:-1], path[1:], strict=True):
-        n = max(int(np.ceil(np.linalg.norm(b - a) / step_m)), 1)
-        t = np.arange(n, dtype=np.float64)[:, None] / n
-        pieces.append(a + t * (b - a))
-    pieces.append(path[-1:])
-    return np.concatenate(pieces)
+    d = path[1:] - path[:-1]
+    n = np.maximum(np.ceil(np.linalg.norm(d, axis=1) / step_m).astype(np.int64), 1)
+    seg = np.repeat(np.arange(len(d)), n)  # all segments at once: CheckCollision runs this every scan
+    k = np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n)
+    t = k.astype(np.float64)[:, None] / n[seg][:, None]
+    return np.concatenate([path[:-1][seg] + t * d[seg], path[-1:]])
 
 
 def path_length(path: np.ndarray) -> float:
