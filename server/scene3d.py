@@ -13,17 +13,17 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import viser
 
 from explorer.log import get_logger
-from explorer.mission.events import Event, FrontiersEvent, MoveEvent, PlanEvent, RegionEvent, ScanEvent
+from explorer.mission.events import Event
 from explorer.scene.model import Hazard, Scene
 
 from . import conversions as conv
+from .scene3d_data import EventData
 
 log = get_logger(__name__)
 
@@ -39,29 +39,11 @@ LAYERS: tuple[tuple[str, str, str, bool], ...] = (  # (name, node path, label, v
     ("drone", "/drone", "Drone + sensor range", True),
     ("hazards", "/hazards", "Known hazards", True),
 )
-CLOUD_VOXEL_M = 0.1
-CLOUD_MAX_POINTS = 250_000
 OCCUPIED_MAX_POINTS = 150_000
 HEAVY_PERIOD_S = 1.0
 HAZARD_COLOURS = {"gas": (235, 70, 70), "vision": (200, 170, 90)}
 _EMPTY_POINT = np.zeros((1, 3), np.float32)
 _EMPTY_SEGMENT = np.zeros((1, 2, 3), np.float32)
-
-
-@dataclass
-class _Pending:
-    """What the events told since the last flush (filled in the runner thread)."""
-
-    cloud_chunks: list[np.ndarray] = field(default_factory=list)
-    cloud: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
-    cloud_keys: set[int] = field(default_factory=set)
-    position: np.ndarray | None = None
-    trajectory: list[np.ndarray] = field(default_factory=list)
-    plan: np.ndarray | None = None
-    frontiers: np.ndarray | None = None
-    hazards_seen: list[Hazard] = field(default_factory=list)
-    region_boxes: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
-    dirty: set[str] = field(default_factory=set)
 
 
 class Scene3D:
@@ -79,7 +61,7 @@ class Scene3D:
         self._region_nodes: dict[str, tuple[Any, Any]] = {}
         self._hazard_nodes: dict[str, Any] = {}
         self._scene: Scene | None = None
-        self._pending = _Pending()
+        self._pending = EventData()
         self._last_flush = 0.0
         self._last_heavy = 0.0
         self._checkboxes: dict[str, Any] = {}
@@ -156,7 +138,7 @@ class Scene3D:
             self._scene = scene
             self._mission = None
             self._make_cut_slider(scene)
-            self._pending = _Pending(position=np.asarray(scene.start, np.float32))
+            self._pending = EventData(position=np.asarray(scene.start, np.float32))
             for box, label in self._region_nodes.values():
                 box.remove()
                 label.remove()
@@ -213,50 +195,14 @@ class Scene3D:
     # -- events (runner thread) -----------------------------------------------------------------------
 
     def on_event(self, event: Event, mission: Any) -> None:
-        p = self._pending
-        if isinstance(event, ScanEvent):
-            if len(event.points):
-                p.cloud_chunks.append(np.asarray(event.points, np.float32))
-            self._reveal_hazards(event)
-        elif isinstance(event, MoveEvent):
-            p.position = np.asarray(event.position, np.float32)
-            if not p.trajectory or np.linalg.norm(p.trajectory[-1] - p.position) > 0.05:
-                p.trajectory.append(p.position.copy())
-            p.dirty.update(("drone", "trajectory"))
-        elif isinstance(event, PlanEvent):
-            p.plan = np.asarray(event.path, np.float32).reshape(-1, 3)
-            p.dirty.add("plan")
-        elif isinstance(event, FrontiersEvent):
-            cents = [c.get("centroid") for c in event.clusters if c.get("centroid") is not None]
-            p.frontiers = np.asarray(cents, np.float32).reshape(-1, 3)
-            p.dirty.add("frontiers")
-        elif isinstance(event, RegionEvent):
-            self._note_region(event.region)
-            p.dirty.add("graph")
-        elif event.kind in ("decision", "status"):
-            p.dirty.add("graph")
+        shown = set(self._hazard_nodes)
+        self._pending.take(event, self._scene, shown)
         now = time.monotonic()
         if event.kind == "end" or now - self._last_flush >= self.flush_period_s:
             self.flush(mission, force_heavy=event.kind == "end")
 
     def end(self, mission: Any) -> None:
         self.flush(mission, force_heavy=True)
-
-    def _reveal_hazards(self, event: ScanEvent) -> None:
-        """A hazard box is drawn once a scan reported its kind near it (what the drone sensed)."""
-        if self._scene is None or (event.vision == "clear" and event.gas != "flammable"):
-            return
-        reach = self._scene.sensor.range_m
-        origin = np.asarray(event.origin, float)
-        for hz in self._scene.hazards:
-            if hz.name in self._hazard_nodes or hz in self._pending.hazards_seen:
-                continue
-            matches = (hz.vision is not None and hz.vision == event.vision) or \
-                (hz.gas == "flammable" and event.gas == "flammable")
-            nearest = np.clip(origin, hz.box.min, hz.box.max)
-            if matches and np.linalg.norm(nearest - origin) <= reach:
-                self._pending.hazards_seen.append(hz)
-                self._pending.dirty.add("hazards")
 
     # -- flush ----------------------------------------------------------------------------------------
 
@@ -268,7 +214,7 @@ class Scene3D:
             self._last_flush = now
             p = self._pending
             self._mission = mission
-            cloud = self._merge_cloud() if heavy or self._recut else None
+            cloud = self._pending.merge_cloud() if heavy or self._recut else None
             if cloud is None and self._recut:
                 cloud = self._pending.cloud
             occupied = self._occupied(mission) if heavy or self._recut else None
@@ -292,7 +238,7 @@ class Scene3D:
             self.flushes += 1
             self._update_status(mission)
 
-    def _apply_light(self, p: _Pending) -> None:
+    def _apply_light(self, p: EventData) -> None:
         h = self._handles
         if "drone" in p.dirty and p.position is not None:
             pos = tuple(float(v) for v in p.position)
@@ -327,24 +273,6 @@ class Scene3D:
         handle.colors = np.broadcast_to(np.asarray(colour, np.uint8), segments.shape).copy()
         handle.visible = True
 
-    def _merge_cloud(self) -> np.ndarray | None:
-        p = self._pending
-        chunks, p.cloud_chunks = p.cloud_chunks, []  # swap: the runner thread may append meanwhile
-        if not chunks:
-            return None
-        new = conv.voxel_downsample(np.concatenate(chunks), CLOUD_VOXEL_M)
-        room = CLOUD_MAX_POINTS - len(p.cloud)
-        if room <= 0:
-            return None
-        cells = np.floor(new / CLOUD_VOXEL_M).astype(np.int64) + (1 << 20)
-        keys = (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
-        fresh = np.fromiter((int(k) not in p.cloud_keys for k in keys), bool, len(keys))
-        if not fresh.any():
-            return None
-        p.cloud_keys.update(int(k) for k in keys[fresh][:room])
-        p.cloud = np.concatenate([p.cloud, new[fresh][:room]])
-        return p.cloud
-
     def _occupied(self, mission: Any) -> np.ndarray | None:
         try:
             points = np.asarray(mission.map.occupied_points(), np.float32)
@@ -354,12 +282,6 @@ class Scene3D:
             points = points[:: int(np.ceil(len(points) / OCCUPIED_MAX_POINTS))]
         self._handles["occupied"].point_size = float(getattr(mission.map, "resolution_m", 0.2))
         return points
-
-    def _note_region(self, region: dict[str, Any]) -> None:
-        """Keep a region's box (bbox_min/bbox_max, metres) as its events report it."""
-        rid, lo, hi = region.get("id"), region.get("bbox_min"), region.get("bbox_max")
-        if rid is not None and lo is not None and hi is not None:
-            self._pending.region_boxes[str(rid)] = (np.asarray(lo, float), np.asarray(hi, float))
 
     def _apply_graph(self, view: dict[str, Any], boxes: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
         nodes = view["nodes"]
