@@ -157,3 +157,42 @@ def _wait_for_text(page, selector: str, ok, timeout_s: float = 60.0) -> str:
             return text
         page.wait_for_timeout(200)
     raise AssertionError(f"{selector} never satisfied the condition (last: {text!r})")
+
+
+def test_the_page_survives_a_server_restart(new_page, tmp_path):
+    """`explorer serve` stops and comes back: the page says so, then reloads on its own."""
+    import subprocess
+    import sys
+
+    port, viser_port = _free_port(), _free_port()
+    cmd = [sys.executable, "-m", "explorer.cli", "serve", "--port", str(port), "--viser-port", str(viser_port),
+           "--scene", "tjunction", "--data-dir", str(tmp_path / "data")]
+    server = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        page = new_page(1400, 900)
+        expect = playwright_api.expect
+        _goto_when_up(page, f"http://127.0.0.1:{port}/")
+        expect(page.locator("#server-badge")).to_have_text("online", timeout=30_000)
+        server.terminate()
+        server.wait(30)
+        expect(page.locator("#banner")).to_contain_text("cannot be reached", timeout=15_000)
+        expect(page.locator("#server-badge")).to_have_text("offline")
+        server = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        expect(page.locator("#server-badge")).to_have_text("online", timeout=60_000)
+        expect(page.locator("#banner")).to_be_hidden()
+        expect(page.locator("#scene-select option[value=tjunction]")).to_have_count(1)
+    finally:
+        server.terminate()
+        server.wait(30)
+
+
+def _goto_when_up(page, url: str, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            page.goto(url)
+            return
+        except playwright_api.Error:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.5)
