@@ -12,7 +12,7 @@ from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from explorer.errors import UnknownNameError, UserError
@@ -78,8 +78,15 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
         yield
         runner.shutdown()
 
-    app = FastAPI(title="Mine Explorer console", version="0.1.0", lifespan=lifespan,
-                  description="Start, watch and inspect autonomous drone missions in mine scenes.")
+    # The stock Swagger page loads its scripts from a CDN; this machine is offline, so /docs is a small
+    # page of our own (web/apidocs.html) that renders /openapi.json.
+    app = FastAPI(title="Mine Explorer console", version="0.1.0", lifespan=lifespan, docs_url=None,
+                  redoc_url=None, description="Start, watch and inspect autonomous drone missions in mine scenes.")
+
+    @app.get("/docs", include_in_schema=False)
+    def api_docs() -> FileResponse:
+        return FileResponse(WEB_DIR / "apidocs.html", media_type="text/html")
+
     app.state.console = console
     _install_error_handlers(app)
     for module in (routes_system, routes_scenes, routes_stream, routes_missions):  # stream before {filename}

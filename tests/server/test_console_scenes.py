@@ -130,3 +130,15 @@ def test_upload_refuses_a_bundled_name(client):  # noqa: F811
     r = _upload(client, [("scene.yaml", GOOD_YAML.format(name="tjunction").encode()), ("room.obj", _room_obj())])
     assert r.status_code == 409
     assert "bundled" in r.json()["detail"]
+
+
+def test_api_docs_work_offline_and_the_page_is_served(client):  # noqa: F811
+    docs = client.get("/docs")
+    assert docs.status_code == 200 and "/openapi.json" in docs.text and "cdn" not in docs.text.lower()
+    paths = client.get("/openapi.json").json()["paths"]
+    assert {"/api/health", "/api/scenes", "/api/missions", "/api/missions/{mission_id}/events"} <= set(paths)
+    page = client.get("/")
+    assert page.status_code == 200 and 'src="js/app.js"' in page.text
+    assert client.get("/js/app.js").status_code == 200
+    missing = client.get("/api/nothing-here")
+    assert missing.status_code == 404 and missing.json() == {"detail": "Not Found"}
