@@ -131,9 +131,14 @@ def graph_view(graph: Any, decision: dict[str, Any] | None, time_s: float) -> di
     explanation = (decision or {}).get("explanation") or {}
     per_region = explanation.get("regions", explanation) if isinstance(explanation, dict) else {}
     chosen = (decision or {}).get("chosen")
+    edge_list = graph.edges()
+    adjacency: dict[str, list[str]] = {}
+    for a, b in edge_list:
+        adjacency.setdefault(a, []).append(b)
+        adjacency.setdefault(b, []).append(a)
     nodes = []
     for region in graph.regions.values():
-        neighbours = graph.neighbours(region.id)
+        neighbours = sorted(adjacency.get(region.id, []))
         links = [f"{name}({','.join(args)})" for name, args in derived if region.id in args]
         predicates = {
             "type": region.type, "exp": _value(region.exp), "vis": _value(region.vision),
@@ -149,7 +154,7 @@ def graph_view(graph: Any, decision: dict[str, Any] | None, time_s: float) -> di
         nodes.append({"id": region.id, "type": region.type, "position": _vec(region.centroid), "state": state,
                       "label": label, "predicates": finite_json(predicates), "explanation": finite_json(why),
                       "chosen": region.id == chosen})
-    edges = [{"source": a, "target": b} for a, b in graph.edges()]
+    edges = [{"source": a, "target": b} for a, b in edge_list]
     return {"nodes": nodes, "edges": edges, "robot_region": robot_region, "decision": decision,
             "time_s": float(time_s)}
 

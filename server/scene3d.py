@@ -59,6 +59,7 @@ class Scene3D:
         self._roots: dict[str, Any] = {}
         self._handles: dict[str, Any] = {}
         self._region_nodes: dict[str, tuple[Any, Any]] = {}
+        self._region_looks: dict[str, tuple] = {}
         self._hazard_nodes: dict[str, Any] = {}
         self._scene: Scene | None = None
         self._pending = EventData()
@@ -145,6 +146,7 @@ class Scene3D:
             for node in self._hazard_nodes.values():
                 node.remove()
             self._region_nodes.clear()
+            self._region_looks.clear()
             self._hazard_nodes.clear()
             self.server.scene.reset()
             self._create_nodes(scene)
@@ -297,6 +299,7 @@ class Scene3D:
         for rid in list(self._region_nodes):
             if rid not in seen:
                 box, label = self._region_nodes.pop(rid)
+                self._region_looks.pop(rid, None)
                 box.remove()
                 label.remove()
 
@@ -308,6 +311,10 @@ class Scene3D:
             centre, dims = (bbox[0] + bbox[1]) / 2, np.maximum(bbox[1] - bbox[0], 0.2)
         rid = node["id"]
         text = node["label"]
+        look = (colour, _tuple(dims), _tuple(centre), text, _tuple(node["position"]))
+        if self._region_looks.get(rid) == look:
+            return  # unchanged: send nothing
+        self._region_looks[rid] = look
         if rid not in self._region_nodes:
             sc = self.server.scene
             box = sc.add_box(f"/regions/{rid}/box", color=colour, dimensions=_tuple(dims), wireframe=True,
