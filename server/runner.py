@@ -274,8 +274,10 @@ class MissionRunner:
             live.metrics = conversions.finite_json(mission.metrics().to_dict())
         if now - clocks.record_at >= RECORD_PERIOD_S:
             clocks.record_at = now
+            # what an interrupted mission keeps if the server dies now
             self.records.update(live.id, status=live.status, metrics=live.metrics,
-                                last_decision=live.last_decision, event_count=len(live.events))
+                                last_decision=live.last_decision, graph_view=live.graph_view,
+                                coverage_curve=live.coverage_curve, event_count=len(live.events))
         for sink in self.sinks:
             _safely(sink.on_event, event, mission)
 

@@ -112,3 +112,27 @@ def test_stream_replays_a_finished_mission_from_a_sequence_number(client):  # no
     assert len(events) - 1 == done["event_count"] - 10
     resumed = _events(client.get(f"/api/missions/{mission_id}/events", headers={"Last-Event-ID": "20"}).text)
     assert resumed[0][1]["seq"] == 21
+
+
+def test_a_crash_mid_flight_keeps_what_was_recorded(make_client, tmp_path, monkeypatch):  # noqa: F811
+    import server.runner as runner_module
+
+    monkeypatch.setattr(runner_module, "RECORD_PERIOD_S", 0.1)
+    data = tmp_path / "midflight"
+    flying = make_client(factory=scripted(steps=400), data_dir=data)
+    mission_id = flying.post("/api/missions", json={"scene": "tjunction", "speed": 20}).json()["id"]
+
+    def recorded() -> bool:
+        stored = Records(Settings(data_dir=data).records_path).get(mission_id)
+        return bool(stored.graph_view and stored.coverage_curve and stored.status["time_s"] > 1)
+
+    from console_fixtures import wait_for
+
+    wait_for(recorded)
+    after_crash = make_client(data_dir=data)  # a new server on the same data dir: the old one "died"
+    body = after_crash.get(f"/api/missions/{mission_id}").json()
+    assert body["state"] == "interrupted"
+    assert body["status"]["time_s"] > 1 and body["coverage_curve"]
+    assert {n["id"] for n in after_crash.get(f"/api/missions/{mission_id}/graph").json()["nodes"]} == \
+        {"rgn1", "rgn2", "rgn3"}
+    flying.post(f"/api/missions/{mission_id}/abort")
