@@ -210,10 +210,15 @@ def edge_segments(graph_view_: dict[str, Any]) -> np.ndarray:
     return np.asarray(segs, dtype=np.float32)
 
 
+def voxel_keys(points: np.ndarray, voxel_m: float) -> np.ndarray:
+    """(n,) int64: one key per `voxel_m` cell of each (n, 3) point (21 bits an axis, +-100 km at 0.1 m)."""
+    cells = np.floor(np.asarray(points, np.float64) / voxel_m).astype(np.int64) + (1 << 20)
+    return (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
+
+
 def voxel_downsample(points: np.ndarray, voxel_m: float) -> np.ndarray:
     """One point per `voxel_m` cell (the first seen), (k, 3) float32: keeps the fused cloud light."""
     if len(points) == 0:
         return np.zeros((0, 3), np.float32)
-    keys = np.floor(points / voxel_m).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    return points[np.sort(first)].astype(np.float32)
+    _, first = np.unique(voxel_keys(points, voxel_m), return_index=True)
+    return np.asarray(points)[np.sort(first)].astype(np.float32)

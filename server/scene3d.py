@@ -60,6 +60,7 @@ class Scene3D:
         self._handles: dict[str, Any] = {}
         self._region_nodes: dict[str, tuple[Any, Any]] = {}
         self._region_looks: dict[str, tuple] = {}
+        self._occupied_sent: tuple | None = None
         self._hazard_nodes: dict[str, Any] = {}
         self._scene: Scene | None = None
         self._pending = EventData()
@@ -147,6 +148,7 @@ class Scene3D:
                 node.remove()
             self._region_nodes.clear()
             self._region_looks.clear()
+            self._occupied_sent = None
             self._hazard_nodes.clear()
             self.server.scene.reset()
             self._create_nodes(scene)
@@ -282,6 +284,10 @@ class Scene3D:
             return None
         if len(points) > OCCUPIED_MAX_POINTS:
             points = points[:: int(np.ceil(len(points) / OCCUPIED_MAX_POINTS))]
+        signature = (len(points), float(points.sum()) if len(points) else 0.0, self._cut_z)
+        if signature == self._occupied_sent:
+            return None  # the map's occupied voxels did not change: send nothing
+        self._occupied_sent = signature
         self._handles["occupied"].point_size = float(getattr(mission.map, "resolution_m", 0.2))
         return points
 

@@ -1,8 +1,8 @@
 """What the 3D view has learnt from the mission's events since its last flush: plain data filled in
 the runner thread, read by `scene3d.Scene3D.flush`. No viser here.
 
-The fused cloud is kept down-sampled to one point per `CLOUD_VOXEL_M` cell (a set of packed cell
-keys answers "seen before?" in O(1) per new point), capped at `CLOUD_MAX_POINTS`.
+The fused cloud is kept down-sampled to one point per `CLOUD_VOXEL_M` cell (a sorted array of packed
+cell keys answers "seen before?" by binary search), capped at `CLOUD_MAX_POINTS`.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ class EventData:
 
     cloud_chunks: list[np.ndarray] = field(default_factory=list)
     cloud: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
-    cloud_keys: set[int] = field(default_factory=set)
+    cloud_keys: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # sorted cell keys
     position: np.ndarray | None = None
     trajectory: list[np.ndarray] = field(default_factory=list)
     plan: np.ndarray | None = None
@@ -90,17 +90,17 @@ class EventData:
     def merge_cloud(self) -> np.ndarray | None:
         """Fold the pending scan points into the fused cloud; the new cloud, or None if unchanged."""
         chunks, self.cloud_chunks = self.cloud_chunks, []  # swap: the runner thread may append meanwhile
-        if not chunks:
-            return None
-        new = conv.voxel_downsample(np.concatenate(chunks), CLOUD_VOXEL_M)
         room = CLOUD_MAX_POINTS - len(self.cloud)
-        if room <= 0:
+        if not chunks or room <= 0:
             return None
-        cells = np.floor(new / CLOUD_VOXEL_M).astype(np.int64) + (1 << 20)
-        keys = (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
-        fresh = np.fromiter((int(k) not in self.cloud_keys for k in keys), bool, len(keys))
+        points = np.concatenate(chunks)
+        keys, first = np.unique(conv.voxel_keys(points, CLOUD_VOXEL_M), return_index=True)
+        known = self.cloud_keys
+        at = np.minimum(np.searchsorted(known, keys), max(len(known) - 1, 0))
+        fresh = np.ones(len(keys), bool) if len(known) == 0 else known[at] != keys
         if not fresh.any():
             return None
-        self.cloud_keys.update(int(k) for k in keys[fresh][:room])
-        self.cloud = np.concatenate([self.cloud, new[fresh][:room]])
+        take = np.flatnonzero(fresh)[:room]
+        self.cloud_keys = np.sort(np.concatenate([known, keys[take]]))
+        self.cloud = np.concatenate([self.cloud, points[np.sort(first[take])]])
         return self.cloud
