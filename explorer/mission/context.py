@@ -103,7 +103,8 @@ class MissionContext:
     explored: set[str] = field(default_factory=set)
     explore_calls: Counter = field(default_factory=Counter)
     goal_failures: Counter = field(default_factory=Counter)
-    goal_visits: Counter = field(default_factory=Counter)
+    visited_goals: list[np.ndarray] = field(default_factory=list)
+    regions_key: tuple = ()
     banned_goals: list[np.ndarray] = field(default_factory=list)
     entrance_seen_from: dict[str, float] = field(default_factory=dict)
     current_region: str | None = None

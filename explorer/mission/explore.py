@@ -24,13 +24,15 @@ from explorer.planning import NavGoal, NavOutcome, NavResult, navigate
 log = get_logger(__name__)
 
 MAX_GOALS_PER_REGION = 40
-BANNED_GOAL_RADIUS_M = 1.0
+BANNED_GOAL_RADIUS_M = 1.5
 # A small frontier patch facing straight up or down is a pocket of floor or ceiling the camera's
 # vertical field of view has not covered yet (right under a hover point); it is seen as soon as the
 # drone flies on, and chasing it costs a flight for a few litres of volume.
 LOCAL_RADIUS_M = 6.0
 POCKET_MAX_VOXELS = 40
 POCKET_MIN_VERTICAL = 0.8
+# Any frontier patch smaller than this (0.16 m2 at 0.2 m) is a speck between wall returns, not an opening.
+SPECK_MAX_VOXELS = 20
 
 
 class ExploreResult(Enum):
@@ -46,6 +48,8 @@ def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> lis
     out = []
     for c in clusters:
         if c.id in excluded:
+            continue
+        if c.size <= SPECK_MAX_VOXELS:
             continue
         if c.size <= POCKET_MAX_VOXELS and abs(float(np.asarray(c.direction)[2])) >= POCKET_MIN_VERTICAL:
             continue
@@ -75,15 +79,16 @@ def goal_key(target: np.ndarray) -> tuple[int, int, int]:
 
 
 def note_visit(ctx: MissionContext, outcome: NavOutcome) -> None:
-    """A frontier the drone was sent to twice and that is still there cannot be seen from where
-    the drone can fly (a floor pocket, a sensor blind cone): banned, so the drone never oscillates."""
+    """A frontier the drone was sent to twice and that is still there cannot be seen from where the
+    drone can fly (a floor pocket, a sensor blind cone, a speck that comes back with the range noise):
+    banned, so the drone never oscillates. Two goals within BANNED_GOAL_RADIUS_M are the same goal."""
     goal = outcome.goal
     if goal is None or goal.cluster_id is None:
         return
-    key = goal_key(goal.target)
-    ctx.goal_visits[key] += 1
-    if ctx.goal_visits[key] >= 2:
-        ctx.banned_goals.append(np.asarray(goal.target, dtype=np.float64))
+    target = np.asarray(goal.target, dtype=np.float64)
+    if any(np.linalg.norm(target - v) < BANNED_GOAL_RADIUS_M for v in ctx.visited_goals):
+        ctx.banned_goals.append(target)
+    ctx.visited_goals.append(target)
 
 
 def note_failure(ctx: MissionContext, outcome: NavOutcome, clusters: list[FrontierCluster]) -> None:

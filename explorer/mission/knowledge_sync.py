@@ -191,6 +191,10 @@ def update_regions(ctx: MissionContext, charge: bool = True) -> list[RegionEvent
     """NewEntry: re-segment regions from the map and frontiers, then AddNode / AddEdge. `charge`: the
     drone thinks while it does this (False for the baselines, which track regions only for display
     and scoring, not to decide)."""
+    key = (ctx.vmap.free_voxel_count, ctx.vmap.occupied_voxel_count, ctx.frontiers.excluded_ids.__len__())
+    if key == ctx.regions_key and ctx.graph is not None:
+        return sync_graph(ctx)  # the map has not changed since the last segmentation
+    ctx.regions_key = key
     t0 = time.perf_counter()
     upd = ctx.regions.update(ctx.drone.position, ctx.frontiers.all_clusters, ctx.clock.time_s)
     events = sync_graph(ctx, upd.merged)
