@@ -5,6 +5,7 @@ All grids are (nx, ny, nz) indexed like the map; states are int8 UNKNOWN/FREE/OC
 from __future__ import annotations
 
 import heapq
+from typing import cast
 
 import numba
 import numpy as np
@@ -170,7 +171,7 @@ def window_around(centre: np.ndarray, radius_m: float, resolution_m: float,
     r = int(np.ceil(radius_m / resolution_m))
     lo = np.maximum(c - r, 0)
     hi = np.minimum(c + r + 1, shape)
-    return tuple(slice(int(x), int(y)) for x, y in zip(lo, hi, strict=True))
+    return cast("tuple[slice, slice, slice]", tuple(slice(int(x), int(y)) for x, y in zip(lo, hi, strict=True)))
 
 
 def label_cropped(mask: np.ndarray, structure: np.ndarray) -> tuple[np.ndarray, int]:

@@ -5,12 +5,17 @@ of the openings' geometry. A mixin of `RegionTracker` (it reads and writes the t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from explorer.log import get_logger
 from explorer.mapping.region_openings import Opening, opening_direction, opening_width
 from explorer.mapping.region_types import FREE, OCCUPIED, Entrance, Region, RegionType, RegionUpdate, Shape
+
+if TYPE_CHECKING:
+    from explorer.mapping.region_cache import ChangeMap
+    from explorer.mapping.regions import RegionParams
 
 log = get_logger(__name__)
 
@@ -27,7 +32,30 @@ class _Placeholder:
 
 
 class UnexploredMixin:
-    """Placeholder bookkeeping of `RegionTracker` (see its module docstring)."""
+    """Placeholder bookkeeping of `RegionTracker` (see its module docstring).
+
+    The annotations below declare (for the type checker only) the tracker state this mixin reads and
+    writes; `RegionTracker.__init__` / `update` set them. `_geometry_cache` / `_geometry_seen` map a
+    cluster key to its opening width (float, metres) or, for keys starting with "dir", its opening
+    direction ((3,) unit vector)."""
+
+    vmap: Any  # the VoxelMap contract
+    params: RegionParams
+    regions: dict[str, Region]
+    entrances: dict[str, Entrance]
+    connections: set[frozenset[str]]
+    _next_entrance: int
+    _placeholders: dict[str, _Placeholder]
+    _label_ids: dict[int, str]
+    _changes: ChangeMap
+    _geometry_cache: dict[tuple, float | np.ndarray]
+    _geometry_seen: dict[tuple, float | np.ndarray]
+
+    if TYPE_CHECKING:  # provided by RegionTracker
+        def region_at(self, point: np.ndarray) -> str | None: ...
+        def _label_at(self, points: np.ndarray, search: int = 0) -> np.ndarray: ...
+        def _new_id(self) -> str: ...
+        def _merge(self, old: str, kept: str, result: RegionUpdate) -> None: ...
 
     def _resolve_placeholders(self, result: RegionUpdate) -> None:
         """An unexplored region whose probe is now seen becomes the region there (or merges into it);
@@ -83,9 +111,9 @@ class UnexploredMixin:
                 self.entrances.pop(ph.entrance_id, None)
         for ph in self._placeholders.values():
             self.regions[ph.id].entrance_ids = [ph.entrance_id]
-            parent = self.regions.get(ph.parent)
-            if parent is not None and ph.entrance_id not in parent.entrance_ids:
-                parent.entrance_ids.append(ph.entrance_id)
+            parent_region = self.regions.get(ph.parent)
+            if parent_region is not None and ph.entrance_id not in parent_region.entrance_ids:
+                parent_region.entrance_ids.append(ph.entrance_id)
 
     def _matching_placeholder(self, o: Opening, parent: str) -> _Placeholder | None:
         best, best_d = None, self.params.placeholder_match_m
@@ -129,7 +157,7 @@ class UnexploredMixin:
         hit = self._geometry_cache.get(key)
         if hit is not None and not self._changes.changed_near(centre[None], reach)[0]:
             self._geometry_seen[key] = hit
-            return hit
+            return cast(float, hit)
         out = opening_width(fine, lo, voxels, resolution_m, margin_vox)
         self._geometry_seen[key] = out
         return out
@@ -144,7 +172,7 @@ class UnexploredMixin:
         if hit is None or self._changes.changed_near(((vlo + vhi) / 2.0)[None], reach)[0]:
             hit = opening_direction(fine, lo, voxels)
         self._geometry_seen[key] = hit
-        return hit
+        return cast(np.ndarray, hit)
 
 
 def _id_number(rid: str) -> int:

@@ -17,6 +17,7 @@ entrance widths and the opening geometry are reused wherever nothing changed wit
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -92,7 +93,7 @@ class RegionTracker(UnexploredMixin):
         self._ridge_code = np.zeros((0, 0, 0), np.int8)
         self._ridge_open = np.zeros((0, 0, 0), np.float32)
         self._width_cache: dict[frozenset[str], tuple[np.ndarray, float]] = {}
-        self._geometry_cache: dict[tuple, object] = {}
+        self._geometry_cache: dict[tuple, float | np.ndarray] = {}
         self.last_stats: dict[str, int] = {}
 
     # ------------------------------------------------------------------ queries
@@ -104,7 +105,7 @@ class RegionTracker(UnexploredMixin):
             return self._label_ids.get(int(lab))
         best, best_d = None, self.params.placeholder_match_m
         for ph in self._placeholders.values():
-            d = min(np.linalg.norm(ph.opening.probe - point), np.linalg.norm(ph.opening.position - point))
+            d = float(min(np.linalg.norm(ph.opening.probe - point), np.linalg.norm(ph.opening.position - point)))
             if d <= best_d:
                 best, best_d = ph.id, d
         return best
@@ -156,6 +157,7 @@ class RegionTracker(UnexploredMixin):
                      realign(self._ridge_open, self._clo, clo, coarse.shape, 0.0))
         seg = segment_states(coarse, self.vmap.resolution_m * f, self.params.segment, faces, ring_reuse=reuse,
                              measure_widths=False, strict=strict)
+        assert seg.ridge_code is not None and seg.ridge_open is not None  # segment_states always sets them
         self.last_stats = {"rings_cast": seg.n_cast, "ridge": int((seg.ridge_code > 0).sum()),
                            "changed_voxels": self._changes.n_changed if reuse is not None else -1}
         ids = self._match(seg.labels, clo, result)
@@ -165,7 +167,7 @@ class RegionTracker(UnexploredMixin):
         self._resolve_placeholders(result)
         self._rebuild_regions(seg, n_free, fine, lo, time_s, result)
         geometry = self._cached_geometry if self.params.incremental else None
-        self._geometry_seen: dict[tuple, object] = {}
+        self._geometry_seen: dict[tuple, float | np.ndarray] = {}
         openings = find_openings(clusters, fine, lo, self.vmap.resolution_m, np.asarray(self.vmap.origin),
                                  self._labels_of, self.vmap.states_at, self.params.opening_min_width_m,
                                  self.params.opening_merge_m, self.params.probe_m, axis_of=self._axis_of,
@@ -178,7 +180,8 @@ class RegionTracker(UnexploredMixin):
         for rid, r in self.regions.items():
             if rid in before and before[rid] != (r.volume_m3, len(r.entrance_ids), r.known):
                 result.updated.append(rid)
-        result.connections = sorted(tuple(sorted(c)) for c in self.connections - old_connections)
+        result.connections = sorted(cast("tuple[str, str]", tuple(sorted(c)))
+                                    for c in self.connections - old_connections)
         return result
 
     # ------------------------------------------------------------------ internals

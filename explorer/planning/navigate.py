@@ -256,7 +256,7 @@ def _resolve_goal(ctx: NavContext, request: NavGoal, stats: NavStats) -> Goal | 
     return goal
 
 
-def _think(ctx: NavContext, stats: NavStats, compute_s: float) -> NavGen:
+def _think(ctx: NavContext, stats: NavStats, compute_s: float) -> Generator[Event, None, None]:
     """The drone hovers while it decides: the clock and battery pay the think time."""
     seconds = ctx.params.think_time_s if ctx.params.think_time_s is not None else compute_s
     if seconds > 0:
@@ -343,7 +343,8 @@ def _execute(ctx: NavContext, path: np.ndarray, stats: NavStats, flown: list) ->
     return "done"
 
 
-def _move_and_scan(ctx: NavContext, q: np.ndarray, stats: NavStats, flown: list) -> NavGen:
+def _move_and_scan(ctx: NavContext, q: np.ndarray, stats: NavStats,
+                   flown: list) -> Generator[Event, None, None]:
     """MoveToConf(q) then ExpandMap; yields the events."""
     yield from move_to_conf(ctx, q, stats)
     flown.append(np.asarray(ctx.drone.position, dtype=np.float64).copy())

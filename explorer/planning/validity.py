@@ -214,6 +214,7 @@ class ValidityChecker:
         if outgrown or token != self._snap_token or (key != self._snap_key and not self._dirty):
             snap = self._build_snapshot(lo - pad_vox, hi + pad_vox)
         else:
+            assert snap is not None  # not outgrown, so there is a snapshot
             for dlo, dhi in self._dirty:
                 a = np.maximum(dlo, snap.lo)
                 b = np.minimum(dhi, snap.lo + snap.shape - 1)
