@@ -94,7 +94,9 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
         decision = yield from decide(ctx)
         if decision.chosen is None:
             inspected = yield from inspect_unknown_hazards(ctx, decision)
-            if inspected:
+            if inspected == "budget":
+                return "budget"
+            if inspected == "inspected":
                 region_id = None
                 continue
             return "explored"
@@ -127,14 +129,14 @@ def inspectable(decision: Decision) -> list[str]:
     return out
 
 
-def inspect_unknown_hazards(ctx: MissionContext, decision: Decision) -> Generator[Event, None, bool]:
+def inspect_unknown_hazards(ctx: MissionContext, decision: Decision) -> Generator[Event, None, str]:
     """The gas detector reads only a few metres: before giving up on a region whose gas (or vision)
     is unknown, fly towards its entrance, without entering, so the sensors can tell. Each region is
-    inspected at most twice. Returns whether an inspection flight was made."""
+    inspected at most twice. Returns "inspected", "none" (nothing to inspect) or "budget"."""
     todo = [rid for rid in inspectable(decision)
             if ctx.inspections[rid] < 2 and rid in ctx.regions.regions and rid not in ctx.unreachable]
     if not todo:
-        return False
+        return "none"
     anchors = {rid: region_anchor_points(ctx, ctx.regions.regions[rid]) for rid in todo}
     rid = min(todo, key=lambda r: float(np.min(np.linalg.norm(anchors[r] - ctx.drone.position, axis=1))))
     ctx.inspections[rid] += 1
@@ -146,7 +148,7 @@ def inspect_unknown_hazards(ctx: MissionContext, decision: Decision) -> Generato
     if outcome.result is NavResult.ABORTED:
         ctx.checkpoint()
         raise MissionStop("abort")
-    return outcome.result is not NavResult.BATTERY_LIMIT
+    return "budget" if outcome.result is NavResult.BATTERY_LIMIT else "inspected"
 
 
 def go_home(ctx: MissionContext, reason: str) -> Generator[Event, None, bool]:
