@@ -40,47 +40,54 @@ def _port() -> int:
         return s.getsockname()[1]
 
 
-def bare(scene, config) -> float:
-    t0 = time.perf_counter()
+def bare(scene, config) -> tuple[float, float]:
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in Mission(scene, config).run():
         pass
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
-def through_runner(scene, config, with_3d: bool, tmp: Path) -> tuple[float, float]:
+def through_runner(scene, config, with_3d: bool, tmp: Path) -> tuple[float, float, float]:
     sinks, server, view = [], None, None
     if with_3d:
         server = viser.ViserServer(host="127.0.0.1", port=_port(), verbose=False)
         view = Scene3D(server)
         sinks = [view]
     runner = MissionRunner(Records(tmp / "r.sqlite"), tmp / "missions", sinks=sinks)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     runner.start(MissionRequest(f"b{time.time_ns()}", scene.name, scene, config, None, None))
     runner.wait()
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     rate = view.flushes / wall if view is not None else 0.0
     if server is not None:
         server.stop()
-    return wall, rate
+    return wall, cpu, rate
 
 
 def overhead(scene, repeats: int) -> None:
     config = MissionConfig(strategy="semantic", seed=0, think_time_s=0.05)
-    times: dict[str, list[float]] = {"bare": [], "runner": [], "runner+3d": []}
+    walls: dict[str, list[float]] = {"bare": [], "runner": [], "runner+3d": []}
+    cpus: dict[str, list[float]] = {"bare": [], "runner": [], "runner+3d": []}
     rates = []
     bare(scene, config)  # warm-up: numba compilation and mesh caches are not the console's cost
     with tempfile.TemporaryDirectory() as d:
         for i in range(repeats):  # interleaved so that machine load hits all three alike
-            times["bare"].append(bare(scene, config))
-            times["runner"].append(through_runner(scene, config, False, Path(d) / f"a{i}")[0])
-            wall, rate = through_runner(scene, config, True, Path(d) / f"b{i}")
-            times["runner+3d"].append(wall)
-            rates.append(rate)
-    base = statistics.median(times["bare"])
-    print(f"mission overhead on {scene.name} ({repeats} runs each, interleaved)")
-    for name, values in times.items():
-        med = statistics.median(values)
-        print(f"  {name:10s} median wall {med:6.2f} s   ratio to bare {med / base:5.3f}")
+            for name in walls:
+                if name == "bare":
+                    wall, cpu = bare(scene, config)
+                else:
+                    wall, cpu, rate = through_runner(scene, config, name == "runner+3d", Path(d) / f"{name}{i}")
+                    if name == "runner+3d":
+                        rates.append(rate)
+                walls[name].append(wall)
+                cpus[name].append(cpu)
+    print(f"mission overhead on {scene.name} ({repeats} runs each, interleaved). CPU seconds (all threads of"
+          " this process) are less disturbed by other load on the machine than wall seconds.")
+    base_wall, base_cpu = statistics.median(walls["bare"]), statistics.median(cpus["bare"])
+    for name in walls:
+        wall, cpu = statistics.median(walls[name]), statistics.median(cpus[name])
+        print(f"  {name:10s} median wall {wall:6.2f} s (ratio {wall / base_wall:5.3f})   "
+              f"median CPU {cpu:6.2f} s (ratio {cpu / base_cpu:5.3f})")
     print(f"  3D flushes per wall second: median {statistics.median(rates):.1f}")
 
 

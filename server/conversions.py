@@ -6,6 +6,7 @@ Everything here is a pure function: no I/O, no threads, no viser handles.
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any
 
@@ -62,11 +63,21 @@ def finite_json(value: Any) -> Any:
 
 def event_to_stream(event: Event) -> dict[str, Any]:
     """The light, JSON-ready form of an event for the live stream and the event log: a scan keeps
-    its origin, hazard readings and the number of points, not the points themselves."""
+    its origin, hazard readings and the number of points, not the points themselves. NaN/inf may
+    remain: `stream_line` removes them."""
     if isinstance(event, ScanEvent):
         return {"kind": event.kind, "time_s": float(event.time_s), "origin": _vec(event.origin),
                 "points": int(len(event.points)), "vision": event.vision, "gas": event.gas}
-    return finite_json(event.to_dict())
+    return event.to_dict()
+
+
+def stream_line(item: dict[str, Any]) -> tuple[dict[str, Any], str]:
+    """(item, its JSON line) with NaN/inf replaced by None; one `json.dumps` in the usual case."""
+    try:
+        return item, json.dumps(item, allow_nan=False)
+    except ValueError:
+        clean = finite_json(item)
+        return clean, json.dumps(clean)
 
 
 def decision_to_dict(event: DecisionEvent) -> dict[str, Any]:

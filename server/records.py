@@ -86,12 +86,14 @@ class Records:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._write_lock = threading.Lock()
         with self._connect() as db:
+            db.execute("PRAGMA journal_mode=WAL")  # readers never wait for the runner's writes
             db.executescript(_SCHEMA)
         self.interrupted_on_open = self._mark_interrupted()
 
     def _connect(self) -> sqlite3.Connection:
         db = sqlite3.connect(self.path, timeout=10.0)
         db.row_factory = sqlite3.Row
+        db.execute("PRAGMA synchronous=NORMAL")  # with WAL: no fsync per commit, still crash-safe
         return db
 
     def _mark_interrupted(self) -> int:

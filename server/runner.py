@@ -10,7 +10,6 @@ heavy conversions (graph view, metrics) run here, throttled, never on the reques
 
 from __future__ import annotations
 
-import json
 import threading
 import time
 from collections.abc import Callable
@@ -34,6 +33,7 @@ METRICS_PERIOD_S = 1.0     # ... between metrics snapshots
 RECORD_PERIOD_S = 3.0      # ... between SQLite updates of a running mission
 ABORT_GRACE_S = 5.0        # an aborted mission that has not ended after this is cut off
 MAX_BEHIND_S = 0.5         # when the mission falls this far behind the pace, the pace is re-anchored
+YIELD_PERIOD_S = 0.1       # the runner yields the GIL explicitly at most this often
 
 
 class EventSink(Protocol):
@@ -218,10 +218,10 @@ class MissionRunner:
         clocks = _Clocks()
         forwarded_abort = forwarded_recall = False
         abort_at: float | None = None
+        yielded_at = time.monotonic()
         for event in mission.run():
             pacer.wait(float(event.time_s), lambda: live.abort_requested)
-            self._handle(live, mission, event, clocks)
-            event_log.write(json.dumps(live.events[-1]) + "\n")
+            event_log.write(self._handle(live, mission, event, clocks) + "\n")
             if isinstance(event, EndEvent):
                 break
             if live.abort_requested and not forwarded_abort:
@@ -234,15 +234,19 @@ class MissionRunner:
                 log.warning("mission %s did not stop %.0f s after abort: cut off", live.id, ABORT_GRACE_S)
                 live.end_reason = "aborted"
                 break
-            time.sleep(0)  # let request threads run
+            if time.monotonic() - yielded_at > YIELD_PERIOD_S:
+                time.sleep(0)  # let request threads run (not after every event: on a busy machine a
+                yielded_at = time.monotonic()  # sleep(0) also hands the CPU to other processes)
         if live.end_reason is None:
             live.lifecycle, live.error = "failed", "the mission ended without an end event"
             live.end_reason = "failed"
 
-    def _handle(self, live: LiveMission, mission: Any, event: Event, clocks: _Clocks) -> None:
+    def _handle(self, live: LiveMission, mission: Any, event: Event, clocks: _Clocks) -> str:
+        """Fan one event out; returns its JSON line for the event log."""
         item = conversions.event_to_stream(event)
+        item["seq"] = len(live.events)
+        item, line = conversions.stream_line(item)
         with live.lock:
-            item["seq"] = len(live.events)
             live.events.append(item)
         if isinstance(event, StatusEvent):
             clocks.message = event.message or event.phase
@@ -280,6 +284,7 @@ class MissionRunner:
                                 coverage_curve=live.coverage_curve, event_count=len(live.events))
         for sink in self.sinks:
             _safely(sink.on_event, event, mission)
+        return line
 
     def _finish(self, live: LiveMission, mission: Any, folder: Path) -> None:
         graph_json = None

@@ -6,7 +6,7 @@ height, occupied voxels, frontier clusters, regions coloured by state with label
 (nodes and edges), the planned path, the flown trajectory, the drone with its sensor range, and hazard
 boxes once a sensor reported them. Nodes are created once and their handles kept; events only update
 the pending data (cheap, in the runner thread) and a flush at most `flush_hz` times a second applies
-what changed inside `server.atomic()`. Heavy layers (cloud, voxels) are re-sent at most once a second.
+what changed inside `server.atomic()`. Heavy layers (cloud, voxels) are re-sent at most every 2 s.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ LAYERS: tuple[tuple[str, str, str, bool], ...] = (  # (name, node path, label, v
     ("hazards", "/hazards", "Known hazards", True),
 )
 OCCUPIED_MAX_POINTS = 150_000
-HEAVY_PERIOD_S = 1.0
+HEAVY_PERIOD_S = 2.0
 HAZARD_COLOURS = {"gas": (235, 70, 70), "vision": (200, 170, 90)}
 _EMPTY_POINT = np.zeros((1, 3), np.float32)
 _EMPTY_SEGMENT = np.zeros((1, 2, 3), np.float32)
@@ -50,7 +50,7 @@ class Scene3D:
     """The viser scene of the console. Methods are called from the runner thread (begin, on_event,
     end), from request threads (layers, set_layer_visible) and from viser's GUI callbacks."""
 
-    def __init__(self, server: viser.ViserServer, flush_hz: float = 8.0) -> None:
+    def __init__(self, server: viser.ViserServer, flush_hz: float = 6.0) -> None:
         self.server = server
         self.flush_period_s = 1.0 / flush_hz
         self.flushes = 0

@@ -63,7 +63,8 @@ def test_event_stream_form_drops_the_scan_points():
     item = conv.event_to_stream(scan)
     assert item == {"kind": "scan", "time_s": 1.5, "origin": [1.0, 2.0, 3.0], "points": 500,
                     "vision": "clear", "gas": "notFlammable"}
-    assert conv.event_to_stream(MoveEvent(time_s=2.0, battery_remaining_s=float("nan")))["battery_remaining_s"] is None
+    item, line = conv.stream_line(conv.event_to_stream(MoveEvent(time_s=2.0, battery_remaining_s=float("nan"))))
+    assert item["battery_remaining_s"] is None and "NaN" not in line
 
 
 def _scene() -> Scene:
