@@ -2,8 +2,10 @@
 
 1. Mission overhead: the same deterministic mission (fixed think time, same seed) run side by side
    (a) bare `Mission.run()`, (b) through the `MissionRunner` (records, event log, live snapshots),
-   (c) through the runner with the viser `Scene3D` sink. Prints wall-time medians, the ratios to (a)
-   and the 3D flush rate (flushes per wall second).
+   (c) through the runner with the viser `Scene3D` sink. Prints wall and CPU medians, the ratios to
+   (a), the 3D flush rate (flushes per wall second), and the share of each run's wall time spent in
+   the console's own per-event work (measured inside the same run, so machine load cancels out; on a
+   shared machine the run-to-run noise is larger than the overhead being measured).
 2. API latency: `/api/health`, `/api/missions/{id}` and `/graph` answered by a real uvicorn server,
    idle and while a mission runs at full speed. Prints median / p95 / max in ms.
 
@@ -40,6 +42,9 @@ def _port() -> int:
         return s.getsockname()[1]
 
 
+SHARES: dict[str, list[float]] = {}
+
+
 def bare(scene, config) -> tuple[float, float]:
     t0, c0 = time.perf_counter(), time.process_time()
     for _ in Mission(scene, config).run():
@@ -54,6 +59,15 @@ def through_runner(scene, config, with_3d: bool, tmp: Path) -> tuple[float, floa
         view = Scene3D(server)
         sinks = [view]
     runner = MissionRunner(Records(tmp / "r.sqlite"), tmp / "missions", sinks=sinks)
+    handle, spent = runner._handle, [0.0]
+
+    def timed_handle(*args):  # the console's own work per event, 3D sink included
+        t = time.perf_counter()
+        line = handle(*args)
+        spent[0] += time.perf_counter() - t
+        return line
+
+    runner._handle = timed_handle  # type: ignore[method-assign]
     t0, c0 = time.perf_counter(), time.process_time()
     runner.start(MissionRequest(f"b{time.time_ns()}", scene.name, scene, config, None, None))
     runner.wait()
@@ -61,6 +75,7 @@ def through_runner(scene, config, with_3d: bool, tmp: Path) -> tuple[float, floa
     rate = view.flushes / wall if view is not None else 0.0
     if server is not None:
         server.stop()
+    SHARES.setdefault("runner+3d" if with_3d else "runner", []).append(spent[0] / wall)
     return wall, cpu, rate
 
 
@@ -89,6 +104,9 @@ def overhead(scene, repeats: int) -> None:
         print(f"  {name:10s} median wall {wall:6.2f} s (ratio {wall / base_wall:5.3f})   "
               f"median CPU {cpu:6.2f} s (ratio {cpu / base_cpu:5.3f})")
     print(f"  3D flushes per wall second: median {statistics.median(rates):.1f}")
+    for name, shares in SHARES.items():
+        print(f"  share of the {name} run's wall time spent in the console's fan-out (same run, so "
+              f"robust to load): median {100 * statistics.median(shares):.1f} %")
 
 
 def _lat(client: httpx.Client, path: str) -> float:
@@ -143,11 +161,13 @@ def main() -> None:
     parser.add_argument("--scene", default="tjunction")
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--skip-overhead", action="store_true")
+    parser.add_argument("--skip-latency", action="store_true")
     args = parser.parse_args()
     scene = load_scene(args.scene)
     if not args.skip_overhead:
         overhead(scene, args.repeats)
-    latency(args.scene)
+    if not args.skip_latency:
+        latency(args.scene)
 
 
 if __name__ == "__main__":
