@@ -17,7 +17,7 @@ import numpy as np
 from explorer.mapping import FrontierCluster
 from explorer.mission.context import MissionContext, MissionStop
 from explorer.mission.events import DecisionEvent, Event, StatusEvent
-from explorer.mission.explore import note_visit, usable_clusters
+from explorer.mission.explore import MAX_BATTERY_REFUSALS, note_unaffordable, note_visit, usable_clusters
 from explorer.mission.high_level import initial_scans
 from explorer.mission.knowledge_sync import update_regions
 from explorer.planning import GeodesicField, NavGoal, NavResult, cluster_target, navigate
@@ -56,6 +56,7 @@ def frontier_loop(ctx: MissionContext, rank: Ranker, label: str) -> Generator[Ev
         if not ranked:
             return "explored"
         moved = False
+        refused = 0
         for cluster, _ in ranked:
             ctx.checkpoint()
             outcome = yield from navigate(ctx.nav, NavGoal(region_type=None, clusters=[cluster]))
@@ -69,7 +70,10 @@ def frontier_loop(ctx: MissionContext, rank: Ranker, label: str) -> Generator[Ev
             if outcome.result is NavResult.ABORTED:
                 ctx.checkpoint()
                 raise MissionStop("abort")
-            return "budget"
+            # BatteryLimit: set this frontier aside and try the next one, as `semantic` does.
+            refused += 1
+            if refused >= MAX_BATTERY_REFUSALS or not note_unaffordable(ctx, outcome):
+                return "budget"
         if not moved:
             yield StatusEvent(ctx.clock.time_s, phase="exploring", message="no frontier reachable now")
         # Regions do not decide anything here; they are tracked, free of charge, so that the console and

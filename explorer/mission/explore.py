@@ -24,6 +24,7 @@ from explorer.planning import NavGoal, NavOutcome, NavResult, navigate
 log = get_logger(__name__)
 
 MAX_GOALS_PER_REGION = 40
+MAX_BATTERY_REFUSALS = 3
 BANNED_GOAL_RADIUS_M = 1.5
 # A small frontier patch facing straight up or down is a pocket of floor or ceiling the camera's
 # vertical field of view has not covered yet (right under a hover point); it is seen as soon as the
@@ -91,6 +92,16 @@ def note_visit(ctx: MissionContext, outcome: NavOutcome) -> None:
     ctx.visited_goals.append(target)
 
 
+def note_unaffordable(ctx: MissionContext, outcome: NavOutcome) -> bool:
+    """CheckPower refused this goal: never try it again (the battery only goes down). Returns whether
+    there was a frontier goal to set aside (False: nothing else to try)."""
+    goal = outcome.goal
+    if goal is None or goal.cluster_id is None:
+        return False
+    ctx.banned_goals.append(np.asarray(goal.target, dtype=np.float64))
+    return True
+
+
 def note_failure(ctx: MissionContext, outcome: NavOutcome, clusters: list[FrontierCluster]) -> None:
     """PathNotFound: exclude the frontier (until the map around it changes); a goal that fails twice
     is banned for the rest of the mission, so the drone never oscillates between two failing goals."""
@@ -113,6 +124,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
     yield StatusEvent(ctx.clock.time_s, phase="exploring", message=f"exploring {region_id}",
                       current_region=region_id)
     reached = ctx.regions.region_at(ctx.drone.position) == region_id
+    refused = 0
     for _ in range(MAX_GOALS_PER_REGION):
         ctx.checkpoint()
         yield from update_regions(ctx)
@@ -135,7 +147,10 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         if outcome.result is NavResult.ABORTED:
             ctx.checkpoint()
             raise MissionStop("abort")
-        return ExploreResult.BATTERY_LIMIT
+        # BatteryLimit: this goal cannot be afforded with the way home; a nearer one may still be.
+        refused += 1
+        if refused >= MAX_BATTERY_REFUSALS or not note_unaffordable(ctx, outcome):
+            return ExploreResult.BATTERY_LIMIT
     if not reached and region_id in ctx.regions.regions:
         ctx.unreachable.add(region_id)
         return ExploreResult.UNREACHABLE

@@ -18,7 +18,7 @@ from explorer.log import get_logger
 from explorer.mapping.region_types import RegionType
 from explorer.mission.context import MissionContext, MissionStop
 from explorer.mission.events import DecisionEvent, Event, StatusEvent
-from explorer.mission.explore import ExploreResult, explore, note_failure
+from explorer.mission.explore import MAX_BATTERY_REFUSALS, ExploreResult, explore, note_failure
 from explorer.mission.knowledge_sync import region_anchor_points, region_costs, update_regions
 from explorer.planning import NavGoal, NavParams, NavResult, navigate
 from explorer.planning.navigate import expand_map
@@ -81,6 +81,7 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
         return "nothing_reachable"
     region_id = ctx.graph.robot_region
     failures: dict[str, int] = {}
+    refusals = 0
     while True:
         ctx.checkpoint()
         if region_id is not None and region_id in ctx.regions.regions:
@@ -103,7 +104,13 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
         target = decision.chosen
         result = yield from go_to_region(ctx, target)
         if result is NavResult.BATTERY_LIMIT:
-            return "budget"
+            # This region is out of the battery's reach with the way home; a nearer one may not be.
+            ctx.unreachable.add(target)
+            refusals += 1
+            if refusals >= MAX_BATTERY_REFUSALS:
+                return "budget"
+            region_id = None
+            continue
         if result is NavResult.ABORTED:
             ctx.checkpoint()
             raise MissionStop("abort")
