@@ -25,6 +25,12 @@ log = get_logger(__name__)
 
 MAX_GOALS_PER_REGION = 40
 MAX_BATTERY_REFUSALS = 3
+# RegionExplored by diminishing returns: when this many flights in a row each turned less than
+# MIN_GAIN_M3 of unknown space into known (free or occupied) space in the drone's own map, what is
+# left are frontiers the sensor cannot resolve from where the drone can fly (blind cones, range-noise
+# specks at grazing walls).
+STALE_FLIGHTS = 3
+MIN_GAIN_M3 = 0.5
 BANNED_GOAL_RADIUS_M = 1.5
 # A small frontier patch facing straight up or down is a pocket of floor or ceiling the camera's
 # vertical field of view has not covered yet (right under a hover point); it is seen as soon as the
@@ -40,6 +46,12 @@ class ExploreResult(Enum):
     EXPLORED = "explored"
     BATTERY_LIMIT = "battery_limit"
     UNREACHABLE = "unreachable"  # none of its frontiers could be reached and the drone is not in it
+
+
+def known_volume_m3(ctx: MissionContext) -> float:
+    """Observed volume of the drone's map; range noise flips voxels between free and occupied, so the
+    gain of a flight is measured on free + occupied, which only grows when unknown space is seen."""
+    return ctx.vmap.free_volume_m3 + ctx.vmap.occupied_volume_m3
 
 
 def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[FrontierCluster]:
@@ -125,6 +137,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
                       current_region=region_id)
     reached = ctx.regions.region_at(ctx.drone.position) == region_id
     refused = 0
+    stale = 0
     for _ in range(MAX_GOALS_PER_REGION):
         ctx.checkpoint()
         yield from update_regions(ctx)
@@ -135,11 +148,16 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         if not frontier_clusters:
             break
         region = ctx.regions.regions[region_id]
+        volume_before = known_volume_m3(ctx)
         outcome = yield from navigate(ctx.nav, NavGoal(region_type=region.type, region_id=region_id,
                                                        clusters=local_first(ctx, frontier_clusters)))
         if outcome.result is NavResult.EXECUTED:
             reached = True
             note_visit(ctx, outcome)
+            stale = stale + 1 if known_volume_m3(ctx) - volume_before < MIN_GAIN_M3 else 0
+            if stale >= STALE_FLIGHTS:
+                log.info("%s: %d flights without new space; explored", region_id, stale)
+                break
             continue
         if outcome.result is NavResult.PATH_NOT_FOUND:
             note_failure(ctx, outcome, frontier_clusters)

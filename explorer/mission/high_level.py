@@ -18,7 +18,15 @@ from explorer.log import get_logger
 from explorer.mapping.region_types import RegionType
 from explorer.mission.context import MissionContext, MissionStop
 from explorer.mission.events import DecisionEvent, Event, StatusEvent
-from explorer.mission.explore import MAX_BATTERY_REFUSALS, ExploreResult, explore, note_failure
+from explorer.mission.explore import (
+    MAX_BATTERY_REFUSALS,
+    MIN_GAIN_M3,
+    STALE_FLIGHTS,
+    ExploreResult,
+    explore,
+    known_volume_m3,
+    note_failure,
+)
 from explorer.mission.knowledge_sync import region_anchor_points, region_costs, update_regions
 from explorer.planning import NavGoal, NavParams, NavResult, navigate
 from explorer.planning.navigate import expand_map
@@ -82,8 +90,12 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
     region_id = ctx.graph.robot_region
     failures: dict[str, int] = {}
     refusals = 0
+    stale = 0
     while True:
         ctx.checkpoint()
+        # Diminishing returns, as in Explore: regions visited one after another without the map
+        # learning anything new are the sensor's blind spots and noise, not unexplored space.
+        volume_before = known_volume_m3(ctx)
         if region_id is not None and region_id in ctx.regions.regions:
             res = yield from explore(ctx, region_id)
             if res is ExploreResult.BATTERY_LIMIT:
@@ -92,6 +104,11 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
                 yield StatusEvent(ctx.clock.time_s, phase="exploring",
                                   message=f"{region_id}: no frontier of it can be reached; given up")
         yield from update_regions(ctx)
+        if region_id is not None:
+            stale = stale + 1 if known_volume_m3(ctx) - volume_before < MIN_GAIN_M3 else 0
+            if stale >= STALE_FLIGHTS:
+                log.info("%d regions in a row without new space: exploration done", stale)
+                return "explored"
         decision = yield from decide(ctx)
         if decision.chosen is None:
             inspected = yield from inspect_unknown_hazards(ctx, decision)
@@ -103,27 +120,31 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
             return "explored"
         target = decision.chosen
         result = yield from go_to_region(ctx, target)
-        if result is NavResult.BATTERY_LIMIT:
-            # This region is out of the battery's reach with the way home; a nearer one may not be.
-            ctx.unreachable.add(target)
-            refusals += 1
-            if refusals >= MAX_BATTERY_REFUSALS:
-                return "budget"
-            region_id = None
-            continue
         if result is NavResult.ABORTED:
             ctx.checkpoint()
             raise MissionStop("abort")
-        if result is NavResult.PATH_NOT_FOUND:
-            failures[target] = failures.get(target, 0) + 1
-            if failures[target] >= 2:
-                # A goal that fails twice is excluded: the rules then reject it as unreachable.
-                ctx.unreachable.add(target)
-                log.info("%s unreachable twice: given up", target)
+        if result is not NavResult.EXECUTED:
+            refusals += result is NavResult.BATTERY_LIMIT
+            if refusals >= MAX_BATTERY_REFUSALS:
+                return "budget"
+            set_aside(ctx, target, result, failures)
             region_id = None
             continue
         yield from update_regions(ctx)
         region_id = target if target in ctx.regions.regions else ctx.current_region
+
+
+def set_aside(ctx: MissionContext, target: str, result: NavResult, failures: dict[str, int]) -> None:
+    """The chosen region could not be reached. BatteryLimit: out of the battery's reach with the way
+    home (a nearer one may not be). PathNotFound twice: excluded. Either way the rules then reject it
+    as unreachable."""
+    if result is NavResult.BATTERY_LIMIT:
+        ctx.unreachable.add(target)
+        return
+    failures[target] = failures.get(target, 0) + 1
+    if failures[target] >= 2:
+        ctx.unreachable.add(target)
+        log.info("%s unreachable twice: given up", target)
 
 
 def inspectable(decision: Decision) -> list[str]:
