@@ -19,9 +19,7 @@ from explorer.mission.context import MissionContext, MissionStop
 from explorer.mission.events import DecisionEvent, Event, StatusEvent
 from explorer.mission.explore import (
     MAX_BATTERY_REFUSALS,
-    MIN_GAIN_M3,
-    STALE_FLIGHTS,
-    known_volume_m3,
+    ProgressWatch,
     note_unaffordable,
     note_visit,
     usable_clusters,
@@ -48,7 +46,7 @@ def nearest_by_path(ctx: MissionContext, clusters: list[FrontierCluster]) -> lis
 def frontier_loop(ctx: MissionContext, rank: Ranker, label: str) -> Generator[Event, None, str]:
     """Go to the best-ranked frontier cluster; on PathNotFound exclude it and try the next."""
     yield from initial_scans(ctx)
-    stale = 0
+    watch = ProgressWatch(ctx)
     while True:
         ctx.checkpoint()
         ctx.phase = "exploring"
@@ -68,12 +66,11 @@ def frontier_loop(ctx: MissionContext, rank: Ranker, label: str) -> Generator[Ev
         refused = 0
         for cluster, _ in ranked:
             ctx.checkpoint()
-            volume_before = known_volume_m3(ctx)
             outcome = yield from navigate(ctx.nav, NavGoal(region_type=None, clusters=[cluster]))
             if outcome.result is NavResult.EXECUTED:
                 moved = True
                 note_visit(ctx, outcome)
-                stale = stale + 1 if known_volume_m3(ctx) - volume_before < MIN_GAIN_M3 else 0
+                watch.observe()
                 break
             if outcome.result is NavResult.PATH_NOT_FOUND:
                 ctx.frontiers.exclude(cluster.id)
@@ -85,7 +82,7 @@ def frontier_loop(ctx: MissionContext, rank: Ranker, label: str) -> Generator[Ev
             refused += 1
             if refused >= MAX_BATTERY_REFUSALS or not note_unaffordable(ctx, outcome):
                 return "budget"
-        if stale >= STALE_FLIGHTS:  # the same diminishing-returns test as `semantic`'s RegionExplored
+        if watch.stalled:  # the same diminishing-returns test as `semantic`'s RegionExplored
             return "explored"
         if not moved:
             yield StatusEvent(ctx.clock.time_s, phase="exploring", message="no frontier reachable now")

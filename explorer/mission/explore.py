@@ -25,12 +25,13 @@ log = get_logger(__name__)
 
 MAX_GOALS_PER_REGION = 40
 MAX_BATTERY_REFUSALS = 3
-# RegionExplored by diminishing returns: when this many flights in a row each turned less than
-# MIN_GAIN_M3 of unknown space into known (free or occupied) space in the drone's own map, what is
-# left are frontiers the sensor cannot resolve from where the drone can fly (blind cones, range-noise
-# specks at grazing walls).
+# RegionExplored by diminishing returns: when at least STALE_FLIGHTS flights and STALL_S simulated
+# seconds have passed without MIN_GAIN_M3 of unknown space turning into known (free or occupied)
+# space in the drone's own map, what is left are frontiers the sensor cannot resolve from where the
+# drone can fly (blind cones, range-noise specks at grazing walls).
 STALE_FLIGHTS = 3
 MIN_GAIN_M3 = 0.5
+STALL_S = 60.0
 BANNED_GOAL_RADIUS_M = 1.5
 # A small frontier patch facing straight up or down is a pocket of floor or ceiling the camera's
 # vertical field of view has not covered yet (right under a hover point); it is seen as soon as the
@@ -52,6 +53,28 @@ def known_volume_m3(ctx: MissionContext) -> float:
     """Observed volume of the drone's map; range noise flips voxels between free and occupied, so the
     gain of a flight is measured on free + occupied, which only grows when unknown space is seen."""
     return ctx.vmap.free_volume_m3 + ctx.vmap.occupied_volume_m3
+
+
+class ProgressWatch:
+    """Tells when exploring has stopped paying: see STALE_FLIGHTS, STALL_S and MIN_GAIN_M3. The same
+    test serves every strategy (per region and per mission for `semantic`, per mission otherwise)."""
+
+    def __init__(self, ctx: MissionContext) -> None:
+        self.ctx = ctx
+        self.volume_m3 = known_volume_m3(ctx)
+        self.since_s = ctx.clock.time_s
+        self.flights = 0
+
+    def observe(self) -> None:
+        volume = known_volume_m3(self.ctx)
+        if volume - self.volume_m3 >= MIN_GAIN_M3:
+            self.volume_m3, self.since_s, self.flights = volume, self.ctx.clock.time_s, 0
+        else:
+            self.flights += 1
+
+    @property
+    def stalled(self) -> bool:
+        return self.flights >= STALE_FLIGHTS and self.ctx.clock.time_s - self.since_s >= STALL_S
 
 
 def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[FrontierCluster]:
@@ -137,7 +160,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
                       current_region=region_id)
     reached = ctx.regions.region_at(ctx.drone.position) == region_id
     refused = 0
-    stale = 0
+    watch = ProgressWatch(ctx)
     for _ in range(MAX_GOALS_PER_REGION):
         ctx.checkpoint()
         yield from update_regions(ctx)
@@ -148,15 +171,14 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         if not frontier_clusters:
             break
         region = ctx.regions.regions[region_id]
-        volume_before = known_volume_m3(ctx)
         outcome = yield from navigate(ctx.nav, NavGoal(region_type=region.type, region_id=region_id,
                                                        clusters=local_first(ctx, frontier_clusters)))
         if outcome.result is NavResult.EXECUTED:
             reached = True
             note_visit(ctx, outcome)
-            stale = stale + 1 if known_volume_m3(ctx) - volume_before < MIN_GAIN_M3 else 0
-            if stale >= STALE_FLIGHTS:
-                log.info("%s: %d flights without new space; explored", region_id, stale)
+            watch.observe()
+            if watch.stalled:
+                log.info("%s: %d flights without new space; explored", region_id, watch.flights)
                 break
             continue
         if outcome.result is NavResult.PATH_NOT_FOUND:

@@ -20,11 +20,9 @@ from explorer.mission.context import MissionContext, MissionStop
 from explorer.mission.events import DecisionEvent, Event, StatusEvent
 from explorer.mission.explore import (
     MAX_BATTERY_REFUSALS,
-    MIN_GAIN_M3,
-    STALE_FLIGHTS,
     ExploreResult,
+    ProgressWatch,
     explore,
-    known_volume_m3,
     note_failure,
 )
 from explorer.mission.knowledge_sync import region_anchor_points, region_costs, update_regions
@@ -90,12 +88,9 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
     region_id = ctx.graph.robot_region
     failures: dict[str, int] = {}
     refusals = 0
-    stale = 0
+    watch = ProgressWatch(ctx)
     while True:
         ctx.checkpoint()
-        # Diminishing returns, as in Explore: regions visited one after another without the map
-        # learning anything new are the sensor's blind spots and noise, not unexplored space.
-        volume_before = known_volume_m3(ctx)
         if region_id is not None and region_id in ctx.regions.regions:
             res = yield from explore(ctx, region_id)
             if res is ExploreResult.BATTERY_LIMIT:
@@ -105,9 +100,11 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
                                   message=f"{region_id}: no frontier of it can be reached; given up")
         yield from update_regions(ctx)
         if region_id is not None:
-            stale = stale + 1 if known_volume_m3(ctx) - volume_before < MIN_GAIN_M3 else 0
-            if stale >= STALE_FLIGHTS:
-                log.info("%d regions in a row without new space: exploration done", stale)
+            # Diminishing returns, as in Explore: regions visited one after another without the map
+            # learning anything new are the sensor's blind spots and noise, not unexplored space.
+            watch.observe()
+            if watch.stalled:
+                log.info("%d regions in a row without new space: exploration done", watch.flights)
                 return "explored"
         decision = yield from decide(ctx)
         if decision.chosen is None:
