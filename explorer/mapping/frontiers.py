@@ -23,7 +23,7 @@ from scipy import ndimage
 
 from explorer.log import get_logger
 from explorer.mapping import _kernels as K
-from explorer.mapping.voxel_map import FREE, OCCUPIED, UNKNOWN, MapUpdate, VoxelMap
+from explorer.mapping.voxel_map import FREE, OCCUPIED, UNKNOWN, MapUpdate, VoxelMap, add_merged_box
 
 log = get_logger(__name__)
 
@@ -187,17 +187,7 @@ class FrontierTracker:
             self._apply_box(lo, hi)
 
     def _pending_box(self, lo: np.ndarray, hi: np.ndarray) -> None:
-        merged = True
-        while merged:
-            merged = False
-            vol = float(np.prod(hi - lo + 1))
-            for k, (plo, phi) in enumerate(self._pending):
-                ulo, uhi = np.minimum(lo, plo), np.maximum(hi, phi)
-                if float(np.prod(uhi - ulo + 1)) <= vol + float(np.prod(phi - plo + 1)):
-                    del self._pending[k]
-                    lo, hi, merged = ulo, uhi, True
-                    break
-        self._pending.append((lo, hi))
+        add_merged_box(self._pending, lo, hi)
 
     def _apply_box(self, lo: np.ndarray, hi: np.ndarray) -> None:
         """Re-check the frontier voxels of the inclusive box [lo, hi] (already grown by one voxel around

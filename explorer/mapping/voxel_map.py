@@ -32,6 +32,23 @@ def logodds(p: float) -> float:
     return math.log(p / (1.0 - p))
 
 
+
+def add_merged_box(boxes: list[tuple[np.ndarray, np.ndarray]], lo: np.ndarray, hi: np.ndarray) -> None:
+    """Append the inclusive index box lo..hi to `boxes`, merging it with any box whose union costs no
+    more voxels than the two apart. Consecutive scans change almost the same box, so work deferred over
+    a flight then touches each voxel about once instead of once per scan."""
+    merged = True
+    while merged:
+        merged = False
+        vol = float(np.prod(hi - lo + 1))
+        for k, (plo, phi) in enumerate(boxes):
+            ulo, uhi = np.minimum(lo, plo), np.maximum(hi, phi)
+            if float(np.prod(uhi - ulo + 1)) <= vol + float(np.prod(phi - plo + 1)):
+                del boxes[k]
+                lo, hi, merged = ulo, uhi, True
+                break
+    boxes.append((lo, hi))
+
 @dataclass(frozen=True)
 class OccupancyParams:
     """Map parameters: resolution (metres), OctoMap's sensor model, and the clearance cap (metres)."""

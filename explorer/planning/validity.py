@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from explorer.mapping.voxel_map import add_merged_box
 from explorer.planning.grid_dijkstra import grid_dijkstra
 
 FREE = 1  # the map's voxel state for known free space (explorer.mapping.voxel_map.FREE)
@@ -172,19 +173,7 @@ class ValidityChecker:
             return
         grow = int(np.ceil(self.required_clearance_m / self.resolution_m)) + 1
         lo, hi = np.asarray(update.lo, np.int64) - grow, np.asarray(update.hi, np.int64) + grow
-        # consecutive scans change almost the same box: merge while the union costs no more than the
-        # parts, so a refresh after a flight re-checks each voxel about once, not once per scan
-        merged = True
-        while merged:
-            merged = False
-            vol = float(np.prod(hi - lo + 1))
-            for k, (plo, phi) in enumerate(self._dirty):
-                ulo, uhi = np.minimum(lo, plo), np.maximum(hi, phi)
-                if float(np.prod(uhi - ulo + 1)) <= vol + float(np.prod(phi - plo + 1)):
-                    del self._dirty[k]
-                    lo, hi, merged = ulo, uhi, True
-                    break
-        self._dirty.append((lo, hi))
+        add_merged_box(self._dirty, lo, hi)
 
     def cache_token(self) -> object:
         """Something that changes whenever validity changes for a reason other than the map (e.g. new
