@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from explorer.knowledge.facts import cost_rows, edge_costs_cm, render_facts
 from explorer.knowledge.semantic_graph import SemanticGraph
-from explorer.knowledge.serialize import metres_to_cm
 
 
 @dataclass
@@ -50,18 +50,5 @@ class RegionCosts:
     def to_facts(self, graph: SemanticGraph) -> str:
         """``cost/3`` for every conn edge (once; the rules make it symmetric), ``dist/2`` / ``unreachable/1`` for the
         regions in `robot_to_region_m`, ``battery_pct/1`` and the extra facts."""
-        lines = []
-        for a, b in graph.edges():
-            cm = metres_to_cm(self.edge_cost(graph, a, b))
-            lines.append(f"cost({a},{b},{cm}).")
-        for region_id, metres in self.robot_to_region_m.items():
-            if region_id not in graph.regions:
-                continue
-            if math.isfinite(metres):
-                lines.append(f"dist({region_id},{metres_to_cm(metres)}).")
-            else:
-                lines.append(f"unreachable({region_id}).")
-        if self.battery_pct is not None:
-            lines.append(f"battery_pct({int(round(self.battery_pct))}).")
-        lines += [fact.strip() for fact in self.extra_facts]
-        return "\n".join(lines) + "\n"
+        text = render_facts(cost_rows(graph, self, edge_costs_cm(graph, self)))
+        return text + "".join(fact.strip() + "\n" for fact in self.extra_facts)

@@ -4,8 +4,18 @@ The logic lives in ``rules.lp`` (φ1-φ4 and the explanations); this module hand
 and the costs as facts, and reads the answer back as a :class:`Decision`. One decision is two
 grounding steps on a fresh ``clingo.Control``: the ``base`` part decides candidates, rejections, φ2
 and which regions a route may use and reach (trav/1, target/1); then Python computes fMinNeigh /
-fMinCost over exactly those regions (routes.py) and the ``routes`` part chooses among them (φ3, φ4).
-Timings: benchmarks/bench_reasoner.py.
+fMinCost over exactly those regions (routes.py, one shortest-path tree) and the ``routes`` part
+chooses among them (φ3, φ4) and derives the chosen route from the tree.
+
+Speed (benchmarks/bench_reasoner.py, 200 regions, 2-core shared machine): about 6-6.5 ms median a
+decision (φ2, φ3 and φ4 alike; 10-11.5 ms before the changes below, measured back to back). Where
+the time went and what changed: the rules are parsed once per rule set and handed to each Control
+as AST (clingo.ast.ProgramBuilder), not re-parsed; the facts are not parsed as text but fed as
+tables through one ``@facts`` call per predicate (facts.py: ~3 ms saved); the routes arrive as one
+shortest-path tree (route_parent/2) instead of every step of every candidate's route, and the goal
+is chosen with ``#min`` instead of comparing every pair of targets; atom texts and parsed fact rows
+are remembered across decisions (clingo symbols are interned). Most of what is left is clingo
+grounding the rules (~3000 atoms on 200 regions).
 
 Operator rules are added with :meth:`Reasoner.add_rules`. They are clingo rules read after rules.lp
 and may use its extension points (``avoid(R, Why)``, ``avoid_route(R, Why)``, ``penalty(R, C)``) and
@@ -23,12 +33,13 @@ from pathlib import Path
 from typing import Any
 
 import clingo
+from clingo import ast
 
 from explorer.knowledge.costs import RegionCosts
 from explorer.knowledge.explain import region_sentences
-from explorer.knowledge.routes import cheapest_routes
+from explorer.knowledge.facts import FEEDER_RULES, FactFeed, FactRows, cost_rows, edge_costs_cm, graph_rows, symbol_text
+from explorer.knowledge.routes import route_tree
 from explorer.knowledge.semantic_graph import SemanticGraph
-from explorer.knowledge.serialize import metres_to_cm
 from explorer.log import get_logger
 
 log = get_logger(__name__)
@@ -95,6 +106,7 @@ class Reasoner:
         self.rules_path = path
         self._base = path.read_text()
         self._operator: list[str] = []
+        self._parsed: list[ast.AST] | None = None  # see _statements
         _check_program([self._base], source=str(path))
         for text in extra_rules:
             self.add_rules(text)
@@ -113,11 +125,13 @@ class Reasoner:
             rules = Path(rules).read_text()
         _check_program([self._base, *self._operator, rules], source=source)
         self._operator.append(rules)
+        self._parsed = None
         log.info("operator rules added from %s (%d rule texts now)", source, len(self._operator))
 
     def clear_rules(self) -> None:
         """Drop every operator rule (back to rules.lp alone)."""
         self._operator.clear()
+        self._parsed = None
 
     # -- Algorithm 3 ---------------------------------------------------------------------------------
 
@@ -154,54 +168,65 @@ class Reasoner:
 
     def _solve(self, graph: SemanticGraph, costs: RegionCosts, query: str) -> tuple[dict[str, Any], float]:
         """Ground the rules on the facts, compute fMinNeigh / fMinCost for the goals the rules name,
-        ground the route choice on them (the rules' ``routes`` part) and read the one answer."""
+        ground the route choice on them (the rules' ``routes`` part) and read the one answer.
+
+        The rules come from their parsed form (parsed once, in :meth:`_statements`); the facts come
+        as tables through :class:`FactFeed` (facts.py: no text parse)."""
         if graph.robot_region is None:
             raise ValueError("the graph has no loc(rob, region): set_robot_location first")
         start = time.perf_counter()
         ctl = clingo.Control(["--warn=none"])
-        ctl.add("base", [], self._base)
-        for text in self._operator:
-            ctl.add("base", [], text)
-        ctl.add("base", [], graph.to_facts() + costs.to_facts(graph) + f"query({query}).\n")
-        ctl.ground([("base", [])])
-        ctl.add("routes", [], self._route_facts(ctl, graph, costs, query))
-        ctl.ground([("routes", [])])
-        shown = ""
+        with ast.ProgramBuilder(ctl) as builder:
+            for statement in self._statements():
+                builder.add(statement)
+        if costs.extra_facts:
+            ctl.add("base", [], "\n".join(fact.strip() for fact in costs.extra_facts))
+        edges = graph.edges()
+        edge_cm = edge_costs_cm(graph, costs, edges)
+        feed = FactFeed({**graph_rows(graph, edges), **cost_rows(graph, costs, edge_cm), "query/1": [query]})
+        ctl.ground([("base", [])], context=feed)
+        feed.rows = self._route_rows(ctl, graph, edges, edge_cm, query)
+        ctl.ground([("routes", [])], context=feed)
+        shown: list[str] = []
         with ctl.solve(yield_=True) as handle:
             for model in handle:
-                shown = str(model)  # one call for all shown atoms: far cheaper than one Symbol each
+                shown = [symbol_text(symbol) for symbol in model.symbols(shown=True)]
                 break
             else:  # only operator rules adding constraints can make the program unsatisfiable
                 log.warning("the rules have no answer for this graph (query %s)", query)
-        return _read_atoms(shown.split()), time.perf_counter() - start
+        return _read_atoms(shown), time.perf_counter() - start
+
+    def _statements(self) -> list[ast.AST]:
+        """rules.lp, the fact feeder and the operator rules, parsed (once per rule set)."""
+        if self._parsed is None:
+            parsed: list[ast.AST] = []
+            for text in (self._base, FEEDER_RULES, *self._operator):
+                ast.parse_string(text, parsed.append)  # each text starts with its own `#program base.`
+            self._parsed = parsed
+        return self._parsed
 
     @staticmethod
-    def _route_facts(ctl: clingo.Control, graph: SemanticGraph, costs: RegionCosts, query: str) -> str:
-        """route_cost/2 and route_step/3 facts for the rules' goals (target/1 or home/1), over the
+    def _route_rows(ctl: clingo.Control, graph: SemanticGraph, edges: list[tuple[str, str]],
+                    edge_cm: dict[tuple[str, str], int], query: str) -> FactRows:
+        """route_cost/2 and route_parent/2 rows for the rules' goals (target/1 or home/1), over the
         regions the rules allow on a route (trav/1)."""
         def names(name: str) -> list[str]:
             cut = len(name) + 1  # "trav(rgn7)" -> "rgn7": one conversion per atom
-            return [str(a.symbol)[cut:-1] for a in ctl.symbolic_atoms.by_signature(name, 1)]
+            return [symbol_text(a.symbol)[cut:-1] for a in ctl.symbolic_atoms.by_signature(name, 1)]
 
         allowed = set(names("trav"))
         if not allowed:
-            return ""
+            return {}
         goals = names("target") if query == "next" else [h for h in names("home") if h in allowed]
-
-        def edge_cm(a: str, b: str) -> int:
-            return metres_to_cm(costs.edge_cost(graph, a, b))
-
         adjacency: dict[str, list[str]] = {}
-        for a, b in graph.edges():
+        for a, b in edges:
             adjacency.setdefault(a, []).append(b)
             adjacency.setdefault(b, []).append(a)
         assert graph.robot_region is not None
-        routes = cheapest_routes(graph.robot_region, allowed, goals, lambda r: adjacency.get(r, []), edge_cm)
-        lines = []
-        for goal, (cost_cm, path) in routes.items():
-            lines.append(f"route_cost({goal},{cost_cm}).")
-            lines += [f"route_step({goal},{i},{r})." for i, r in enumerate(path)]
-        return "\n".join(lines)
+        route_costs, tree = route_tree(graph.robot_region, allowed, goals, lambda r: adjacency.get(r, []),
+                                       lambda a, b: edge_cm[(a, b) if a < b else (b, a)])
+        return {"route_cost/2": [f"{goal},{cm}" for goal, cm in route_costs.items()],
+                "route_parent/2": [f"{region},{before}" for region, before in tree.items()]}
 
     def _decision(self, graph: SemanticGraph, formula: str, chosen: str | None, route: list[str],
                   atoms: dict[str, Any], elapsed: float) -> Decision:
@@ -224,41 +249,30 @@ class Reasoner:
         return decision
 
 
-def _split_atom(text: str) -> tuple[str, list[str]]:
-    """``rejected(rgn5,gas(flammable))`` -> ("rejected", ["rgn5", "gas(flammable)"]) (top-level commas)."""
-    if "(" not in text:
-        return text, []
-    name, inner = text.split("(", 1)
-    args, depth, current = [], 0, ""
-    for ch in inner[:-1]:
-        if ch == "," and depth == 0:
-            args.append(current)
-            current = ""
-            continue
-        depth += (ch == "(") - (ch == ")")
-        current += ch
-    args.append(current)
-    return name, args
-
-
 def _read_atoms(shown: list[str]) -> dict[str, Any]:
-    """Sort the model's shown atoms (as text) into what the Decision needs."""
+    """Sort the model's shown atoms (as text) into what the Decision needs. Only the first argument
+    of an explaining atom is split off (the rest stays the rules' text); the derived links and
+    route_next/2 have constant arguments."""
     out: dict[str, Any] = {"flags": set(), "derived": [], "explaining": [], "next": {}, "goal": None,
                            "chosen_cost": None}
     for text in shown:
-        name, args = _split_atom(text)
-        if not args:
-            out["flags"].add(name)
+        paren = text.find("(")
+        if paren < 0:
+            out["flags"].add(text)
+            continue
+        name = text[:paren]
+        if name in _EXPLAINING:
+            comma = text.find(",", paren)
+            out["explaining"].append((text[paren + 1:comma], text))
+            if name == "chosen" and text.startswith("cost(", comma + 1):
+                out["chosen_cost"] = int(text[comma + 6:-2])
         elif name in _DERIVED:
-            out["derived"].append((name, tuple(args)))
-        elif name in _EXPLAINING:
-            out["explaining"].append((args[0], text))
-            if name == "chosen" and args[1].startswith("cost("):
-                out["chosen_cost"] = int(args[1][5:-1])
+            out["derived"].append((name, tuple(text[paren + 1:-1].split(","))))
         elif name == "route_next":
-            out["next"][args[0]] = args[1]
+            first, second = text[paren + 1:-1].split(",")
+            out["next"][first] = second
         elif name == "goal":
-            out["goal"] = args[0]
+            out["goal"] = text[paren + 1:-1]
     return out
 
 

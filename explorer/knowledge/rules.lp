@@ -1,8 +1,9 @@
 % Mine Explorer: the high-level reasoner's rules (paper section IV, formulas phi1-phi4).
 %
-% Facts the reasoner receives (lengths and costs in integer centimetres):
-%   region(R, Type, Exp, Vis, Gas, W)  one per region (compact: parsing time grows with the number
-%                    of statements); the paper's predicates are derived from it below:
+% Facts the reasoner receives (lengths and costs in integer centimetres; the reasoner feeds them as
+% tables, explorer/knowledge/facts.py, and Reasoner.program() spells them out as text):
+%   region(R, Type, Exp, Vis, Gas, W)  one per region (compact: fewer facts to build and hand
+%                    over); the paper's predicates are derived from it below:
 %                    type(R, branch|void|entry), exp(R, explored|notExplored),
 %                    vis(R, clear|fog|dust|smoke|dirt|unknown), gas(R, flammable|notFlammable|unknown),
 %                    fsize(R, W) (fSize: entrance width of R).
@@ -89,18 +90,22 @@ deferred(X, not_neighbour(Y)) :- phi2, candidate(X), not near(X, _), here(Y).
 % After the base part is ground, the reasoner computes fMinNeigh / fMinCost for the goals above (the
 % cheapest chain of trav regions from the robot's region, with cost/3) and adds them as
 %   route_cost(G, C)      the cheapest route's cost to goal G (cm)
-%   route_step(G, I, R)   region R is the I-th region (0 = the robot's) on that route.
+%   route_parent(R, P)    P comes just before R on the cheapest route from the robot's region to R:
+%                         one shortest-path tree for all goals (the robot's region is its root).
 #program routes.
-#defined route_cost/2.  #defined route_step/3.
+#defined route_cost/2.  #defined route_parent/2.
 phi3 :- target(X), route_cost(X, _).
-costlier(X2, X) :- target(X), route_cost(X, C), target(X2), route_cost(X2, C2), C2 < C.
-costlier(X2, X) :- target(X), route_cost(X, C), target(X2), route_cost(X2, C), X2 < X.
-goal(X) :- target(X), route_cost(X, _), not costlier(_, X).
+% The goal: the target with the least route cost, ties to the smaller region id (linear, unlike
+% comparing every pair of targets).
+least_route_cost(M) :- phi3, M = #min { C : target(X), route_cost(X, C) }.
+goal(X) :- least_route_cost(M), X = #min { X2 : target(X2), route_cost(X2, M) }.
 goal(H) :- query(home), home(H), route_cost(H, _).
 no_way_home :- query(home), home(H), not route_cost(H, _).
 no_way_home :- query(home), not home(_).
-on(R) :- goal(G), route_step(G, _, R).
-route_next(R1, R2) :- goal(G), route_step(G, I, R1), route_step(G, I + 1, R2).
+% The goal's route: walk the tree back from the goal to the robot's region.
+on(G) :- goal(G).
+on(P) :- on(R), route_parent(R, P).
+route_next(P, R) :- on(R), route_parent(R, P).
 
 bestNeigh(Z, Y) :- phi3, on(Z), here(Y).
 bestHome(Z, Y) :- query(home), on(Z), here(Y).

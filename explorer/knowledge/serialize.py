@@ -19,15 +19,14 @@ from typing import Any
 
 import networkx as nx
 
+from explorer.knowledge.facts import graph_rows, metres_to_cm, render_facts
 from explorer.knowledge.semantic_graph import ROBOT_ID, Gas, RegionNode, SemanticGraph, Vision
+
+__all__ = ["FORMAT", "graph_from_json", "graph_to_facts", "graph_to_json", "metres_to_cm", "read_graphml",
+           "to_networkx", "write_graphml"]
 
 FORMAT = "mine-explorer-semantic-graph"
 _DERIVED = ("succ", "best", "bestNeigh", "bestHome")
-
-
-def metres_to_cm(value_m: float) -> int:
-    """Lengths travel to clingo as non-negative integer centimetres."""
-    return max(0, int(round(float(value_m) * 100.0)))
 
 
 def _region_attributes(r: RegionNode) -> dict[str, Any]:
@@ -145,19 +144,13 @@ def read_graphml(path: str | Path) -> SemanticGraph:
 
 
 def graph_to_facts(graph: SemanticGraph) -> str:
-    """The graph as the reasoner's input facts (lengths in integer centimetres), compact because
-    clingo's parser time grows with the number of statements (benchmarks/bench_reasoner.py):
+    """The graph as the reasoner's input facts (lengths in integer centimetres), one compact fact
+    per region:
 
     ``region(R, Type, Exp, Vis, Gas, EntranceWidthCm)`` one per region, ``home(R)``, ``loc(rob, R)``,
     ``fdim(rob, RobotDiameterCm)`` and ``conn(X, Y)`` once per connected pair. rules.lp derives the
     paper's predicates from them: region/1, type/2, exp/2, vis/2, gas/2, fsize/2, conn/2 in both
-    directions and visit/2.
+    directions and visit/2. The tables are explorer/knowledge/facts.py's (the reasoner feeds them to
+    clingo directly).
     """
-    lines = [f"fdim({ROBOT_ID},{metres_to_cm(graph.robot_diameter_m)})."]
-    if graph.robot_region is not None:
-        lines.append(f"loc({ROBOT_ID},{graph.robot_region}).")
-    lines += [f"region({r.id},{r.type},{r.exp.value},{r.vision.value},{r.gas.value},"
-              f"{metres_to_cm(r.entrance_width_m)})." for r in graph.regions.values()]
-    lines += [f"home({r.id})." for r in graph.regions.values() if r.home]
-    lines += [f"conn({a},{b})." for a, b in graph.edges()]
-    return "\n".join(lines) + "\n"
+    return render_facts(graph_rows(graph))
