@@ -166,6 +166,292 @@ def insert_scan_kernel(sensor, endpoints, hit, grid_origin, res, shape, btab, bl
     return nt
 
 
+# ------------------------------------------------------------------ windowed scan insertion
+# The fast path of insertion. A scan touches only the voxel box of its sensor and endpoints (the
+# window); a dense uint8 scratch array over that box (sides padded to powers of two, so a cell's
+# index is (x << s1) | (y << s2) | z and decodes with shifts) holds what this scan did to each voxel.
+# Rays are walked in the window only (no block lookups, no stamps), each voxel they cross is recorded
+# once in a cell list, and the map is updated afterwards from the lists, once per voxel. The scratch
+# cells are reset from the same lists, so the window costs nothing per scan beyond what was touched.
+# cells below W_FREE may still be cleared by a ray crossing them
+W_EMPTY, W_QUEUED, W_FREE, W_HIT = 0, 1, 2, 3
+# slots of scan_window_kernel's meta
+META_LO, META_SIZE, META_SHIFTS, META_BLOCKS, META_SENSOR_INSIDE, META_TOO_BIG = 0, 3, 6, 9, 10, 11
+_BIG = 1e30
+
+
+@njit(cache=True)
+def _pow2_shift(n):
+    s = 0
+    while (1 << s) < n:
+        s += 1
+    return s
+
+
+@njit(cache=True)
+def scan_window_kernel(sensor, endpoints, grid_origin, res, shape, max_shift):
+    """Discretise a scan: (idx (n, 3) int64 voxel indices of the endpoints, meta (12,) int64). meta:
+    [0:3] window lo, [3:6] window size (the voxel box of sensor and endpoints clipped to the grid;
+    size 0 when empty), [6:9] the per-axis power-of-two shifts, [9] blocks the window spans (an
+    upper bound on the blocks the scan allocates), [10] 1 when the sensor voxel is inside the grid,
+    [11] 1 when the padded window would exceed 2**max_shift cells."""
+    n = endpoints.shape[0]
+    idx = np.empty((n, 3), np.int64)
+    meta = np.zeros(12, np.int64)
+    c = np.empty(3, np.int64)
+    for j in range(3):
+        c[j] = int(np.floor((sensor[j] - grid_origin[j]) / res))
+    lo0, lo1, lo2 = c[0], c[1], c[2]
+    hi0, hi1, hi2 = c[0], c[1], c[2]
+    g0, g1, g2 = grid_origin[0], grid_origin[1], grid_origin[2]
+    for i in range(n):
+        ix = int(np.floor((endpoints[i, 0] - g0) / res))
+        iy = int(np.floor((endpoints[i, 1] - g1) / res))
+        iz = int(np.floor((endpoints[i, 2] - g2) / res))
+        idx[i, 0] = ix
+        idx[i, 1] = iy
+        idx[i, 2] = iz
+        lo0 = min(lo0, ix)
+        lo1 = min(lo1, iy)
+        lo2 = min(lo2, iz)
+        hi0 = max(hi0, ix)
+        hi1 = max(hi1, iy)
+        hi2 = max(hi2, iz)
+    lo = (max(lo0, 0), max(lo1, 0), max(lo2, 0))
+    hi = (min(hi0, shape[0] - 1), min(hi1, shape[1] - 1), min(hi2, shape[2] - 1))
+    meta[10] = 1 if (0 <= c[0] < shape[0] and 0 <= c[1] < shape[1] and 0 <= c[2] < shape[2]) else 0
+    if hi[0] < lo[0] or hi[1] < lo[1] or hi[2] < lo[2]:
+        return idx, meta
+    nblk = 1
+    total_shift = 0
+    for j in range(3):
+        meta[j] = lo[j]
+        meta[3 + j] = hi[j] - lo[j] + 1
+        meta[6 + j] = _pow2_shift(meta[3 + j])
+        total_shift += meta[6 + j]
+        nblk *= (hi[j] >> BLOCK_SHIFT) - (lo[j] >> BLOCK_SHIFT) + 1
+    meta[9] = nblk
+    meta[11] = 1 if total_shift > max_shift else 0
+    return idx, meta
+
+
+@njit(cache=True)
+def _mark_endpoints(idx, hit, shape, wlo, s1, s2, win, hits, queued, targets):
+    """Pass 1 in the window: each occupied end voxel marked W_HIT once (cell into `hits`); each other
+    end voxel not yet marked becomes W_QUEUED (cell into `queued`: a max-range end clears nothing of
+    its own voxel unless another ray crosses it). Every endpoint that marked something, and every
+    endpoint outside the grid, becomes a ray target (its row into `targets`). Returns (nh, nq, nt)."""
+    nh = nq = nt = 0
+    for i in range(idx.shape[0]):
+        ix, iy, iz = idx[i, 0], idx[i, 1], idx[i, 2]
+        if 0 <= ix < shape[0] and 0 <= iy < shape[1] and 0 <= iz < shape[2]:
+            f = ((ix - wlo[0]) << s1) | ((iy - wlo[1]) << s2) | (iz - wlo[2])
+            w = win[f]
+            if hit[i]:
+                if w == W_HIT:
+                    continue
+                win[f] = W_HIT
+                hits[nh] = f
+                nh += 1
+            else:
+                if w != W_EMPTY:
+                    continue
+                win[f] = W_QUEUED
+                queued[nq] = f
+                nq += 1
+        targets[nt] = i
+        nt += 1
+    return nh, nq, nt
+
+
+@njit(cache=True)
+def _walk_inside(o, ex, ey, ez, c0, f0, s1, s2, win, cells, nl):
+    """Amanatides-Woo walk from the sensor `o` (voxel units) to the centre of target voxel (ex, ey, ez),
+    which lies inside the grid, excluding the target: every crossed voxel not yet W_FREE/W_HIT becomes
+    W_FREE and its cell is appended to `cells`. c0: the sensor voxel, f0: its cell. The same voxel
+    sequence as the checked walk (exhausted axes get tMax = _BIG instead of a count test). Returns nl."""
+    ox, oy, oz = o[0], o[1], o[2]
+    ix0, iy0, iz0 = c0[0], c0[1], c0[2]
+    dx, dy, dz = ex + 0.5 - ox, ey + 0.5 - oy, ez + 0.5 - oz
+    sx = 1 if ex > ix0 else -1
+    sy = 1 if ey > iy0 else -1
+    sz = 1 if ez > iz0 else -1
+    nx, ny, nz = abs(ex - ix0), abs(ey - iy0), abs(ez - iz0)
+    tdx = abs(1.0 / dx) if dx != 0.0 else _BIG
+    tdy = abs(1.0 / dy) if dy != 0.0 else _BIG
+    tdz = abs(1.0 / dz) if dz != 0.0 else _BIG
+    tmx = (((ix0 + 1 - ox) if sx > 0 else (ox - ix0)) * tdx) if nx > 0 else _BIG
+    tmy = (((iy0 + 1 - oy) if sy > 0 else (oy - iy0)) * tdy) if ny > 0 else _BIG
+    tmz = (((iz0 + 1 - oz) if sz > 0 else (oz - iz0)) * tdz) if nz > 0 else _BIG
+    dfx, dfy = sx << s1, sy << s2
+    f = f0
+    for _ in range(nx + ny + nz):
+        w = win[f]
+        if w < W_FREE:
+            win[f] = W_FREE
+            cells[nl] = f
+            nl += 1
+        if tmx <= tmy and tmx <= tmz:
+            f += dfx
+            tmx += tdx
+            nx -= 1
+            if nx == 0:
+                tmx = _BIG
+        elif tmy <= tmz:
+            f += dfy
+            tmy += tdy
+            ny -= 1
+            if ny == 0:
+                tmy = _BIG
+        else:
+            f += sz
+            tmz += tdz
+            nz -= 1
+            if nz == 0:
+                tmz = _BIG
+    return nl
+
+
+@njit(cache=True)
+def _walk_checked(o, ex, ey, ez, wlo, wsize, s1, s2, win, cells, nl):
+    """As `_walk_inside` for a target outside the grid: stops where the ray leaves the window (which
+    is clipped to the grid, and holds every voxel of the ray's box inside the grid)."""
+    ox, oy, oz = o[0], o[1], o[2]
+    ix, iy, iz = int(np.floor(ox)), int(np.floor(oy)), int(np.floor(oz))
+    dx, dy, dz = ex + 0.5 - ox, ey + 0.5 - oy, ez + 0.5 - oz
+    sx = 1 if ex > ix else -1
+    sy = 1 if ey > iy else -1
+    sz = 1 if ez > iz else -1
+    nx, ny, nz = abs(ex - ix), abs(ey - iy), abs(ez - iz)
+    tdx = abs(1.0 / dx) if dx != 0.0 else _BIG
+    tdy = abs(1.0 / dy) if dy != 0.0 else _BIG
+    tdz = abs(1.0 / dz) if dz != 0.0 else _BIG
+    tmx = ((ix + 1 - ox) if sx > 0 else (ox - ix)) * tdx
+    tmy = ((iy + 1 - oy) if sy > 0 else (oy - iy)) * tdy
+    tmz = ((iz + 1 - oz) if sz > 0 else (oz - iz)) * tdz
+    for _ in range(nx + ny + nz):
+        lx, ly, lz = ix - wlo[0], iy - wlo[1], iz - wlo[2]
+        if lx < 0 or ly < 0 or lz < 0 or lx >= wsize[0] or ly >= wsize[1] or lz >= wsize[2]:
+            break
+        f = (lx << s1) | (ly << s2) | lz
+        w = win[f]
+        if w < W_FREE:
+            win[f] = W_FREE
+            cells[nl] = f
+            nl += 1
+        if nx > 0 and (ny == 0 or tmx <= tmy) and (nz == 0 or tmx <= tmz):
+            ix += sx
+            tmx += tdx
+            nx -= 1
+        elif ny > 0 and (nz == 0 or tmy <= tmz):
+            iy += sy
+            tmy += tdy
+            ny -= 1
+        else:
+            iz += sz
+            tmz += tdz
+            nz -= 1
+    return nl
+
+
+@njit(cache=True)
+def _apply_cells(cells, n, wlo, shifts, delta, lmin, lmax, btab, block_coords, nalloc, logodds, state,
+                 win, acc):
+    """One clamped log-odds update of `delta` for each of the first n window cells, allocating blocks
+    as needed (capacity ensured by the caller), and the cell reset to W_EMPTY. State changes are
+    counted in locals and added to acc (N_STATS,) at the end. (Allocation is written out here: a call
+    inside this loop costs more than the update.)"""
+    s2 = shifts[2]
+    s1 = shifts[1] + s2
+    m1 = (1 << shifts[1]) - 1
+    m2 = (1 << s2) - 1
+    lo0, lo1, lo2 = acc[ST_LO], acc[ST_LO + 1], acc[ST_LO + 2]
+    hi0, hi1, hi2 = acc[ST_HI], acc[ST_HI + 1], acc[ST_HI + 2]
+    changed = new_free = new_occ = d_free = d_occ = 0
+    for k in range(n):
+        f = cells[k]
+        win[f] = W_EMPTY
+        ix = wlo[0] + (f >> s1)
+        iy = wlo[1] + ((f >> s2) & m1)
+        iz = wlo[2] + (f & m2)
+        bx, by, bz = ix >> BLOCK_SHIFT, iy >> BLOCK_SHIFT, iz >> BLOCK_SHIFT
+        b = btab[bx, by, bz]
+        if b < 0:
+            b = np.int32(nalloc[0])
+            nalloc[0] += 1
+            btab[bx, by, bz] = b
+            block_coords[b, 0] = bx
+            block_coords[b, 1] = by
+            block_coords[b, 2] = bz
+        loc = _local(ix, iy, iz)
+        v = min(max(np.float64(logodds[b, loc]) + delta, lmin), lmax)  # float64, as _update_voxel
+        logodds[b, loc] = v
+        new = OCCUPIED if v >= 0.0 else FREE
+        old = state[b, loc]
+        if new != old:
+            state[b, loc] = new
+            changed += 1
+            if new == FREE:
+                new_free += 1
+                d_free += 1
+                d_occ -= 1 if old == OCCUPIED else 0
+            else:
+                new_occ += 1
+                d_occ += 1
+                d_free -= 1 if old == FREE else 0
+            lo0, lo1, lo2 = min(lo0, ix), min(lo1, iy), min(lo2, iz)
+            hi0, hi1, hi2 = max(hi0, ix), max(hi1, iy), max(hi2, iz)
+    acc[ST_CHANGED] += changed
+    acc[ST_NEW_FREE] += new_free
+    acc[ST_NEW_OCC] += new_occ
+    acc[ST_D_FREE] += d_free
+    acc[ST_D_OCC] += d_occ
+    acc[ST_LO], acc[ST_LO + 1], acc[ST_LO + 2] = lo0, lo1, lo2
+    acc[ST_HI], acc[ST_HI + 1], acc[ST_HI + 2] = hi0, hi1, hi2
+
+
+@njit(cache=True)
+def insert_window_kernel(sensor, idx, hit, meta, grid_origin, res, shape, btab, block_coords, nalloc,
+                         logodds, state, win, cells, l_hit, l_miss, lmin, lmax, stats):
+    """Fuse one scan through its window (see the section comment), with the semantics of
+    `insert_scan_kernel`: each voxel updated at most once, occupied winning over free, rays from the
+    sensor voxel to the centre of each distinct end voxel, the end voxel excluded, cut at the grid.
+    idx, meta from `scan_window_kernel`; win (>= window cells) uint8 all W_EMPTY, left so; cells
+    int32 of the same length (scratch). l_*: float64 log-odds. Returns the number of rays traversed."""
+    n = idx.shape[0]
+    wlo, wsize, shifts = meta[0:3], meta[3:6], meta[6:9]
+    if wsize[0] == 0:
+        return 0
+    s2 = shifts[2]
+    s1 = shifts[1] + s2
+    hits = np.empty(n, np.int32)
+    queued = np.empty(n, np.int32)
+    targets = np.empty(n, np.int32)
+    nh, nq, nt = _mark_endpoints(idx, hit, shape, wlo, s1, s2, win, hits, queued, targets)
+    nl = 0
+    if meta[10] == 1:
+        o = np.empty(3, np.float64)
+        c0 = np.empty(3, np.int64)
+        for j in range(3):
+            o[j] = (sensor[j] - grid_origin[j]) / res
+            c0[j] = int(np.floor(o[j]))
+        f0 = ((c0[0] - wlo[0]) << s1) | ((c0[1] - wlo[1]) << s2) | (c0[2] - wlo[2])
+        for r in range(nt):
+            i = targets[r]
+            ex, ey, ez = idx[i, 0], idx[i, 1], idx[i, 2]
+            if 0 <= ex < shape[0] and 0 <= ey < shape[1] and 0 <= ez < shape[2]:
+                nl = _walk_inside(o, ex, ey, ez, c0, f0, s1, s2, win, cells, nl)
+            else:
+                nl = _walk_checked(o, ex, ey, ez, wlo, wsize, s1, s2, win, cells, nl)
+    _apply_cells(hits, nh, wlo, shifts, l_hit, lmin, lmax, btab, block_coords, nalloc, logodds, state,
+                 win, stats)
+    _apply_cells(cells, nl, wlo, shifts, l_miss, lmin, lmax, btab, block_coords, nalloc, logodds, state,
+                 win, stats)
+    for k in range(nq):
+        win[queued[k]] = W_EMPTY
+    return nt
+
+
 @njit(cache=True)
 def gather_kernel(lo, hi, btab, pool, fill, out):
     """Copy the inclusive index box [lo, hi] of a pool array into the dense `out` (`fill` if unallocated)."""
@@ -276,23 +562,6 @@ def nearest_state_distance(center, radius, shape, btab, state, target):
                     if d < best:
                         best = d
     return np.sqrt(best)
-
-
-@njit(cache=True)
-def bounds_kernel(points, origin):
-    """(2, 3) float64: min and max over the (n, 3) points and the (3,) origin (one pass, no temporaries)."""
-    out = np.empty((2, 3), np.float64)
-    for j in range(3):
-        out[0, j] = origin[j]
-        out[1, j] = origin[j]
-    for i in range(points.shape[0]):
-        for j in range(3):
-            v = points[i, j]
-            if v < out[0, j]:
-                out[0, j] = v
-            elif v > out[1, j]:
-                out[1, j] = v
-    return out
 
 
 @njit(cache=True)

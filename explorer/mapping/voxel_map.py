@@ -8,6 +8,10 @@ is the table (4 bytes per 512 voxels) plus 12 bytes per voxel of the touched blo
 Voxel states: UNKNOWN (never observed), FREE, OCCUPIED (log-odds >= threshold). Log-odds updates and
 clamping follow OctoMap (hit 0.7, miss 0.4, clamp 0.12-0.97, threshold 0.5); each voxel gets at most
 one update per scan, occupied winning over free, as OctoMap's key sets do.
+
+Insertion walks the rays in a dense per-scan scratch window over the scan's voxel box (see
+`_kernels.insert_window_kernel`: no block lookups per ray step) and updates the blocks once per voxel
+afterwards; a window too large for the scratch falls back to per-voxel scan stamps, with the same result.
 """
 
 from __future__ import annotations
@@ -26,6 +30,9 @@ from explorer.sim.scan import Scan
 log = get_logger(__name__)
 
 UNKNOWN, FREE, OCCUPIED = K.UNKNOWN, K.FREE, K.OCCUPIED
+# largest scan window (cells, log2) for the windowed insertion: 2**22 cells = 4 MB of window and 16 MB of
+# cell list; larger windows (fine resolutions, far endpoints) fall back to per-voxel stamps
+WINDOW_MAX_SHIFT = 22
 
 
 def logodds(p: float) -> float:
@@ -103,6 +110,8 @@ class VoxelMap:
         self._stamp = np.zeros((0, K.BLOCK3), np.int32)
         self._block_coords = np.zeros((0, 3), np.int32)
         self._scan_stamp = 0
+        self._window = np.zeros(0, np.uint8)  # per-scan scratch of the windowed insertion (all W_EMPTY)
+        self._cells = np.zeros(1, np.int32)
         self._n_free = 0
         self._n_occ = 0
         self._known_lo = np.full(3, np.iinfo(np.int64).max, np.int64)
@@ -181,16 +190,30 @@ class VoxelMap:
         hit = np.ascontiguousarray(hit, dtype=np.bool_).reshape(-1)
         if len(ends) == 0:
             return self._empty_update()
-        self._ensure_capacity(origin, ends)
-        self._scan_stamp += 2
+        idx, meta = K.scan_window_kernel(origin, ends, self.origin, self.resolution_m, self.shape,
+                                         WINDOW_MAX_SHIFT)
+        self._grow(int(meta[K.META_BLOCKS]))
         stats = np.zeros(K.N_STATS, np.int64)
         stats[K.ST_LO : K.ST_LO + 3] = np.iinfo(np.int64).max
         stats[K.ST_HI : K.ST_HI + 3] = -1
-        rays = K.insert_scan_kernel(
-            origin, ends, hit, self.origin, self.resolution_m, self.shape, self._btab, self._block_coords,
-            self._nalloc, self._logodds, self._state, self._stamp, self._scan_stamp,
-            self._l_hit, self._l_miss, self._l_min, self._l_max, stats,
-        )
+        if meta[K.META_TOO_BIG]:
+            # a window too large for the scratch (very fine resolution, far endpoints): per-voxel stamps
+            self._scan_stamp += 2
+            rays = K.insert_scan_kernel(
+                origin, ends, hit, self.origin, self.resolution_m, self.shape, self._btab,
+                self._block_coords, self._nalloc, self._logodds, self._state, self._stamp, self._scan_stamp,
+                self._l_hit, self._l_miss, self._l_min, self._l_max, stats,
+            )
+        else:
+            need = 1 << int(meta[K.META_SHIFTS : K.META_SHIFTS + 3].sum())
+            if self._window.shape[0] < need:
+                self._window = np.zeros(need, np.uint8)
+                self._cells = np.empty(need, np.int32)
+            rays = K.insert_window_kernel(
+                origin, idx, hit, meta, self.origin, self.resolution_m, self.shape, self._btab,
+                self._block_coords, self._nalloc, self._logodds, self._state, self._window, self._cells,
+                self._l_hit, self._l_miss, self._l_min, self._l_max, stats,
+            )
         self._n_free += int(stats[K.ST_D_FREE])
         self._n_occ += int(stats[K.ST_D_OCC])
         lo, hi = stats[K.ST_LO : K.ST_LO + 3].copy(), stats[K.ST_HI : K.ST_HI + 3].copy()
@@ -205,16 +228,6 @@ class VoxelMap:
     @staticmethod
     def _empty_update(rays: int = 0) -> MapUpdate:
         return MapUpdate(np.zeros(3, np.int64), np.full(3, -1, np.int64), 0, 0, 0, rays)
-
-    def _ensure_capacity(self, origin: np.ndarray, ends: np.ndarray) -> None:
-        """Every block a scan can touch lies in the block box of its origin and endpoints."""
-        pmin, pmax = K.bounds_kernel(ends, origin)
-        nb = np.asarray(self._btab.shape)
-        vlo = np.floor((pmin - self.origin) / self.resolution_m).astype(np.int64)
-        vhi = np.floor((pmax - self.origin) / self.resolution_m).astype(np.int64)
-        blo = np.clip(vlo >> K.BLOCK_SHIFT, 0, nb - 1)
-        bhi = np.clip(vhi >> K.BLOCK_SHIFT, 0, nb - 1)
-        self._grow(int(np.prod(bhi - blo + 1)))
 
     # ---------------------------------------------------------------- queries
     def states(self, idx) -> np.ndarray:
