@@ -93,7 +93,7 @@ def insert_scan_kernel(sensor, endpoints, hit, grid_origin, res, shape, btab, bl
     metres; returns the number of rays traversed.
     """
     n = endpoints.shape[0]
-    targets = np.empty((n, 3), np.int64)
+    targets = np.empty((n, 3), np.int32)
     nt = 0
     queued = scan_stamp + 1
     for i in range(n):
@@ -188,62 +188,74 @@ def _pow2_shift(n):
     return s
 
 
+@njit(cache=True, inline="always")
+def _voxel_of(v, res, inv_res):
+    """floor(v / res) as an int (v: metres from the grid origin), by a multiplication; within 1e-7 of a
+    voxel boundary the division decides, so the result always equals `VoxelMap.world_to_index`."""
+    q = v * inv_res
+    k = np.floor(q)
+    frac = q - k
+    if frac < 1e-7 or frac > 1.0 - 1e-7:
+        k = np.floor(v / res)
+    return int(k)
+
+
 @njit(cache=True)
 def scan_window_kernel(sensor, endpoints, grid_origin, res, shape, max_shift):
-    """Discretise a scan: (idx (n, 3) int64 voxel indices of the endpoints, meta (12,) int64). meta:
-    [0:3] window lo, [3:6] window size (the voxel box of sensor and endpoints clipped to the grid;
-    size 0 when empty), [6:9] the per-axis power-of-two shifts, [9] blocks the window spans (an
-    upper bound on the blocks the scan allocates), [10] 1 when the sensor voxel is inside the grid,
-    [11] 1 when the padded window would exceed 2**max_shift cells."""
-    n = endpoints.shape[0]
-    idx = np.empty((n, 3), np.int64)
+    """The window of a scan: meta (12,) int64. [0:3] window lo, [3:6] window size (the voxel box of
+    sensor and endpoints clipped to the grid; size 0 when empty), [6:9] the per-axis power-of-two
+    shifts, [9] blocks the window spans (an upper bound on the blocks the scan allocates), [10] 1 when
+    the sensor voxel is inside the grid, [11] 1 when the padded window would exceed 2**max_shift cells.
+    The box comes from the float extremes (discretisation is monotonic), so no index is stored here."""
     meta = np.zeros(12, np.int64)
-    c = np.empty(3, np.int64)
+    pmin = np.empty(3, np.float64)
+    pmax = np.empty(3, np.float64)
     for j in range(3):
-        c[j] = int(np.floor((sensor[j] - grid_origin[j]) / res))
-    lo0, lo1, lo2 = c[0], c[1], c[2]
-    hi0, hi1, hi2 = c[0], c[1], c[2]
-    g0, g1, g2 = grid_origin[0], grid_origin[1], grid_origin[2]
-    for i in range(n):
-        ix = int(np.floor((endpoints[i, 0] - g0) / res))
-        iy = int(np.floor((endpoints[i, 1] - g1) / res))
-        iz = int(np.floor((endpoints[i, 2] - g2) / res))
-        idx[i, 0] = ix
-        idx[i, 1] = iy
-        idx[i, 2] = iz
-        lo0 = min(lo0, ix)
-        lo1 = min(lo1, iy)
-        lo2 = min(lo2, iz)
-        hi0 = max(hi0, ix)
-        hi1 = max(hi1, iy)
-        hi2 = max(hi2, iz)
-    lo = (max(lo0, 0), max(lo1, 0), max(lo2, 0))
-    hi = (min(hi0, shape[0] - 1), min(hi1, shape[1] - 1), min(hi2, shape[2] - 1))
-    meta[10] = 1 if (0 <= c[0] < shape[0] and 0 <= c[1] < shape[1] and 0 <= c[2] < shape[2]) else 0
+        pmin[j] = sensor[j]
+        pmax[j] = sensor[j]
+    for i in range(endpoints.shape[0]):
+        for j in range(3):
+            v = np.float64(endpoints[i, j])
+            pmin[j] = min(pmin[j], v)
+            pmax[j] = max(pmax[j], v)
+    lo = np.empty(3, np.int64)
+    hi = np.empty(3, np.int64)
+    inside = 1
+    for j in range(3):
+        c = int(np.floor((sensor[j] - grid_origin[j]) / res))
+        inside &= 1 if 0 <= c < shape[j] else 0
+        lo[j] = max(int(np.floor((pmin[j] - grid_origin[j]) / res)), 0)
+        hi[j] = min(int(np.floor((pmax[j] - grid_origin[j]) / res)), shape[j] - 1)
+    meta[META_SENSOR_INSIDE] = inside
     if hi[0] < lo[0] or hi[1] < lo[1] or hi[2] < lo[2]:
-        return idx, meta
+        return meta
     nblk = 1
     total_shift = 0
     for j in range(3):
-        meta[j] = lo[j]
-        meta[3 + j] = hi[j] - lo[j] + 1
-        meta[6 + j] = _pow2_shift(meta[3 + j])
-        total_shift += meta[6 + j]
+        meta[META_LO + j] = lo[j]
+        meta[META_SIZE + j] = hi[j] - lo[j] + 1
+        meta[META_SHIFTS + j] = _pow2_shift(meta[META_SIZE + j])
+        total_shift += meta[META_SHIFTS + j]
         nblk *= (hi[j] >> BLOCK_SHIFT) - (lo[j] >> BLOCK_SHIFT) + 1
-    meta[9] = nblk
-    meta[11] = 1 if total_shift > max_shift else 0
-    return idx, meta
+    meta[META_BLOCKS] = nblk
+    meta[META_TOO_BIG] = 1 if total_shift > max_shift else 0
+    return meta
 
 
 @njit(cache=True)
-def _mark_endpoints(idx, hit, shape, wlo, s1, s2, win, hits, queued, targets):
+def _mark_endpoints(endpoints, hit, grid_origin, res, shape, wlo, s1, s2, win, hits, queued, targets):
     """Pass 1 in the window: each occupied end voxel marked W_HIT once (cell into `hits`); each other
     end voxel not yet marked becomes W_QUEUED (cell into `queued`: a max-range end clears nothing of
     its own voxel unless another ray crosses it). Every endpoint that marked something, and every
-    endpoint outside the grid, becomes a ray target (its row into `targets`). Returns (nh, nq, nt)."""
+    endpoint outside the grid, becomes a ray target (its voxel index into `targets` (n, 3)).
+    Returns (nh, nq, nt)."""
     nh = nq = nt = 0
-    for i in range(idx.shape[0]):
-        ix, iy, iz = idx[i, 0], idx[i, 1], idx[i, 2]
+    g0, g1, g2 = grid_origin[0], grid_origin[1], grid_origin[2]
+    inv = 1.0 / res
+    for i in range(endpoints.shape[0]):
+        ix = _voxel_of(endpoints[i, 0] - g0, res, inv)
+        iy = _voxel_of(endpoints[i, 1] - g1, res, inv)
+        iz = _voxel_of(endpoints[i, 2] - g2, res, inv)
         if 0 <= ix < shape[0] and 0 <= iy < shape[1] and 0 <= iz < shape[2]:
             f = ((ix - wlo[0]) << s1) | ((iy - wlo[1]) << s2) | (iz - wlo[2])
             w = win[f]
@@ -259,7 +271,9 @@ def _mark_endpoints(idx, hit, shape, wlo, s1, s2, win, hits, queued, targets):
                 win[f] = W_QUEUED
                 queued[nq] = f
                 nq += 1
-        targets[nt] = i
+        targets[nt, 0] = ix
+        targets[nt, 1] = iy
+        targets[nt, 2] = iz
         nt += 1
     return nh, nq, nt
 
@@ -269,7 +283,10 @@ def _walk_inside(o, ex, ey, ez, c0, f0, s1, s2, win, cells, nl):
     """Amanatides-Woo walk from the sensor `o` (voxel units) to the centre of target voxel (ex, ey, ez),
     which lies inside the grid, excluding the target: every crossed voxel not yet W_FREE/W_HIT becomes
     W_FREE and its cell is appended to `cells`. c0: the sensor voxel, f0: its cell. The same voxel
-    sequence as the checked walk (exhausted axes get tMax = _BIG instead of a count test). Returns nl."""
+    sequence as the checked walk without its step counts: t runs 0..1 from the sensor to the target
+    centre, an axis with no steps left has its next boundary at t >= 1 + 0.5 / |d| while one with
+    steps left has it at t <= 1 - 0.5 / |d| (margins far above the rounding of the tMax sums; axes
+    without steps start at _BIG), so the count tests never decide and are left out. Returns nl."""
     ox, oy, oz = o[0], o[1], o[2]
     ix0, iy0, iz0 = c0[0], c0[1], c0[2]
     dx, dy, dz = ex + 0.5 - ox, ey + 0.5 - oy, ez + 0.5 - oz
@@ -294,21 +311,12 @@ def _walk_inside(o, ex, ey, ez, c0, f0, s1, s2, win, cells, nl):
         if tmx <= tmy and tmx <= tmz:
             f += dfx
             tmx += tdx
-            nx -= 1
-            if nx == 0:
-                tmx = _BIG
         elif tmy <= tmz:
             f += dfy
             tmy += tdy
-            ny -= 1
-            if ny == 0:
-                tmy = _BIG
         else:
             f += sz
             tmz += tdz
-            nz -= 1
-            if nz == 0:
-                tmz = _BIG
     return nl
 
 
@@ -368,6 +376,8 @@ def _apply_cells(cells, n, wlo, shifts, delta, lmin, lmax, btab, block_coords, n
     lo0, lo1, lo2 = acc[ST_LO], acc[ST_LO + 1], acc[ST_LO + 2]
     hi0, hi1, hi2 = acc[ST_HI], acc[ST_HI + 1], acc[ST_HI + 2]
     changed = new_free = new_occ = d_free = d_occ = 0
+    pbx = pby = pbz = -1
+    b = np.int32(-1)
     for k in range(n):
         f = cells[k]
         win[f] = W_EMPTY
@@ -375,14 +385,16 @@ def _apply_cells(cells, n, wlo, shifts, delta, lmin, lmax, btab, block_coords, n
         iy = wlo[1] + ((f >> s2) & m1)
         iz = wlo[2] + (f & m2)
         bx, by, bz = ix >> BLOCK_SHIFT, iy >> BLOCK_SHIFT, iz >> BLOCK_SHIFT
-        b = btab[bx, by, bz]
-        if b < 0:
-            b = np.int32(nalloc[0])
-            nalloc[0] += 1
-            btab[bx, by, bz] = b
-            block_coords[b, 0] = bx
-            block_coords[b, 1] = by
-            block_coords[b, 2] = bz
+        if bx != pbx or by != pby or bz != pbz:  # consecutive cells mostly share a block
+            b = btab[bx, by, bz]
+            if b < 0:
+                b = np.int32(nalloc[0])
+                nalloc[0] += 1
+                btab[bx, by, bz] = b
+                block_coords[b, 0] = bx
+                block_coords[b, 1] = by
+                block_coords[b, 2] = bz
+            pbx, pby, pbz = bx, by, bz
         loc = _local(ix, iy, iz)
         v = min(max(np.float64(logodds[b, loc]) + delta, lmin), lmax)  # float64, as _update_voxel
         logodds[b, loc] = v
@@ -411,25 +423,27 @@ def _apply_cells(cells, n, wlo, shifts, delta, lmin, lmax, btab, block_coords, n
 
 
 @njit(cache=True)
-def insert_window_kernel(sensor, idx, hit, meta, grid_origin, res, shape, btab, block_coords, nalloc,
-                         logodds, state, win, cells, l_hit, l_miss, lmin, lmax, stats):
+def insert_window_kernel(sensor, endpoints, hit, meta, grid_origin, res, shape, btab, block_coords, nalloc,
+                         logodds, state, win, cells, hits, queued, targets, l_hit, l_miss, lmin, lmax, stats):
     """Fuse one scan through its window (see the section comment), with the semantics of
     `insert_scan_kernel`: each voxel updated at most once, occupied winning over free, rays from the
     sensor voxel to the centre of each distinct end voxel, the end voxel excluded, cut at the grid.
-    idx, meta from `scan_window_kernel`; win (>= window cells) uint8 all W_EMPTY, left so; cells
-    int32 of the same length (scratch). l_*: float64 log-odds. Returns the number of rays traversed."""
-    n = idx.shape[0]
-    wlo, wsize, shifts = meta[0:3], meta[3:6], meta[6:9]
+    sensor (3,) f64 and endpoints (n, 3) f32 world metres; meta from `scan_window_kernel`; win (>= window
+    cells) uint8 all W_EMPTY, left so; cells int32 of the same length, hits and queued (>= n,) int32,
+    targets (>= n, 3) int32: scratch kept by the map between scans (no page faults of fresh buffers per
+    scan). l_*: float64 log-odds.
+    Returns the number of rays traversed."""
+    wlo = meta[META_LO : META_LO + 3]
+    wsize = meta[META_SIZE : META_SIZE + 3]
+    shifts = meta[META_SHIFTS : META_SHIFTS + 3]
     if wsize[0] == 0:
         return 0
     s2 = shifts[2]
     s1 = shifts[1] + s2
-    hits = np.empty(n, np.int32)
-    queued = np.empty(n, np.int32)
-    targets = np.empty(n, np.int32)
-    nh, nq, nt = _mark_endpoints(idx, hit, shape, wlo, s1, s2, win, hits, queued, targets)
+    nh, nq, nt = _mark_endpoints(endpoints, hit, grid_origin, res, shape, wlo, s1, s2, win, hits, queued,
+                                 targets)
     nl = 0
-    if meta[10] == 1:
+    if meta[META_SENSOR_INSIDE] == 1:
         o = np.empty(3, np.float64)
         c0 = np.empty(3, np.int64)
         for j in range(3):
@@ -437,8 +451,7 @@ def insert_window_kernel(sensor, idx, hit, meta, grid_origin, res, shape, btab, 
             c0[j] = int(np.floor(o[j]))
         f0 = ((c0[0] - wlo[0]) << s1) | ((c0[1] - wlo[1]) << s2) | (c0[2] - wlo[2])
         for r in range(nt):
-            i = targets[r]
-            ex, ey, ez = idx[i, 0], idx[i, 1], idx[i, 2]
+            ex, ey, ez = targets[r, 0], targets[r, 1], targets[r, 2]
             if 0 <= ex < shape[0] and 0 <= ey < shape[1] and 0 <= ez < shape[2]:
                 nl = _walk_inside(o, ex, ey, ez, c0, f0, s1, s2, win, cells, nl)
             else:

@@ -6,7 +6,9 @@ chamber c -> b -> junction e -> dead end d), then inserted into a fresh `VoxelMa
 the median. `speedup` times each map over the whole flight on its own (as it runs in a mission);
 `speedup_interleaved_per_scan` alternates the two maps scan by scan (same machine load for both, but
 each evicts the other's data from the caches between scans). OctoMap runs
-at its fastest settings: `insertPointCloud(discretize=True)`; max-range rays are handed to it as
+at its fastest settings: `insertPointCloud(discretize=True, lazy_eval=True)` and one timed
+`updateInnerOccupancy()` after the flight (15-20 % faster than updating inner nodes per scan);
+max-range rays are handed to it as
 points beyond the max range, so it clears them to max range and marks nothing, as our map does.
 Agreement = share of voxels, among those known to either map, that both classify the same
 (unknown / free / occupied). Numba compile time is excluded (a warm-up insertion first).
@@ -103,12 +105,19 @@ def _time_ours(flight: RecordedFlight, params: OccupancyParams) -> tuple[float, 
     return time.perf_counter() - t0, vmap
 
 
+def _octree_insert(tree, scan: Scan, pts: np.ndarray, max_range_m: float) -> None:
+    """OctoMap's fastest insertion: discretised, inner nodes not updated per scan (lazy_eval; the
+    caller runs one updateInnerOccupancy at the end, timed with the rest)."""
+    tree.insertPointCloud(pts, np.asarray(scan.origin, np.float64), max_range=max_range_m, lazy_eval=True,
+                          discretize=True)
+
+
 def _time_octomap(flight: RecordedFlight, params: OccupancyParams, clouds: list[np.ndarray]):
     tree = _new_octree(params)
     t0 = time.perf_counter()
     for s, pts in zip(flight.scans, clouds, strict=True):
-        tree.insertPointCloud(pts, np.asarray(s.origin, np.float64), max_range=flight.max_range_m,
-                              discretize=True)
+        _octree_insert(tree, s, pts, flight.max_range_m)
+    tree.updateInnerOccupancy()
     return time.perf_counter() - t0, tree
 
 
@@ -122,11 +131,13 @@ def _race(flight: RecordedFlight, params: OccupancyParams, clouds: list[np.ndarr
         t0 = time.perf_counter()
         vmap.insert_rays(s.origin, s.endpoints, s.hit)
         t1 = time.perf_counter()
-        tree.insertPointCloud(pts, np.asarray(s.origin, np.float64), max_range=flight.max_range_m,
-                              discretize=True)
+        _octree_insert(tree, s, pts, flight.max_range_m)
         t2 = time.perf_counter()
         ours += t1 - t0
         theirs += t2 - t1
+    t0 = time.perf_counter()
+    tree.updateInnerOccupancy()
+    theirs += time.perf_counter() - t0
     return ours, theirs, vmap, tree
 
 
@@ -243,6 +254,9 @@ def run_map_bench(n_scans: int = 40, repeats: int = 3, params: OccupancyParams |
         "octomap_points_per_s": round(points / oct_s),
         "speedup": round(oct_s / ours_s, 2),
         "speedup_interleaved_per_scan": round(statistics.median(ratios_interleaved), 2),
+        "speedup_runs": [round(o / t, 2) for o, t in zip(oct_t, ours_t, strict=True)],
+        "speedup_interleaved_runs": [round(r, 2) for r in ratios_interleaved],
+        "ours_threads": 1,
         "agreement": round(agree, 4),
         "voxels_compared": n_known,
     }

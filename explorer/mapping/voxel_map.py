@@ -112,6 +112,8 @@ class VoxelMap:
         self._scan_stamp = 0
         self._window = np.zeros(0, np.uint8)  # per-scan scratch of the windowed insertion (all W_EMPTY)
         self._cells = np.zeros(1, np.int32)
+        self._targets = np.zeros((0, 3), np.int32)  # per-scan scratch: ray targets, hit / queued cells
+        self._hits = self._queued = np.zeros(0, np.int32)
         self._n_free = 0
         self._n_occ = 0
         self._known_lo = np.full(3, np.iinfo(np.int64).max, np.int64)
@@ -190,7 +192,7 @@ class VoxelMap:
         hit = np.ascontiguousarray(hit, dtype=np.bool_).reshape(-1)
         if len(ends) == 0:
             return self._empty_update()
-        idx, meta = K.scan_window_kernel(origin, ends, self.origin, self.resolution_m, self.shape,
+        meta = K.scan_window_kernel(origin, ends, self.origin, self.resolution_m, self.shape,
                                          WINDOW_MAX_SHIFT)
         self._grow(int(meta[K.META_BLOCKS]))
         stats = np.zeros(K.N_STATS, np.int64)
@@ -209,10 +211,14 @@ class VoxelMap:
             if self._window.shape[0] < need:
                 self._window = np.zeros(need, np.uint8)
                 self._cells = np.empty(need, np.int32)
+            if self._targets.shape[0] < len(ends):
+                self._targets = np.empty((len(ends), 3), np.int32)
+                self._hits, self._queued = np.empty(len(ends), np.int32), np.empty(len(ends), np.int32)
             rays = K.insert_window_kernel(
-                origin, idx, hit, meta, self.origin, self.resolution_m, self.shape, self._btab,
+                origin, ends, hit, meta, self.origin, self.resolution_m, self.shape, self._btab,
                 self._block_coords, self._nalloc, self._logodds, self._state, self._window, self._cells,
-                self._l_hit, self._l_miss, self._l_min, self._l_max, stats,
+                self._hits, self._queued, self._targets, self._l_hit, self._l_miss, self._l_min, self._l_max,
+                stats,
             )
         self._n_free += int(stats[K.ST_D_FREE])
         self._n_occ += int(stats[K.ST_D_OCC])
