@@ -7,15 +7,20 @@ and which regions a route may use and reach (trav/1, target/1); then Python comp
 fMinCost over exactly those regions (routes.py, one shortest-path tree) and the ``routes`` part
 chooses among them (φ3, φ4) and derives the chosen route from the tree.
 
-Speed (benchmarks/bench_reasoner.py, 200 regions, 2-core shared machine): about 6-6.5 ms median a
-decision (φ2, φ3 and φ4 alike; 10-11.5 ms before the changes below, measured back to back). Where
-the time went and what changed: the rules are parsed once per rule set and handed to each Control
-as AST (clingo.ast.ProgramBuilder), not re-parsed; the facts are not parsed as text but fed as
-tables through one ``@facts`` call per predicate (facts.py: ~3 ms saved); the routes arrive as one
-shortest-path tree (route_parent/2) instead of every step of every candidate's route, and the goal
-is chosen with ``#min`` instead of comparing every pair of targets; atom texts and parsed fact rows
-are remembered across decisions (clingo symbols are interned). Most of what is left is clingo
-grounding the rules (~3000 atoms on 200 regions).
+Speed (benchmarks/bench_reasoner.py, 200 regions, 2-core shared machine, quiet): 6.3-6.7 ms median
+a decision (φ2, φ3 and φ4 alike), 7.7-7.9 ms for the first decision on a graph the process has never
+seen; 50 regions 3.3-3.5 ms, 500 regions 13-14 ms. The revision before (6d29b26) took 9.5-10.3 ms:
+1.55-1.6x (first decision 1.4x), measured alternately by ``bench_reasoner.py --before 6d29b26``.
+Under load (load average ~4 on the 2 cores) both roughly double: ~10.6 ms now, 15-18 ms before.
+Where the time went and what changed: the rules are parsed once per rule set and handed to each
+Control as AST (clingo.ast.ProgramBuilder: ~0.25 ms instead of ~0.6 ms); the facts are not parsed
+as text (~2.8 ms on 200 regions) but fed as tables through one ``@facts`` call per predicate
+(facts.py: ~1.4 ms, ~0.9 ms with remembered rows); the routes arrive as one shortest-path tree
+(route_parent/2) instead of every step of every candidate's route, and the goal is chosen with
+``#min`` instead of comparing every pair of targets; atom texts are remembered across decisions
+(clingo symbols are interned; ~0.25 µs a lookup against ~3 µs a to-string). Most of what is left
+is clingo preparing and grounding the rules on a fresh Control (~1.3 ms even on one region, ~3 ms
+on 200 regions: ~3000 atoms).
 
 Operator rules are added with :meth:`Reasoner.add_rules`. They are clingo rules read after rules.lp
 and may use its extension points (``avoid(R, Why)``, ``avoid_route(R, Why)``, ``penalty(R, C)``) and
