@@ -22,6 +22,7 @@ UNKNOWN, FREE, OCCUPIED = 0, 1, 2
 # stats slots filled by insert_scan_kernel
 ST_CHANGED, ST_NEW_FREE, ST_NEW_OCC, ST_D_FREE, ST_D_OCC, ST_LO, ST_HI = 0, 1, 2, 3, 4, 5, 8
 N_STATS = 11
+_BIG = 1e30  # tDelta / tMax of an axis the ray does not move along
 
 
 @njit(cache=True, inline="always")
@@ -29,9 +30,10 @@ def _local(ix, iy, iz):
     return ((ix & BLOCK_MASK) << (2 * BLOCK_SHIFT)) | ((iy & BLOCK_MASK) << BLOCK_SHIFT) | (iz & BLOCK_MASK)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _allocate(ix, iy, iz, btab, block_coords, nalloc):
-    """Give the voxel's block a pool row (capacity was ensured by the caller); the slow path."""
+    """Give the voxel's block a pool row (capacity was ensured by the caller); the slow path. Inlined:
+    as a call inside a hot loop it cost about 40 ns per iteration even when not taken."""
     bx, by, bz = ix >> BLOCK_SHIFT, iy >> BLOCK_SHIFT, iz >> BLOCK_SHIFT
     b = np.int32(nalloc[0])
     nalloc[0] += 1
@@ -80,6 +82,41 @@ def _update_voxel(b, loc, ix, iy, iz, delta, lmin, lmax, logodds, state, stats):
             stats[ST_HI + 2] = iz
 
 
+@njit(cache=True, inline="always")
+def _aw_start(ox, oy, oz, ix, iy, iz, ex, ey, ez):
+    """Amanatides-Woo set-up of a walk from o (voxel units, in voxel ix, iy, iz) to the centre of voxel
+    e: (steps sx, sy, sz, step counts nx, ny, nz, tDelta x3, tMax x3), t running 0..1 to the centre."""
+    sx = 1 if ex > ix else -1
+    sy = 1 if ey > iy else -1
+    sz = 1 if ez > iz else -1
+    nx, ny, nz = abs(ex - ix), abs(ey - iy), abs(ez - iz)
+    tdx, tdy, tdz, tmx, tmy, tmz = _aw_times(ox, oy, oz, ix, iy, iz, ex + 0.5 - ox, ey + 0.5 - oy, ez + 0.5 - oz,
+                                             sx, sy, sz)
+    return sx, sy, sz, nx, ny, nz, tdx, tdy, tdz, tmx, tmy, tmz
+
+
+@njit(cache=True, inline="always")
+def _aw_times(ox, oy, oz, ix, iy, iz, dx, dy, dz, sx, sy, sz):
+    """tDelta and the first tMax on each axis of a ray from o (in voxel ix, iy, iz) along d, stepping s."""
+    tdx = abs(1.0 / dx) if dx != 0.0 else _BIG
+    tdy = abs(1.0 / dy) if dy != 0.0 else _BIG
+    tdz = abs(1.0 / dz) if dz != 0.0 else _BIG
+    tmx = ((ix + 1 - ox) if sx > 0 else (ox - ix)) * tdx
+    tmy = ((iy + 1 - oy) if sy > 0 else (oy - iy)) * tdy
+    tmz = ((iz + 1 - oz) if sz > 0 else (oz - iz)) * tdz
+    return tdx, tdy, tdz, tmx, tmy, tmz
+
+
+@njit(cache=True, inline="always")
+def _aw_step(ix, iy, iz, nx, ny, nz, tmx, tmy, tmz, sx, sy, sz, tdx, tdy, tdz):
+    """One Amanatides-Woo step along the axis whose boundary comes first, among axes with steps left."""
+    if nx > 0 and (ny == 0 or tmx <= tmy) and (nz == 0 or tmx <= tmz):
+        return ix + sx, iy, iz, nx - 1, ny, nz, tmx + tdx, tmy, tmz
+    if ny > 0 and (nz == 0 or tmy <= tmz):
+        return ix, iy + sy, iz, nx, ny - 1, nz, tmx, tmy + tdy, tmz
+    return ix, iy, iz + sz, nx, ny, nz - 1, tmx, tmy, tmz + tdz
+
+
 @njit(cache=True)
 def insert_scan_kernel(sensor, endpoints, hit, grid_origin, res, shape, btab, block_coords, nalloc,
                        logodds, state, stamp, scan_stamp, l_hit, l_miss, lmin, lmax, stats):
@@ -124,22 +161,11 @@ def insert_scan_kernel(sensor, endpoints, hit, grid_origin, res, shape, btab, bl
     oy = (sensor[1] - grid_origin[1]) / res
     oz = (sensor[2] - grid_origin[2]) / res
     gx, gy, gz = shape[0], shape[1], shape[2]
-    inf = 1e30
     for r in range(nt):
         # Amanatides-Woo walk from the sensor to the centre of the target voxel, excluding the target
         ex, ey, ez = targets[r, 0], targets[r, 1], targets[r, 2]
         ix, iy, iz = int(np.floor(ox)), int(np.floor(oy)), int(np.floor(oz))
-        dx, dy, dz = ex + 0.5 - ox, ey + 0.5 - oy, ez + 0.5 - oz
-        sx = 1 if ex > ix else -1
-        sy = 1 if ey > iy else -1
-        sz = 1 if ez > iz else -1
-        nx, ny, nz = abs(ex - ix), abs(ey - iy), abs(ez - iz)
-        tdx = abs(1.0 / dx) if dx != 0.0 else inf
-        tdy = abs(1.0 / dy) if dy != 0.0 else inf
-        tdz = abs(1.0 / dz) if dz != 0.0 else inf
-        tmx = ((ix + 1 - ox) if sx > 0 else (ox - ix)) * tdx
-        tmy = ((iy + 1 - oy) if sy > 0 else (oy - iy)) * tdy
-        tmz = ((iz + 1 - oz) if sz > 0 else (oz - iz)) * tdz
+        sx, sy, sz, nx, ny, nz, tdx, tdy, tdz, tmx, tmy, tmz = _aw_start(ox, oy, oz, ix, iy, iz, ex, ey, ez)
         for _ in range(nx + ny + nz):
             if ix < 0 or iy < 0 or iz < 0 or ix >= gx or iy >= gy or iz >= gz:
                 break  # left the grid (convex): the rest of the ray is outside too
@@ -150,19 +176,9 @@ def insert_scan_kernel(sensor, endpoints, hit, grid_origin, res, shape, btab, bl
             if stamp[b, loc] != scan_stamp:
                 stamp[b, loc] = scan_stamp
                 _update_voxel(b, loc, ix, iy, iz, l_miss, lmin, lmax, logodds, state, stats)
-            # step along the axis whose boundary comes first, among axes with steps left
-            if nx > 0 and (ny == 0 or tmx <= tmy) and (nz == 0 or tmx <= tmz):
-                ix += sx
-                tmx += tdx
-                nx -= 1
-            elif ny > 0 and (nz == 0 or tmy <= tmz):
-                iy += sy
-                tmy += tdy
-                ny -= 1
-            else:
-                iz += sz
-                tmz += tdz
-                nz -= 1
+            ix, iy, iz, nx, ny, nz, tmx, tmy, tmz = _aw_step(
+                ix, iy, iz, nx, ny, nz, tmx, tmy, tmz, sx, sy, sz, tdx, tdy, tdz
+            )
     return nt
 
 
@@ -177,7 +193,6 @@ def insert_scan_kernel(sensor, endpoints, hit, grid_origin, res, shape, btab, bl
 W_EMPTY, W_QUEUED, W_FREE, W_HIT = 0, 1, 2, 3
 # slots of scan_window_kernel's meta
 META_LO, META_SIZE, META_SHIFTS, META_BLOCKS, META_SENSOR_INSIDE, META_TOO_BIG = 0, 3, 6, 9, 10, 11
-_BIG = 1e30
 
 
 @njit(cache=True)
@@ -287,19 +302,11 @@ def _walk_inside(o, ex, ey, ez, c0, f0, s1, s2, win, cells, nl):
     centre, an axis with no steps left has its next boundary at t >= 1 + 0.5 / |d| while one with
     steps left has it at t <= 1 - 0.5 / |d| (margins far above the rounding of the tMax sums; axes
     without steps start at _BIG), so the count tests never decide and are left out. Returns nl."""
-    ox, oy, oz = o[0], o[1], o[2]
-    ix0, iy0, iz0 = c0[0], c0[1], c0[2]
-    dx, dy, dz = ex + 0.5 - ox, ey + 0.5 - oy, ez + 0.5 - oz
-    sx = 1 if ex > ix0 else -1
-    sy = 1 if ey > iy0 else -1
-    sz = 1 if ez > iz0 else -1
-    nx, ny, nz = abs(ex - ix0), abs(ey - iy0), abs(ez - iz0)
-    tdx = abs(1.0 / dx) if dx != 0.0 else _BIG
-    tdy = abs(1.0 / dy) if dy != 0.0 else _BIG
-    tdz = abs(1.0 / dz) if dz != 0.0 else _BIG
-    tmx = (((ix0 + 1 - ox) if sx > 0 else (ox - ix0)) * tdx) if nx > 0 else _BIG
-    tmy = (((iy0 + 1 - oy) if sy > 0 else (oy - iy0)) * tdy) if ny > 0 else _BIG
-    tmz = (((iz0 + 1 - oz) if sz > 0 else (oz - iz0)) * tdz) if nz > 0 else _BIG
+    sx, sy, sz, nx, ny, nz, tdx, tdy, tdz, tmx, tmy, tmz = _aw_start(o[0], o[1], o[2], c0[0], c0[1], c0[2],
+                                                                      ex, ey, ez)
+    tmx = tmx if nx > 0 else _BIG
+    tmy = tmy if ny > 0 else _BIG
+    tmz = tmz if nz > 0 else _BIG
     dfx, dfy = sx << s1, sy << s2
     f = f0
     for _ in range(nx + ny + nz):
@@ -324,19 +331,8 @@ def _walk_inside(o, ex, ey, ez, c0, f0, s1, s2, win, cells, nl):
 def _walk_checked(o, ex, ey, ez, wlo, wsize, s1, s2, win, cells, nl):
     """As `_walk_inside` for a target outside the grid: stops where the ray leaves the window (which
     is clipped to the grid, and holds every voxel of the ray's box inside the grid)."""
-    ox, oy, oz = o[0], o[1], o[2]
-    ix, iy, iz = int(np.floor(ox)), int(np.floor(oy)), int(np.floor(oz))
-    dx, dy, dz = ex + 0.5 - ox, ey + 0.5 - oy, ez + 0.5 - oz
-    sx = 1 if ex > ix else -1
-    sy = 1 if ey > iy else -1
-    sz = 1 if ez > iz else -1
-    nx, ny, nz = abs(ex - ix), abs(ey - iy), abs(ez - iz)
-    tdx = abs(1.0 / dx) if dx != 0.0 else _BIG
-    tdy = abs(1.0 / dy) if dy != 0.0 else _BIG
-    tdz = abs(1.0 / dz) if dz != 0.0 else _BIG
-    tmx = ((ix + 1 - ox) if sx > 0 else (ox - ix)) * tdx
-    tmy = ((iy + 1 - oy) if sy > 0 else (oy - iy)) * tdy
-    tmz = ((iz + 1 - oz) if sz > 0 else (oz - iz)) * tdz
+    ix, iy, iz = int(np.floor(o[0])), int(np.floor(o[1])), int(np.floor(o[2]))
+    sx, sy, sz, nx, ny, nz, tdx, tdy, tdz, tmx, tmy, tmz = _aw_start(o[0], o[1], o[2], ix, iy, iz, ex, ey, ez)
     for _ in range(nx + ny + nz):
         lx, ly, lz = ix - wlo[0], iy - wlo[1], iz - wlo[2]
         if lx < 0 or ly < 0 or lz < 0 or lx >= wsize[0] or ly >= wsize[1] or lz >= wsize[2]:
@@ -347,18 +343,8 @@ def _walk_checked(o, ex, ey, ez, wlo, wsize, s1, s2, win, cells, nl):
             win[f] = W_FREE
             cells[nl] = f
             nl += 1
-        if nx > 0 and (ny == 0 or tmx <= tmy) and (nz == 0 or tmx <= tmz):
-            ix += sx
-            tmx += tdx
-            nx -= 1
-        elif ny > 0 and (nz == 0 or tmy <= tmz):
-            iy += sy
-            tmy += tdy
-            ny -= 1
-        else:
-            iz += sz
-            tmz += tdz
-            nz -= 1
+        ix, iy, iz, nx, ny, nz, tmx, tmy, tmz = _aw_step(ix, iy, iz, nx, ny, nz, tmx, tmy, tmz, sx, sy, sz, tdx,
+                                                         tdy, tdz)
     return nl
 
 
@@ -367,8 +353,8 @@ def _apply_cells(cells, n, wlo, shifts, delta, lmin, lmax, btab, block_coords, n
                  win, acc):
     """One clamped log-odds update of `delta` for each of the first n window cells, allocating blocks
     as needed (capacity ensured by the caller), and the cell reset to W_EMPTY. State changes are
-    counted in locals and added to acc (N_STATS,) at the end. (Allocation is written out here: a call
-    inside this loop costs more than the update.)"""
+    counted in locals and added to acc (N_STATS,) at the end (stores into acc per voxel, as
+    `_update_voxel` does, cost several times the update; so would a non-inlined `_allocate` call)."""
     s2 = shifts[2]
     s1 = shifts[1] + s2
     m1 = (1 << shifts[1]) - 1
@@ -388,12 +374,7 @@ def _apply_cells(cells, n, wlo, shifts, delta, lmin, lmax, btab, block_coords, n
         if bx != pbx or by != pby or bz != pbz:  # consecutive cells mostly share a block
             b = btab[bx, by, bz]
             if b < 0:
-                b = np.int32(nalloc[0])
-                nalloc[0] += 1
-                btab[bx, by, bz] = b
-                block_coords[b, 0] = bx
-                block_coords[b, 1] = by
-                block_coords[b, 2] = bz
+                b = _allocate(ix, iy, iz, btab, block_coords, nalloc)
             pbx, pby, pbz = bx, by, bz
         loc = _local(ix, iy, iz)
         v = min(max(np.float64(logodds[b, loc]) + delta, lmin), lmax)  # float64, as _update_voxel
@@ -521,19 +502,13 @@ def raycast_kernel(origin, dirs, max_range, grid_origin, res, shape, btab, state
     oy = (origin[1] - grid_origin[1]) / res
     oz = (origin[2] - grid_origin[2]) / res
     tmax_v = max_range / res
-    inf = 1e30
     for r in range(n):
         dx, dy, dz = dirs[r, 0], dirs[r, 1], dirs[r, 2]
         ix, iy, iz = int(np.floor(ox)), int(np.floor(oy)), int(np.floor(oz))
         sx = 1 if dx > 0 else -1
         sy = 1 if dy > 0 else -1
         sz = 1 if dz > 0 else -1
-        tdx = abs(1.0 / dx) if dx != 0.0 else inf
-        tdy = abs(1.0 / dy) if dy != 0.0 else inf
-        tdz = abs(1.0 / dz) if dz != 0.0 else inf
-        tmx = ((ix + 1 - ox) if sx > 0 else (ox - ix)) * tdx
-        tmy = ((iy + 1 - oy) if sy > 0 else (oy - iy)) * tdy
-        tmz = ((iz + 1 - oz) if sz > 0 else (oz - iz)) * tdz
+        tdx, tdy, tdz, tmx, tmy, tmz = _aw_times(ox, oy, oz, ix, iy, iz, dx, dy, dz, sx, sy, sz)
         t = 0.0
         while t <= tmax_v:
             s = OCCUPIED

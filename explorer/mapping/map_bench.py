@@ -3,7 +3,9 @@
 Scans are recorded once along a fixed flight through the `mine` scene (junction a -> junction b ->
 chamber c -> b -> junction e -> dead end d), then inserted into a fresh `VoxelMap` and a fresh
 `pyoctomap.OcTree` at the same resolution, sensor model and max range, `repeats` times; throughput is
-the median. `speedup` times each map over the whole flight on its own (as it runs in a mission);
+the median. `speedup` times each map over the whole flight on its own (as it runs in a mission): per
+repeat, OctoMap's flight against the mean of ours just before and just after it (so that a change of
+machine load between the two does not decide the ratio), the median over repeats;
 `speedup_interleaved_per_scan` alternates the two maps scan by scan (same machine load for both, but
 each evicts the other's data from the caches between scans). OctoMap runs
 at its fastest settings: `insertPointCloud(discretize=True, lazy_eval=True)` and one timed
@@ -231,13 +233,16 @@ def run_map_bench(n_scans: int = 40, repeats: int = 3, params: OccupancyParams |
     warm = aligned_map(flight, params)
     warm.insert_scan(flight.scans[0])
     FrontierTracker(warm).recompute_all()
-    ours_t, oct_t, ratios_interleaved = [], [], []
+    ours_t, oct_t, ratios, ratios_interleaved = [], [], [], []
     vmap = tree = None
     for _ in range(max(1, repeats)):
-        t, vmap = _time_ours(flight, params)
-        ours_t.append(t)
+        # ours just before and just after each OctoMap flight: the ratio sees the load OctoMap saw
+        t_before, _ = _time_ours(flight, params)
         t, tree = _time_octomap(flight, params, clouds)
+        t_after, vmap = _time_ours(flight, params)
+        ours_t.append(0.5 * (t_before + t_after))
         oct_t.append(t)
+        ratios.append(t / ours_t[-1])
         t_ours, t_oct, _, _ = _race(flight, params, clouds)
         ratios_interleaved.append(t_oct / t_ours)
     points = int(sum(len(s.endpoints) for s in flight.scans))
@@ -252,9 +257,9 @@ def run_map_bench(n_scans: int = 40, repeats: int = 3, params: OccupancyParams |
         "repeats": len(ours_t),
         "ours_points_per_s": round(points / ours_s),
         "octomap_points_per_s": round(points / oct_s),
-        "speedup": round(oct_s / ours_s, 2),
+        "speedup": round(statistics.median(ratios), 2),
         "speedup_interleaved_per_scan": round(statistics.median(ratios_interleaved), 2),
-        "speedup_runs": [round(o / t, 2) for o, t in zip(oct_t, ours_t, strict=True)],
+        "speedup_runs": [round(r, 2) for r in ratios],
         "speedup_interleaved_runs": [round(r, 2) for r in ratios_interleaved],
         "ours_threads": 1,
         "agreement": round(agree, 4),
