@@ -293,7 +293,7 @@ def _mark_endpoints(endpoints, hit, grid_origin, res, shape, wlo, s1, s2, win, h
     return nh, nq, nt
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _walk_inside(o, ex, ey, ez, c0, f0, s1, s2, win, cells, nl):
     """Amanatides-Woo walk from the sensor `o` (voxel units) to the centre of target voxel (ex, ey, ez),
     which lies inside the grid, excluding the target: every crossed voxel not yet W_FREE/W_HIT becomes

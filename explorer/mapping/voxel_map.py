@@ -3,7 +3,9 @@
 Why blocks: a dense grid over a 1 km mine's bounding box would not fit in memory, while the explored
 space (tunnels) is a small part of it. The grid is cut into 8^3-voxel blocks; a coarse int32 table
 over the bounds maps a block to a row of a growable pool, or -1 (never observed: all unknown). Memory
-is the table (4 bytes per 512 voxels) plus 12 bytes per voxel of the touched blocks.
+is the table (4 bytes per 512 voxels) plus 6 bytes per voxel of the touched blocks (log-odds, state,
+clearance; 10 once the stamp fallback has run), plus the per-scan scratch (about 5 bytes per voxel of
+one scan's window, a few MB at the default sensor and resolution).
 
 Voxel states: UNKNOWN (never observed), FREE, OCCUPIED (log-odds >= threshold). Log-odds updates and
 clamping follow OctoMap (hit 0.7, miss 0.4, clamp 0.12-0.97, threshold 0.5); each voxel gets at most
@@ -107,7 +109,7 @@ class VoxelMap:
         self._cap = 0
         self._logodds = np.zeros((0, K.BLOCK3), np.float32)
         self._state = np.zeros((0, K.BLOCK3), np.int8)
-        self._stamp = np.zeros((0, K.BLOCK3), np.int32)
+        self._stamp: np.ndarray | None = None  # per-voxel scan stamps, made only if the fallback runs
         self._block_coords = np.zeros((0, 3), np.int32)
         self._scan_stamp = 0
         self._window = np.zeros(0, np.uint8)  # per-scan scratch of the windowed insertion (all W_EMPTY)
@@ -132,12 +134,14 @@ class VoxelMap:
 
     @property
     def _row_nbytes(self) -> int:
-        return K.BLOCK3 * (4 + 1 + 4) + self.clearance.row_nbytes + 12
+        stamp = 0 if self._stamp is None else 4
+        return K.BLOCK3 * (4 + 1 + stamp) + self.clearance.row_nbytes + 12
 
     @property
     def memory_bytes(self) -> int:
-        """Bytes held by the block table and the pool, spare capacity included."""
-        return int(self._btab.nbytes + self._cap * self._row_nbytes)
+        """Bytes held by the block table, the pool (spare capacity included) and the insertion scratch."""
+        scratch = self._window.nbytes + self._cells.nbytes + self._targets.nbytes + 2 * self._hits.nbytes
+        return int(self._btab.nbytes + self._cap * self._row_nbytes + scratch)
 
     @property
     def used_memory_bytes(self) -> int:
@@ -157,7 +161,9 @@ class VoxelMap:
             return out
 
         self._logodds, self._state = grown(self._logodds), grown(self._state)
-        self._stamp, self._block_coords = grown(self._stamp), grown(self._block_coords)
+        self._block_coords = grown(self._block_coords)
+        if self._stamp is not None:
+            self._stamp = grown(self._stamp)
         self.clearance._grow(cap)
         self._cap = cap
 
@@ -200,6 +206,8 @@ class VoxelMap:
         stats[K.ST_HI : K.ST_HI + 3] = -1
         if meta[K.META_TOO_BIG]:
             # a window too large for the scratch (very fine resolution, far endpoints): per-voxel stamps
+            if self._stamp is None:
+                self._stamp = np.zeros((self._cap, K.BLOCK3), np.int32)
             self._scan_stamp += 2
             rays = K.insert_scan_kernel(
                 origin, ends, hit, self.origin, self.resolution_m, self.shape, self._btab,
