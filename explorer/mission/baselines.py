@@ -46,7 +46,7 @@ def nearest_by_path(ctx: MissionContext, clusters: list[FrontierCluster]) -> lis
 def frontier_loop(ctx: MissionContext, rank: Ranker, label: str) -> Generator[Event, None, str]:
     """Go to the best-ranked frontier cluster; on PathNotFound exclude it and try the next."""
     yield from initial_scans(ctx)
-    watch = ProgressWatch(ctx)
+    watch = ProgressWatch.for_mission(ctx)
     while True:
         ctx.checkpoint()
         ctx.phase = "exploring"

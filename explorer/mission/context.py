@@ -15,6 +15,7 @@ import numpy as np
 from explorer.knowledge import Reasoner, SemanticGraph
 from explorer.log import get_logger
 from explorer.mapping import FrontierTracker, VoxelMap
+from explorer.mapping.frontier_surface import SurfaceMemory
 from explorer.mapping.regions import RegionTracker
 from explorer.mission.config import MissionConfig
 from explorer.mission.hazard_memory import HazardMemory
@@ -96,6 +97,7 @@ class MissionContext:
     nav: NavContext
     home: np.ndarray
     graph: SemanticGraph | None = None
+    surfaces: SurfaceMemory | None = None  # which voxels ever held a return (wall skin; see usable_clusters)
     abort_event: threading.Event = field(default_factory=threading.Event)
     recall_event: threading.Event = field(default_factory=threading.Event)
     returning: bool = False
@@ -139,7 +141,10 @@ class MissionContext:
 
     def on_scan(self, scan: Any, update: Any) -> list:
         """ExpandMap's hook: what the scan sensed of hazards goes into the hazard memory (the no-fly
-        zones the planner's validity and CheckCollision see from the next check on)."""
+        zones the planner's validity and CheckCollision see from the next check on); its returns mark
+        the voxels of the walls' skin (frontiers there are not openings)."""
+        if self.surfaces is not None:
+            self.surfaces.note_returns(scan.points)
         if scan.observations:
             added = self.hazards.add(scan.observations)
             if added:
@@ -176,7 +181,7 @@ def build_context(scene: Scene, config: MissionConfig) -> MissionContext:
     log.debug("mission context built in %.2f s", time.perf_counter() - t0)
     ctx = MissionContext(scene=scene, config=config, sensor=sensor, drone=drone, vmap=vmap, frontiers=frontiers,
                          regions=regions, planner=planner, hazards=hazards, reasoner=reasoner, clock=clock,
-                         nav=nav, home=home)
+                         nav=nav, home=home, surfaces=SurfaceMemory.for_map(vmap))
     nav.on_map_update = ctx.on_scan
     nav.should_abort = ctx.should_abort_navigation
     return ctx

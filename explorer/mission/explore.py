@@ -25,13 +25,20 @@ log = get_logger(__name__)
 
 MAX_GOALS_PER_REGION = 40
 MAX_BATTERY_REFUSALS = 3
-# RegionExplored by diminishing returns: when at least STALE_FLIGHTS flights and STALL_S simulated
-# seconds have passed without MIN_GAIN_M3 of unknown space turning into known (free or occupied)
-# space in the drone's own map, what is left are frontiers the sensor cannot resolve from where the
-# drone can fly (blind cones, range-noise specks at grazing walls).
+# RegionExplored by diminishing returns: a flight is stale when the unknown space it turned into known
+# (free or occupied) space in the drone's own map is less than MIN_GAIN_M3 or less than MIN_RATE_M3_S
+# per second it took. A flight into a real opening turns tens to hundreds of m3 into known space (about
+# 4 m3/s on average over a whole mine mission); what is left when STALE_FLIGHTS flights in a row are
+# stale are frontiers the sensor cannot resolve from where the drone can fly (voxels straddling a rough
+# wall, blind cones, range-noise specks), which cost a flight each for a few litres.
+# A whole mission (or, for `semantic`, a run of regions) is over by the same test only after
+# MISSION_STALE_FLIGHTS stale flights in a row and MISSION_STALL_S seconds: far frontiers may remain
+# when the near ones stopped paying.
 STALE_FLIGHTS = 3
 MIN_GAIN_M3 = 0.5
-STALL_S = 60.0
+MIN_RATE_M3_S = 0.5
+MISSION_STALE_FLIGHTS = 6
+MISSION_STALL_S = 60.0
 BANNED_GOAL_RADIUS_M = 1.5
 # A small frontier patch facing straight up or down is a pocket of floor or ceiling the camera's
 # vertical field of view has not covered yet (right under a hover point); it is seen as soon as the
@@ -47,6 +54,14 @@ class ExploreResult(Enum):
     EXPLORED = "explored"
     BATTERY_LIMIT = "battery_limit"
     UNREACHABLE = "unreachable"  # none of its frontiers could be reached and the drone is not in it
+    HAZARDOUS = "hazardous"  # the sensors found flammable gas or degraded vision in it: left, not explored
+
+
+def sensed_hazardous(ctx: MissionContext, region_id: str) -> bool:
+    """Whether the graph now says `region_id` holds flammable gas or degraded vision (a reading at its
+    entrance can be clean while the gas sits deeper in)."""
+    node = ctx.graph.regions.get(region_id) if ctx.graph is not None else None
+    return node is not None and (node.gas.value == "flammable" or node.vision.value not in ("clear", "unknown"))
 
 
 def known_volume_m3(ctx: MissionContext) -> float:
@@ -56,30 +71,42 @@ def known_volume_m3(ctx: MissionContext) -> float:
 
 
 class ProgressWatch:
-    """Tells when exploring has stopped paying: see STALE_FLIGHTS, STALL_S and MIN_GAIN_M3. The same
-    test serves every strategy (per region and per mission for `semantic`, per mission otherwise)."""
+    """Tells when exploring has stopped paying: see STALE_FLIGHTS, MIN_GAIN_M3 and MIN_RATE_M3_S. The
+    same test serves every strategy (per region and per mission for `semantic`, per mission otherwise)."""
 
-    def __init__(self, ctx: MissionContext) -> None:
+    def __init__(self, ctx: MissionContext, stale_flights: int = STALE_FLIGHTS, stall_s: float = 0.0) -> None:
         self.ctx = ctx
+        self.stale_flights = stale_flights
+        self.stall_s = stall_s
         self.volume_m3 = known_volume_m3(ctx)
         self.since_s = ctx.clock.time_s
+        self.last_gain_s = ctx.clock.time_s
         self.flights = 0
 
-    def observe(self) -> None:
-        volume = known_volume_m3(self.ctx)
-        if volume - self.volume_m3 >= MIN_GAIN_M3:
-            self.volume_m3, self.since_s, self.flights = volume, self.ctx.clock.time_s, 0
+    @classmethod
+    def for_mission(cls, ctx: MissionContext) -> ProgressWatch:
+        return cls(ctx, MISSION_STALE_FLIGHTS, MISSION_STALL_S)
+
+    def observe(self) -> float:
+        """After a flight: counts it as stale or not; returns its gain, m3."""
+        volume, now = known_volume_m3(self.ctx), self.ctx.clock.time_s
+        gain = volume - self.volume_m3
+        if gain >= max(MIN_GAIN_M3, MIN_RATE_M3_S * (now - self.since_s)):
+            self.flights, self.last_gain_s = 0, now
         else:
             self.flights += 1
+        self.volume_m3, self.since_s = volume, now
+        return gain
 
     @property
     def stalled(self) -> bool:
-        return self.flights >= STALE_FLIGHTS and self.ctx.clock.time_s - self.since_s >= STALL_S
+        return self.flights >= self.stale_flights and self.ctx.clock.time_s - self.last_gain_s >= self.stall_s
 
 
 def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[FrontierCluster]:
     """FindFrontier's filter: frontiers the drone may go to. Not excluded (PathNotFound), not a floor
-    or ceiling pocket, not inside a no-fly zone of a sensed hazard, not at a banned goal."""
+    or ceiling pocket, not the skin of a rough wall (explorer/mapping/frontier_surface.py), not inside
+    a no-fly zone of a sensed hazard, not at a banned goal."""
     excluded = ctx.frontiers.excluded_ids
     out = []
     for c in clusters:
@@ -88,6 +115,8 @@ def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> lis
         if c.size <= SPECK_MAX_VOXELS:
             continue
         if c.size <= POCKET_MAX_VOXELS and abs(float(np.asarray(c.direction)[2])) >= POCKET_MIN_VERTICAL:
+            continue
+        if ctx.surfaces is not None and ctx.surfaces.is_skin(c):
             continue
         centroid = np.asarray(c.centroid, dtype=np.float64)
         if not ctx.hazards.empty and ctx.hazards.too_close(centroid[None], ctx.hazards.margin_m + 0.5)[0]:
@@ -167,6 +196,8 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         if region_id not in ctx.regions.regions:  # merged into an older region (a loop closed)
             log.info("%s merged into another region while exploring it", region_id)
             break
+        if sensed_hazardous(ctx, region_id):
+            break
         frontier_clusters = usable_clusters(ctx, ctx.regions.frontiers_of(region_id))
         if not frontier_clusters:
             break
@@ -191,6 +222,9 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         refused += 1
         if refused >= MAX_BATTERY_REFUSALS or not note_unaffordable(ctx, outcome):
             return ExploreResult.BATTERY_LIMIT
+    if sensed_hazardous(ctx, region_id):  # phi1 rejects it from now on, for what the sensors found
+        log.info("%s: hazard sensed inside; left unexplored", region_id)
+        return ExploreResult.HAZARDOUS
     if not reached and region_id in ctx.regions.regions:
         ctx.unreachable.add(region_id)
         return ExploreResult.UNREACHABLE

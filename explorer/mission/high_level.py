@@ -79,6 +79,10 @@ def go_to_region(ctx: MissionContext, region_id: str) -> Generator[Event, None, 
     return outcome.result
 
 
+_LEFT_BECAUSE = {ExploreResult.UNREACHABLE: "no frontier of it can be reached; given up",
+                 ExploreResult.HAZARDOUS: "hazard sensed inside; left without exploring it"}
+
+
 def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
     """Algorithm 3 with Explore (Algorithm 2); returns the reason exploration ended."""
     yield from initial_scans(ctx)
@@ -88,16 +92,15 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
     region_id = ctx.graph.robot_region
     failures: dict[str, int] = {}
     refusals = 0
-    watch = ProgressWatch(ctx)
+    watch = ProgressWatch.for_mission(ctx)
     while True:
         ctx.checkpoint()
         if region_id is not None and region_id in ctx.regions.regions:
             res = yield from explore(ctx, region_id)
             if res is ExploreResult.BATTERY_LIMIT:
                 return "budget"
-            if res is ExploreResult.UNREACHABLE:
-                yield StatusEvent(ctx.clock.time_s, phase="exploring",
-                                  message=f"{region_id}: no frontier of it can be reached; given up")
+            if res in _LEFT_BECAUSE:
+                yield StatusEvent(ctx.clock.time_s, phase="exploring", message=f"{region_id}: {_LEFT_BECAUSE[res]}")
         yield from update_regions(ctx)
         if region_id is not None:
             # Diminishing returns, as in Explore: regions visited one after another without the map

@@ -196,7 +196,10 @@ def update_regions(ctx: MissionContext, charge: bool = True) -> list[RegionEvent
         return sync_graph(ctx)  # the map has not changed since the last segmentation
     ctx.regions_key = key
     t0 = time.perf_counter()
-    upd = ctx.regions.update(ctx.drone.position, ctx.frontiers.all_clusters, ctx.clock.time_s)
+    clusters = ctx.frontiers.all_clusters
+    if ctx.surfaces is not None:  # the skin of a rough wall is no opening (explorer/mapping/frontier_surface.py)
+        clusters = [c for c in clusters if not ctx.surfaces.is_skin(c)]
+    upd = ctx.regions.update(ctx.drone.position, clusters, ctx.clock.time_s)
     events = sync_graph(ctx, upd.merged)
     elapsed = time.perf_counter() - t0
     if charge:

@@ -105,7 +105,7 @@ def _ordered_candidates(kind: str | None, clusters: Sequence, targets: np.ndarra
 def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, robot_radius_m: float,
              entrance=None, *, validity: ValidityChecker | None = None, safety_margin_m: float = 0.1,
              wall_tolerance_m: float = 1.0, max_snap_m: float = 3.0, max_vertical: float = 0.8,
-             sensor_v_fov_deg: float | None = None) -> Goal | None:
+             sensor_v_fov_deg: float | None = None, roomy_margin_m: float = 0.2) -> Goal | None:
     """SetGoal: a valid goal for a region of `region_type` (see the module docstring), or None.
 
     clusters: FrontierCluster-like objects (id, voxels, centroid, obstacle_distance_m) of the region.
@@ -119,13 +119,16 @@ def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, 
     sensor_v_fov_deg: the camera's vertical field of view. When given, the goal for a floor/ceiling
               frontier is placed where the camera sees it (off to the side, outside the blind cone),
               not right under or over it, where it can never be seen.
+    roomy_margin_m: goals with this much clearance beyond the planner's requirement are preferred
+              (see `ValidityChecker.nearest_valid_state`): fewer conflicts and re-plans on arrival.
     """
     kind = region_type_name(region_type)
     validity = validity or ValidityChecker(vmap, robot_radius_m, safety_margin_m)
     robot = np.asarray(robot_position, dtype=np.float64).reshape(3)
     if kind == "entry" and entrance is not None:
         target = np.asarray(getattr(entrance, "position", entrance), dtype=np.float64).reshape(3)
-        pos = validity.nearest_valid_state(target, toward=robot, max_radius_m=max_snap_m)
+        pos = validity.nearest_valid_state(target, toward=robot, max_radius_m=max_snap_m,
+                                           roomy_margin_m=roomy_margin_m)
         if pos is not None:
             return Goal(pos, None, "entry: middle of the entrance", target)
         log.info("SetGoal: no valid state within %.1f m of the entrance at %s", max_snap_m, target.round(2))
@@ -144,7 +147,8 @@ def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, 
         accept = None
         if sensor_v_fov_deg is not None and _is_floor_or_ceiling(clusters[i], max_vertical):
             accept = _sees(targets[i], sensor_v_fov_deg, validity.resolution_m)
-        pos = validity.nearest_valid_state(targets[i], toward=robot, max_radius_m=max_snap_m, accept=accept)
+        pos = validity.nearest_valid_state(targets[i], toward=robot, max_radius_m=max_snap_m, accept=accept,
+                                           roomy_margin_m=roomy_margin_m)
         if pos is not None:
             log.debug("SetGoal: frontier %s at %s facing %s (%s)", getattr(clusters[i], "id", i),
                       targets[i].round(2).tolist(), np.round(getattr(clusters[i], "direction", ()), 2).tolist(), reason)

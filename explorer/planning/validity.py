@@ -24,6 +24,7 @@ from explorer.mapping.voxel_map import add_merged_box
 from explorer.planning.grid_dijkstra import grid_dijkstra
 
 FREE = 1  # the map's voxel state for known free space (explorer.mapping.voxel_map.FREE)
+ROOMY_PENALTY_M = 1.0  # see ValidityChecker.nearest_valid_state(roomy_margin_m=...)
 
 
 def densify(path: np.ndarray, step_m: float) -> np.ndarray:
@@ -227,6 +228,7 @@ class ValidityChecker:
     def nearest_valid_state(
         self, point: np.ndarray, toward: np.ndarray | None = None, max_radius_m: float = 3.0,
         toward_weight: float = 0.1, accept: Callable[[np.ndarray], np.ndarray] | None = None,
+        roomy_margin_m: float = 0.0,
     ) -> np.ndarray | None:
         """The valid voxel centre nearest to `point` reached through known free space, or None.
 
@@ -234,10 +236,16 @@ class ValidityChecker:
         another tunnel) up to `max_radius_m`, and picks the valid voxel minimising the walked distance
         plus `toward_weight` times its distance to `toward` (the robot: prefer the robot's side).
         accept: optional filter, (m, 3) candidate positions -> (m,) bool (e.g. "sees the target").
+        roomy_margin_m: when > 0, voxels with this much clearance beyond the requirement are preferred
+        (the others cost as much as walking ROOMY_PENALTY_M further): a goal right at the clearance
+        limit turns invalid with the next noisy wall return as the drone approaches it, and every such
+        conflict is a stop and a re-plan.
         point, toward: (3,) metres. Returns (3,) float64 or None when nothing valid is near.
         """
         point = np.asarray(point, dtype=np.float64).reshape(3)
-        if self.is_valid(point[None])[0] and (accept is None or accept(point[None])[0]):
+        roomy = roomy_margin_m <= 0 or (float(np.asarray(self.vmap.clearance_at(point[None]))[0])
+                                        >= self.required_clearance_m + roomy_margin_m)
+        if roomy and self.is_valid(point[None])[0] and (accept is None or accept(point[None])[0]):
             return point.copy()
         res = self.resolution_m
         r_vox = int(np.ceil(max_radius_m / res))
@@ -248,7 +256,8 @@ class ValidityChecker:
         free = states == FREE
         if not free.any():
             return None
-        valid = free & (np.asarray(self.vmap.dense_clearance(lo, hi)) >= self.required_clearance_m)
+        clearance = np.asarray(self.vmap.dense_clearance(lo, hi))
+        valid = free & (clearance >= self.required_clearance_m)
         if not valid.any():
             return None
         free_idx = np.argwhere(free)
@@ -262,6 +271,9 @@ class ValidityChecker:
         if not len(cand):
             return None
         cost = dist[cand[:, 0], cand[:, 1], cand[:, 2]]
+        if roomy_margin_m > 0:
+            room = clearance[cand[:, 0], cand[:, 1], cand[:, 2]]
+            cost = cost + ROOMY_PENALTY_M * (room < self.required_clearance_m + roomy_margin_m)
         cand_world = np.asarray(self.vmap.index_to_world(cand + lo), dtype=np.float64)
         if accept is not None:
             keep = np.asarray(accept(cand_world), dtype=bool)
