@@ -54,14 +54,16 @@ class ExploreResult(Enum):
     EXPLORED = "explored"
     BATTERY_LIMIT = "battery_limit"
     UNREACHABLE = "unreachable"  # none of its frontiers could be reached and the drone is not in it
-    HAZARDOUS = "hazardous"  # the sensors found flammable gas or degraded vision in it: left, not explored
+    HAZARDOUS = "hazardous"  # the sensors found flammable gas or degraded vision in it: not marked explored
 
 
 def sensed_hazardous(ctx: MissionContext, region_id: str) -> bool:
     """Whether the graph now says `region_id` holds flammable gas or degraded vision (a reading at its
-    entrance can be clean while the gas sits deeper in)."""
+    entrance can be clean while the gas sits deeper in). The home region never counts: the drone
+    starts in it and every way home ends in it; its hazards are no-fly zones like any other."""
     node = ctx.graph.regions.get(region_id) if ctx.graph is not None else None
-    return node is not None and (node.gas.value == "flammable" or node.vision.value not in ("clear", "unknown"))
+    return node is not None and not node.home and (
+        node.gas.value == "flammable" or node.vision.value not in ("clear", "unknown"))
 
 
 def known_volume_m3(ctx: MissionContext) -> float:
@@ -196,8 +198,6 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         if region_id not in ctx.regions.regions:  # merged into an older region (a loop closed)
             log.info("%s merged into another region while exploring it", region_id)
             break
-        if sensed_hazardous(ctx, region_id):
-            break
         frontier_clusters = usable_clusters(ctx, ctx.regions.frontiers_of(region_id))
         if not frontier_clusters:
             break
@@ -223,13 +223,28 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         if refused >= MAX_BATTERY_REFUSALS or not note_unaffordable(ctx, outcome):
             return ExploreResult.BATTERY_LIMIT
     if sensed_hazardous(ctx, region_id):  # phi1 rejects it from now on, for what the sensors found
-        log.info("%s: hazard sensed inside; left unexplored", region_id)
+        log.info("%s: hazard sensed in it; not marked explored", region_id)
         return ExploreResult.HAZARDOUS
     if not reached and region_id in ctx.regions.regions:
         ctx.unreachable.add(region_id)
         return ExploreResult.UNREACHABLE
     yield from mark_explored(ctx, region_id)
     return ExploreResult.EXPLORED
+
+
+def mark_seen_regions(ctx: MissionContext) -> Generator[Event, None, None]:
+    """RegionExplored for the known regions that have no usable frontier left: the sensor saw all of
+    them from elsewhere (a 10 m camera sees a short dead end or a chamber's far side from its
+    entrance), so there is nothing to fly there for. Regions with a sensed hazard keep that as their
+    reason (phi1 rejects them for it)."""
+    if ctx.graph is None:
+        return
+    for rid, node in ctx.graph.regions.items():
+        region = ctx.regions.regions.get(rid)
+        if (node.explored or region is None or not region.known or rid in ctx.explored
+                or sensed_hazardous(ctx, rid) or usable_clusters(ctx, ctx.regions.frontiers_of(rid))):
+            continue
+        yield from mark_explored(ctx, rid)
 
 
 def mark_explored(ctx: MissionContext, region_id: str) -> Generator[Event, None, None]:

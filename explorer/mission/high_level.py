@@ -23,6 +23,7 @@ from explorer.mission.explore import (
     ExploreResult,
     ProgressWatch,
     explore,
+    mark_seen_regions,
     note_failure,
 )
 from explorer.mission.knowledge_sync import region_anchor_points, region_costs, update_regions
@@ -41,6 +42,8 @@ def decide(ctx: MissionContext, home: bool = False) -> Generator[Event, None, De
     """NextBestRgn (or BestRgnHome when `home`) on the graph as it is now; yields the DecisionEvent."""
     t0 = time.perf_counter()
     assert ctx.graph is not None
+    if not home:
+        yield from mark_seen_regions(ctx)
     costs = region_costs(ctx)
     decision = (ctx.reasoner.best_region_home(ctx.graph, costs) if home
                 else ctx.reasoner.next_best_region(ctx.graph, costs))
@@ -80,7 +83,7 @@ def go_to_region(ctx: MissionContext, region_id: str) -> Generator[Event, None, 
 
 
 _LEFT_BECAUSE = {ExploreResult.UNREACHABLE: "no frontier of it can be reached; given up",
-                 ExploreResult.HAZARDOUS: "hazard sensed inside; left without exploring it"}
+                 ExploreResult.HAZARDOUS: "hazard sensed in it; the rest of it stays out of bounds"}
 
 
 def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
