@@ -15,6 +15,7 @@ resolved (explorer/mission/explore.py): chasing one costs a flight and teaches t
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 BLOCK = 8
@@ -45,39 +46,27 @@ class SurfaceMemory:
     def memory_bytes(self) -> int:
         return int(self._btab.nbytes + self._pool.nbytes)
 
-    def note_returns(self, points: np.ndarray) -> None:
-        """Remember the voxels of `points` (n, 3) metres, world frame: the returns of one scan."""
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        if not len(p):
-            return
-        idx = np.floor((p - self.origin) / self.resolution_m).astype(np.int64)
-        idx = idx[np.all((idx >= 0) & (idx < self.shape), axis=1)]
-        if not len(idx):
-            return
-        blocks = idx // BLOCK
-        rows = self._btab[blocks[:, 0], blocks[:, 1], blocks[:, 2]]
-        missing = rows < 0
-        if missing.any():
-            new = np.unique(blocks[missing], axis=0)
-            self._allocate(new)
-            rows = self._btab[blocks[:, 0], blocks[:, 1], blocks[:, 2]]
-        self._pool[rows, self._local(idx)] = True
+    def note_returns(self, endpoints: np.ndarray, hit: np.ndarray | None = None) -> None:
+        """Remember the voxels of the returns of one scan: `endpoints` (n, 3) metres, world frame, and
+        `hit` (n,) bool (True = a return; None = all are). Compiled: a scan has ~30,000 rays."""
+        p = np.ascontiguousarray(endpoints, dtype=np.float32).reshape(-1, 3)
+        h = np.ones(len(p), dtype=np.bool_) if hit is None else np.ascontiguousarray(hit, dtype=np.bool_)
+        inv = np.float32(1.0 / self.resolution_m)
+        origin = self.origin.astype(np.float32)
+        while True:
+            rows = _mark_returns(p, h, origin, inv, self.shape, self._btab, self._pool, self._rows)
+            if rows >= 0:
+                self._rows = rows
+                return
+            self._rows = -rows - 1  # the pool filled up part way: grow it and go on (marking is idempotent)
+            grown = np.zeros((2 * len(self._pool), BLOCK3), dtype=bool)
+            grown[: self._rows] = self._pool[: self._rows]
+            self._pool = grown
 
     def held_return(self, voxels: np.ndarray) -> np.ndarray:
         """(k,) bool for voxel indices (k, 3) int64: did a return ever fall inside?"""
-        v = np.asarray(voxels, dtype=np.int64).reshape(-1, 3)
-        out = np.zeros(len(v), dtype=bool)
-        inside = np.all((v >= 0) & (v < self.shape), axis=1)
-        if not inside.any():
-            return out
-        vi = v[inside]
-        b = vi // BLOCK
-        rows = self._btab[b[:, 0], b[:, 1], b[:, 2]]
-        known = rows >= 0
-        got = np.zeros(len(vi), dtype=bool)
-        got[known] = self._pool[rows[known], self._local(vi[known])]
-        out[inside] = got
-        return out
+        v = np.ascontiguousarray(voxels, dtype=np.int64).reshape(-1, 3)
+        return _held(v, self.shape, self._btab, self._pool)
 
     def surface_share(self, cluster) -> float:
         """Share (0-1) of a frontier cluster's voxels that held a return (wall skin)."""
@@ -87,16 +76,40 @@ class SurfaceMemory:
     def is_skin(self, cluster) -> bool:
         return self.surface_share(cluster) >= SKIN_SHARE
 
-    def _allocate(self, blocks: np.ndarray) -> None:
-        need = self._rows + len(blocks)
-        if need > len(self._pool):
-            grown = np.zeros((max(need, 2 * len(self._pool)), BLOCK3), dtype=bool)
-            grown[: self._rows] = self._pool[: self._rows]
-            self._pool = grown
-        self._btab[blocks[:, 0], blocks[:, 1], blocks[:, 2]] = np.arange(self._rows, need, dtype=np.int32)
-        self._rows = need
 
-    @staticmethod
-    def _local(idx: np.ndarray) -> np.ndarray:
-        r = idx % BLOCK
-        return (r[:, 0] * BLOCK + r[:, 1]) * BLOCK + r[:, 2]
+
+@numba.njit(cache=True, nogil=True)
+def _mark_returns(points, hit, origin, inv_res, shape, btab, pool, rows):  # pragma: no cover - compiled
+    """Set the bit of every return's voxel, allocating blocks from `pool` row `rows` on. Returns the
+    rows in use, or -(rows + 1) when the pool is full (the caller grows it and calls again)."""
+    for n in range(points.shape[0]):
+        if not hit[n]:
+            continue
+        i = int(np.floor((points[n, 0] - origin[0]) * inv_res))
+        j = int(np.floor((points[n, 1] - origin[1]) * inv_res))
+        k = int(np.floor((points[n, 2] - origin[2]) * inv_res))
+        if i < 0 or j < 0 or k < 0 or i >= shape[0] or j >= shape[1] or k >= shape[2]:
+            continue
+        bi, bj, bk = i // BLOCK, j // BLOCK, k // BLOCK
+        row = btab[bi, bj, bk]
+        if row < 0:
+            if rows >= pool.shape[0]:
+                return -(rows + 1)
+            row = rows
+            btab[bi, bj, bk] = row
+            rows += 1
+        pool[row, ((i % BLOCK) * BLOCK + (j % BLOCK)) * BLOCK + (k % BLOCK)] = True
+    return rows
+
+
+@numba.njit(cache=True, nogil=True)
+def _held(voxels, shape, btab, pool):  # pragma: no cover - compiled
+    out = np.zeros(voxels.shape[0], dtype=np.bool_)
+    for n in range(voxels.shape[0]):
+        i, j, k = voxels[n, 0], voxels[n, 1], voxels[n, 2]
+        if i < 0 or j < 0 or k < 0 or i >= shape[0] or j >= shape[1] or k >= shape[2]:
+            continue
+        row = btab[i // BLOCK, j // BLOCK, k // BLOCK]
+        if row >= 0:
+            out[n] = pool[row, ((i % BLOCK) * BLOCK + (j % BLOCK)) * BLOCK + (k % BLOCK)]
+    return out

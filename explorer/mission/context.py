@@ -144,7 +144,7 @@ class MissionContext:
         zones the planner's validity and CheckCollision see from the next check on); its returns mark
         the voxels of the walls' skin (frontiers there are not openings)."""
         if self.surfaces is not None:
-            self.surfaces.note_returns(scan.points)
+            self.surfaces.note_returns(scan.endpoints, scan.hit)
         if scan.observations:
             added = self.hazards.add(scan.observations)
             if added:
