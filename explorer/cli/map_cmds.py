@@ -14,7 +14,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("map-bench", help="benchmark the occupancy map against OctoMap")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     parser.add_argument("--scans", type=int, default=40, help="scans along the fixed flight (default 40)")
-    parser.add_argument("--repeats", type=int, default=3, help="timed repetitions; medians are reported")
+    parser.add_argument("--repeats", type=int, default=5, help="timed repetitions; medians are reported (default 5)")
     parser.add_argument("--resolution", type=float, default=0.2, help="voxel size, metres (default 0.2)")
     parser.set_defaults(handler=map_bench_command)
 

@@ -25,7 +25,10 @@ def coverage(vmap: VoxelMap, truth: GroundTruth, target: np.ndarray | None = Non
     idx = vmap.free_voxel_indices()
     if total == 0 or not len(idx):
         return 0.0
-    cells = np.floor((vmap.index_to_world(idx) - truth.origin) / truth.resolution_m).astype(np.int64)
+    if np.allclose(vmap.origin, truth.origin) and abs(vmap.resolution_m - truth.resolution_m) < 1e-9:
+        cells = np.asarray(idx, dtype=np.int64)  # the same grid: no round trip through metres
+    else:
+        cells = np.floor((vmap.index_to_world(idx) - truth.origin) / truth.resolution_m).astype(np.int64)
     inside = np.all((cells >= 0) & (cells < np.array(target.shape)), axis=1)
     cells = cells[inside]
     covered = int(np.count_nonzero(target[cells[:, 0], cells[:, 1], cells[:, 2]]))

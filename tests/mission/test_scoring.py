@@ -1,0 +1,34 @@
+"""Scoring against ground truth: coverage of the feasible free space, and hazard entry."""
+
+import numpy as np
+
+from explorer.mapping import VoxelMap
+from explorer.mission.scoring import coverage, coverage_target, entered_hazard
+from explorer.scene import load_scene
+from explorer.sim.ground_truth import compute_ground_truth
+from explorer.sim.sensor import ToFSensor
+
+
+def test_coverage_grows_with_scans_and_agrees_across_grids():
+    scene = load_scene("corridor")
+    truth = compute_ground_truth(scene, 0.2)
+    target = coverage_target(truth)
+    same = VoxelMap(scene.bounds_min, scene.bounds_max)
+    shifted = VoxelMap(np.asarray(scene.bounds_min) - 0.2 * 3, scene.bounds_max)  # another origin, same voxels
+    assert coverage(same, truth, target) == 0.0
+    sensor = ToFSensor(scene, seed=0)
+    values = []
+    for x in (2.0, 8.0, 14.0):
+        scan = sensor.scan(np.array([x, 0.0, 1.25]))
+        same.insert_scan(scan)
+        shifted.insert_scan(scan)
+        values.append(coverage(same, truth, target))
+    assert values == sorted(values) and values[-1] > 0.9
+    assert abs(coverage(shifted, truth, target) - values[-1]) < 1e-9
+
+
+def test_a_trajectory_through_a_hazard_is_caught():
+    scene = load_scene("mine")
+    truth = compute_ground_truth(scene, 0.2)
+    assert not entered_hazard(np.array([[3.0, 0.0, 1.3], [10.0, 0.0, 1.3]]), truth)
+    assert entered_hazard(np.array([[12.0, 0.0, 1.3], [12.0, -6.0, 1.3]]), truth)  # into the gas branch
