@@ -26,6 +26,7 @@ from explorer.sim.drone import Drone
 from explorer.sim.sensor import ToFSensor
 
 log = get_logger(__name__)
+SCAN_ORIGIN_SPACING_M = 0.25
 
 
 class MissionStop(Exception):
@@ -109,6 +110,8 @@ class MissionContext:
     regions_key: tuple = ()
     banned_goals: list[np.ndarray] = field(default_factory=list)
     entrance_seen_from: dict[str, float] = field(default_factory=dict)
+    scan_origins: list[np.ndarray] = field(default_factory=list)  # where the drone scanned, 0.25 m apart
+    _origins_array: np.ndarray | None = field(default=None, repr=False)
     current_region: str | None = None
     phase: str = "starting"
     reasoning_time_s: float = 0.0
@@ -145,12 +148,22 @@ class MissionContext:
         the voxels of the walls' skin (frontiers there are not openings)."""
         if self.surfaces is not None:
             self.surfaces.note_returns(scan.endpoints, scan.hit)
+        origin = np.asarray(scan.origin, dtype=np.float64)
+        if not self.scan_origins or np.linalg.norm(origin - self.scan_origins[-1]) >= SCAN_ORIGIN_SPACING_M:
+            self.scan_origins.append(origin.copy())
+            self._origins_array = None
         if scan.observations:
             added = self.hazards.add(scan.observations)
             if added:
                 log.info("sensed %s: %d new hazard cells", ", ".join(sorted({o.value for o in scan.observations})),
                          added)
         return []
+
+    def scan_origins_array(self) -> np.ndarray:
+        """(k, 3) metres: the places scanned from (see `on_scan`), as one array (cached)."""
+        if self._origins_array is None:
+            self._origins_array = np.asarray(self.scan_origins, dtype=np.float64).reshape(-1, 3)
+        return self._origins_array
 
     def record_pose(self) -> None:
         p = self.drone.position

@@ -41,6 +41,14 @@ def entrance_width(ctx: MissionContext, region: Region) -> float:
     return 2.0 * float(max(np.min(region.bbox_max - region.bbox_min), 0.0)) if region.known else 0.0
 
 
+def passable_width_m(ctx: MissionContext) -> float:
+    """fDim(rob) as phi1 compares it with an entrance: the width the drone needs to fly through, its
+    diameter plus the clearance its motion planner keeps on either side (radius + safety margin +
+    the map's discretisation allowance, twice). An entrance narrower than that can be seen but never
+    flown, so going there, even to read its gas, is wasted flight."""
+    return 2.0 * float(ctx.planner.validity.required_clearance_m)
+
+
 def attribute_hazards(ctx: MissionContext) -> dict[str, dict[str, str]]:
     """region id -> {"vision": value, "gas": value} for the hazards sensed in or at it."""
     cells, labels = ctx.hazards.cells()
@@ -63,10 +71,15 @@ def attribute_hazards(ctx: MissionContext) -> dict[str, dict[str, str]]:
 
 
 def note_sensing(ctx: MissionContext) -> None:
-    """Remember how close the drone's gas detector has come to each region's anchor points."""
-    p = ctx.drone.position
+    """Remember how close the drone's gas detector has come to each region's anchor points: over every
+    place it scanned from (the detector reads with every scan), so that a region first segmented after
+    the drone flew past it still knows it was sensed."""
+    origins = ctx.scan_origins_array()
+    if not len(origins):
+        return
     for rid, region in ctx.regions.regions.items():
-        d = float(np.min(np.linalg.norm(region_anchor_points(ctx, region) - p, axis=1)))
+        pts = region_anchor_points(ctx, region)
+        d = float(np.sqrt(np.min(((pts[:, None, :] - origins[None, :, :]) ** 2).sum(axis=2))))
         if d < ctx.entrance_seen_from.get(rid, math.inf):
             ctx.entrance_seen_from[rid] = d
 
@@ -102,7 +115,7 @@ def sync_graph(ctx: MissionContext, merged: list[tuple[str, str]] | None = None)
         if home_id is None:
             return events
         graph = SemanticGraph.init_graph(region_node(ctx, tracker.regions[home_id], {}, home_id),
-                                         2.0 * ctx.scene.robot.radius_m)
+                                         passable_width_m(ctx))
         ctx.graph = graph
     for rid in [r for r in graph.regions if r not in tracker.regions]:
         graph.remove_node(rid)
