@@ -6,7 +6,12 @@ sensor (slab tests, range budget, backscatter, drops, observations): median and 
 scan, and rays per second. The scans cycle over the tunnel network's nodes (junctions, dead ends, the
 chamber, the hazard branches), so they see the mix of short and long rays a mission sees.
 
-    .venv/bin/python benchmarks/bench_sensor.py [--scans 200] [--scene mine]
+    .venv/bin/python benchmarks/bench_sensor.py [--scans 200] [--scene mine] [--compare REV]
+
+With `--compare REV` the `explorer/sim/sensor.py` of git revision REV is loaded into a temporary module
+and timed interleaved with the current one, scan by scan on the same positions (machine load hits both
+alike), with the scene's hazards and with fog+dust+gas next to the sensor; every pair of scans is also
+checked bit for bit (the compiled post-processing must not change a scan).
 
 Uses the bundled `mine` scene when the scene loader can load it, else a rough 60 m tunnel mesh.
 """
@@ -16,8 +21,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import subprocess
+import sys
 import time
+import types
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import trimesh
@@ -84,11 +93,50 @@ def time_ms(fn: Callable[[np.ndarray], object], points: np.ndarray, n: int) -> t
     return out, (time.process_time() - cpu_started) * 1e3 / n
 
 
+def sensor_class_at(rev: str) -> type:
+    """`ToFSensor` as of git revision `rev` (its module loaded under a temporary name)."""
+    repo = Path(__file__).resolve().parents[1]
+    src = subprocess.run(["git", "show", f"{rev}:explorer/sim/sensor.py"], cwd=repo, capture_output=True,
+                         text=True, check=True).stdout
+    mod = types.ModuleType("sensor_before")
+    sys.modules[mod.__name__] = mod
+    exec(compile(src, "sensor_before.py", "exec"), mod.__dict__)
+    return mod.ToFSensor
+
+
+def compare(scene: Scene, rev: str, n: int) -> None:
+    """Median ms per scan of REV's sensor and the current one, interleaved, and whether every scan matched."""
+    before_cls = sensor_class_at(rev)
+    origin = np.asarray(scene.start, dtype=np.float64)
+    for label, sc, points in (("scene's hazards", scene, scan_points(scene)),
+                              ("fog+dust+gas at 2 m", with_nearby_hazards(scene, origin), origin[None, :])):
+        pair = (before_cls(sc, seed=1), ToFSensor(sc, seed=1))
+        times: tuple[list[float], list[float]] = ([], [])
+        same = True
+        for i in range(n + 5):
+            p = points[i % len(points)]
+            scans = []
+            for k in (0, 1) if i % 2 == 0 else (1, 0):  # alternate who goes first
+                started = time.perf_counter()
+                scans.append((k, pair[k].scan(p)))
+                if i >= 5:
+                    times[k].append((time.perf_counter() - started) * 1e3)
+            a, b = (s for _, s in sorted(scans, key=lambda ks: ks[0]))
+            same &= a.endpoints.tobytes() == b.endpoints.tobytes() and a.hit.tobytes() == b.hit.tobytes()
+        old, new = float(np.median(times[0])), float(np.median(times[1]))
+        print(f"scan, {label:22s} before {old:6.2f} ms  now {new:6.2f} ms  ratio {old / new:5.2f}"
+              f"  identical scans: {same}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scans", type=int, default=200)
     parser.add_argument("--scene", default="mine")
+    parser.add_argument("--compare", metavar="REV", help="time against explorer/sim/sensor.py of this git rev")
     args = parser.parse_args()
+    if args.compare:
+        compare(load_bench_scene(args.scene), args.compare, args.scans)
+        return
 
     scene = load_bench_scene(args.scene)
     origin = np.asarray(scene.start, dtype=np.float64)

@@ -17,6 +17,7 @@ grow) but not reported. Ids persist where a new cluster overlaps an old one.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import product
 
 import numpy as np
 from scipy import ndimage
@@ -116,6 +117,8 @@ class FrontierTracker:
         self.exclude_margin_vox = int(np.ceil(exclude_margin_m / vmap.resolution_m))
         self._voxels: dict[int, np.ndarray] = {}  # every cluster, small ones too
         self._boxes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._box_ints: dict[int, tuple[int, int, int, int, int, int]] = {}  # _boxes as ints, for tests in Python
+        self._cells_of: dict[int, list[tuple[int, int, int]]] = {}  # hash cells each cluster is filed under
         self._info: dict[int, FrontierCluster] = {}  # reported ones (>= min_cluster_voxels)
         self._hash: dict[tuple[int, int, int], set[int]] = {}
         self._excluded: set[int] = set()
@@ -197,8 +200,16 @@ class FrontierTracker:
         self.last_rechecked_voxels = int(np.prod(hi - lo + 1))
         self.last_touched_clusters = len(touched)
         kept = []
+        l0, l1, l2 = (int(c) for c in lo)
+        h0, h1, h2 = (int(c) for c in hi)
         for cid in touched:
+            x0, y0, z0, x1, y1, z1 = self._box_ints[cid]
+            if l0 <= x0 and l1 <= y0 and l2 <= z0 and x1 <= h0 and y1 <= h1 and z1 <= h2:
+                continue  # wholly inside the re-checked box: `fresh` has what is left of it
             v = self._voxels[cid]
+            if x1 < l0 or y1 < l1 or z1 < l2 or h0 < x0 or h1 < y0 or h2 < z0:
+                kept.append(v)  # only in the one-voxel margin: all of it stays, in the same order
+                continue
             outside = np.any((v < lo) | (v > hi), axis=1)
             kept.append(v[outside])
         pool = np.concatenate([fresh, *kept]) if kept else fresh
@@ -221,24 +232,34 @@ class FrontierTracker:
             if box is None or (np.all(box[0] - m <= hi) and np.all(lo <= box[1] + m)):
                 self._excluded.discard(cid)
 
-    def _cells(self, lo: np.ndarray, hi: np.ndarray):
-        a, b = lo // _HASH_CELL, hi // _HASH_CELL
-        for x in range(int(a[0]), int(b[0]) + 1):
-            for y in range(int(a[1]), int(b[1]) + 1):
-                for z in range(int(a[2]), int(b[2]) + 1):
-                    yield (x, y, z)
+    @staticmethod
+    def _cells(lo: np.ndarray, hi: np.ndarray) -> list[tuple[int, int, int]]:
+        """The spatial-hash cells (x, y, z) the inclusive index box [lo, hi] overlaps, x outer, z inner."""
+        a0, a1, a2 = (int(c) // _HASH_CELL for c in lo)
+        b0, b1, b2 = (int(c) // _HASH_CELL for c in hi)
+        return list(product(range(a0, b0 + 1), range(a1, b1 + 1), range(a2, b2 + 1)))
 
     def _clusters_touching(self, lo: np.ndarray, hi: np.ndarray) -> list[int]:
         found: set[int] = set()
         for cell in self._cells(lo, hi):
-            found |= self._hash.get(cell, set())
-        return sorted(c for c in found if np.all(self._boxes[c][0] <= hi) and np.all(lo <= self._boxes[c][1]))
+            ids = self._hash.get(cell)
+            if ids:
+                found |= ids
+        l0, l1, l2 = (int(c) for c in lo)
+        h0, h1, h2 = (int(c) for c in hi)
+        out = []
+        for c in found:  # box overlap test in plain ints: same answer as np.all on the arrays, no ufuncs
+            x0, y0, z0, x1, y1, z1 = self._box_ints[c]
+            if x0 <= h0 and y0 <= h1 and z0 <= h2 and l0 <= x1 and l1 <= y1 and l2 <= z1:
+                out.append(c)
+        return sorted(out)
 
     def _remove(self, cid: int) -> np.ndarray:
         v = self._voxels.pop(cid)
-        blo, bhi = self._boxes.pop(cid)
+        self._boxes.pop(cid)
+        self._box_ints.pop(cid)
         self._info.pop(cid, None)
-        for cell in self._cells(blo, bhi):
+        for cell in self._cells_of.pop(cid):
             ids = self._hash.get(cell)
             if ids is not None:
                 ids.discard(cid)
@@ -291,7 +312,10 @@ class FrontierTracker:
         lo, hi = voxels.min(axis=0), voxels.max(axis=0)
         self._voxels[cid] = voxels
         self._boxes[cid] = (lo, hi)
-        for cell in self._cells(lo, hi):
+        self._box_ints[cid] = (int(lo[0]), int(lo[1]), int(lo[2]), int(hi[0]), int(hi[1]), int(hi[2]))
+        cells = self._cells(lo, hi)
+        self._cells_of[cid] = cells
+        for cell in cells:
             self._hash.setdefault(cell, set()).add(cid)
         if len(voxels) >= self.min_cluster_voxels:
             self._info[cid] = self._describe(cid, voxels, lo, hi)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import open3d as o3d
+from numba import njit
 
 from explorer.log import get_logger
 from explorer.scene.model import Scene, SensorSpec
@@ -29,6 +30,65 @@ from explorer.sim.scan import Scan
 log = get_logger(__name__)
 
 _MIN_DIR_COMPONENT = 1e-12
+_NO_NOISE = np.zeros(0, np.float32)
+
+
+@njit(cache=True, nogil=True)
+def _ranges_kernel(t_hit, noise, std, range_m, hit, t_surface, t):  # pragma: no cover - compiled
+    """Per ray, in float32 as the numpy expressions it replaces: hit = t_hit <= range_m; t_surface =
+    t_hit where hit else range_m; t = clip(t_surface + noise * std where hit, 0, range_m) (t = t_surface
+    when `noise` is empty). One pass instead of five temporaries of 32,000 rays."""
+    n = t_hit.shape[0]
+    use_noise = noise.shape[0] == n
+    zero = np.float32(0.0)
+    for i in range(n):
+        th = t_hit[i]
+        h = th <= range_m
+        ts = th if h else range_m
+        hit[i] = h
+        t_surface[i] = ts
+        if use_noise:
+            v = ts + (noise[i] * std if h else zero)
+            if v < zero:
+                v = zero
+            elif v > range_m:
+                v = range_m
+            t[i] = v
+        else:
+            t[i] = ts
+
+
+@njit(cache=True, nogil=True)
+def _endpoints_kernel(origin, dirs, t, hit, t_end, t_surface, spurious, dropped, vision):  # pragma: no cover
+    """(m, 3) float32 endpoints origin + dirs * t' and (m,) hit' of the kept rays, in ray order, where
+    (with `vision`) t' = t_end where t_end < t_surface else t, hit' = (hit and not cut) or spurious and
+    the kept rays are the not dropped ones; without `vision` t' = t, hit' = hit, all rays kept."""
+    n = t.shape[0]
+    m = n
+    if vision:
+        for i in range(n):
+            if dropped[i]:
+                m -= 1
+    out = np.empty((m, 3), np.float32)
+    out_hit = np.empty(m, np.bool_)
+    ox, oy, oz = origin[0], origin[1], origin[2]
+    j = 0
+    for i in range(n):
+        ti = t[i]
+        hi = hit[i]
+        if vision:
+            if dropped[i]:
+                continue
+            if t_end[i] < t_surface[i]:
+                ti = t_end[i]
+                hi = False
+            hi = hi or spurious[i]
+        out[j, 0] = ox + dirs[i, 0] * ti
+        out[j, 1] = oy + dirs[i, 1] * ti
+        out[j, 2] = oz + dirs[i, 2] * ti
+        out_hit[j] = hi
+        j += 1
+    return out, out_hit
 
 
 def ray_directions(spec: SensorSpec) -> np.ndarray:
@@ -134,23 +194,19 @@ class ToFSensor:
         self.scans_taken += 1
         range_m = np.float32(self.spec.range_m)
         t_hit = self._cast(origin)
-        hit = t_hit <= range_m
-        t_surface = np.where(hit, t_hit, range_m)
-        t = t_surface
-        if self.spec.noise_std_m > 0:
-            noise = rng.standard_normal(t.shape[0], dtype=np.float32) * np.float32(self.spec.noise_std_m)
-            t = np.clip(t_surface + np.where(hit, noise, np.float32(0.0)), 0.0, range_m)
+        n = t_hit.shape[0]
+        noise: np.ndarray = _NO_NOISE
+        if self.spec.noise_std_m > 0:  # drawn first, as before the hazards' draws: same stream
+            noise = np.asarray(rng.standard_normal(n, dtype=np.float32))
+        hit, t_surface, t = np.empty(n, np.bool_), np.empty(n, np.float32), np.empty(n, np.float32)
+        _ranges_kernel(t_hit, noise, np.float32(self.spec.noise_std_m), range_m, hit, t_surface, t)
 
         vision_boxes = self._near(self._vision_boxes, origin, self.spec.range_m)
         vision_obs: tuple = ()
         vision = "clear"
-        keep = None
+        effect = None
         if vision_boxes:
             effect = apply_vision(origin, self._inv_dirs, t_surface, self.spec.range_m, vision_boxes, rng)
-            cut = effect.t_end < t_surface
-            t = np.where(cut, effect.t_end, t)
-            hit = (hit & ~cut) | effect.spurious
-            keep = ~effect.dropped
             vision_obs, vision = vision_observations(origin, self._dirs64, vision_boxes, effect)
 
         gas_obs: tuple = ()
@@ -161,9 +217,12 @@ class ToFSensor:
                 origin, self._dirs64, self._inv_dirs, t_surface, gas_boxes, self.gas_range_m
             )
 
-        endpoints = origin.astype(np.float32) + self.directions * t[:, None]
-        if keep is not None:
-            endpoints, hit = np.compress(keep, endpoints, axis=0), hit[keep]
+        if effect is None:
+            endpoints, hit = _endpoints_kernel(origin.astype(np.float32), self.directions, t, hit, t, t,
+                                               hit, hit, False)
+        else:
+            endpoints, hit = _endpoints_kernel(origin.astype(np.float32), self.directions, t, hit, effect.t_end,
+                                               t_surface, effect.spurious, effect.dropped, True)
         return Scan(
             origin=origin,
             endpoints=endpoints,

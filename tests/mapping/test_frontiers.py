@@ -1,13 +1,16 @@
 """Frontiers: incremental updates equal a full recomputation, clusters split, exclusion and re-admission,
-stable ids, and the cluster attributes on a tunnel end with a known opening."""
+stable ids, the cluster attributes on a tunnel end with a known opening, and the spatial hash and integer
+boxes staying consistent with the clusters."""
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 import pytest
 
 from explorer.mapping import FrontierTracker, OccupancyParams, VoxelMap
-from explorer.mapping.frontiers import frontier_voxels_in_box
+from explorer.mapping.frontiers import _HASH_CELL, frontier_voxels_in_box
 from explorer.sim.scan import Scan
 
 T_MIN, T_MAX = np.array([0.0, 0.0, 0.0]), np.array([30.0, 3.0, 2.4])
@@ -159,3 +162,35 @@ def test_lazy_notes_merge_and_equal_eager_updates():
     lazy.note(near)
     assert lazy.pending == 2  # far apart: not merged
     assert np.array_equal(lazy.frontier_voxel_indices(), full_frontier_set(vmap))
+
+
+def check_consistent(tracker: FrontierTracker) -> None:
+    expected: dict[tuple[int, int, int], set[int]] = {}
+    for cid, (lo, hi) in tracker._boxes.items():
+        assert tracker._box_ints[cid] == (*map(int, lo), *map(int, hi))
+        v = tracker._voxels[cid]
+        assert np.array_equal(lo, v.min(axis=0)) and np.array_equal(hi, v.max(axis=0))
+        a, b = lo // _HASH_CELL, hi // _HASH_CELL
+        cells = list(itertools.product(*(range(int(a[i]), int(b[i]) + 1) for i in range(3))))
+        assert tracker._cells_of[cid] == cells
+        for c in cells:
+            expected.setdefault(c, set()).add(cid)
+    assert tracker._hash == expected
+    assert set(tracker._cells_of) == set(tracker._box_ints) == set(tracker._boxes)
+
+
+def test_hash_and_boxes_follow_the_clusters():
+    vmap = new_map()
+    tracker = FrontierTracker(vmap, min_cluster_voxels=4, max_cluster_extent_m=1.5)
+    rng = np.random.default_rng(0)
+    for x in (2.0, 3.0, 5.5, 4.0, 8.0, 12.0, 11.0, 16.0):
+        tracker.note(vmap.insert_scan(tunnel_scan((x, 1.5, 1.2), max_range=float(rng.uniform(3.0, 6.0)), n=5000)))
+        tracker.flush()
+        check_consistent(tracker)
+        assert len(tracker._boxes) > 1
+        # the hash lookup equals a brute-force overlap test over every cluster box
+        for _ in range(20):
+            qlo = rng.integers(0, vmap.shape)
+            qhi = qlo + rng.integers(0, 40, 3)
+            brute = sorted(c for c, (lo, hi) in tracker._boxes.items() if np.all(lo <= qhi) and np.all(qlo <= hi))
+            assert tracker._clusters_touching(qlo, qhi) == brute
