@@ -59,15 +59,22 @@ def flight_positions(scene, step_m: float, min_width_m: float = 1.0) -> list[np.
 
 
 def load_before(commit: str):
-    """The RegionTracker/RegionParams of `commit`, from its four region modules copied out of git."""
+    """The RegionTracker/RegionParams of `commit`, from its region modules (explorer/mapping/region*.py
+    at that commit) copied out of git into a temporary package."""
     root = Path(tempfile.mkdtemp(prefix="regions_before_"))
     pkg = root / "regions_before"
     pkg.mkdir()
     (pkg / "__init__.py").write_text("")
-    for name in ("regions", "region_types", "region_segment", "region_openings"):
-        src = subprocess.run(["git", "show", f"{commit}:explorer/mapping/{name}.py"], capture_output=True,
-                             text=True, check=True, cwd=Path(__file__).resolve().parents[1]).stdout
-        (pkg / f"{name}.py").write_text(src.replace("explorer.mapping.region_", "regions_before.region_"))
+    repo = Path(__file__).resolve().parents[1]
+    listing = subprocess.run(["git", "ls-tree", "--name-only", commit, "explorer/mapping/"], capture_output=True,
+                             text=True, check=True, cwd=repo).stdout.split()
+    for path in listing:
+        name = Path(path).name
+        if not (name.startswith("region") and name.endswith(".py")):
+            continue
+        src = subprocess.run(["git", "show", f"{commit}:{path}"], capture_output=True, text=True, check=True,
+                             cwd=repo).stdout
+        (pkg / name).write_text(src.replace("explorer.mapping.region", "regions_before.region"))
     sys.path.insert(0, str(root))
     mod = importlib.import_module("regions_before.regions")
     return mod.RegionTracker, mod.RegionParams

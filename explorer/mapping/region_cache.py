@@ -172,3 +172,50 @@ def label_stats(labels, weights, clear, n):  # pragma: no cover - compiled
                     best[v] = clear[i, j, k]
                     arg[v, 0], arg[v, 1], arg[v, 2] = i, j, k
     return cnt, sums, lo, hi, arg
+
+
+def interface_faces(labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every face between two different non-zero labels of `labels` ((nx, ny, nz) int32): midpoints
+    (m, 3) float64 voxel coordinates, lower and higher label (m,) int32, axis by axis and in each
+    axis in the order `np.argwhere` walks `np.moveaxis(labels, axis, 0)` (what `_interfaces` of the
+    segmentation grouped before it was compiled; the order decides ties downstream)."""
+    labels = np.ascontiguousarray(labels, np.int32)
+    n = _faces_nb(labels, np.zeros((0, 3)), np.zeros(0, np.int32), np.zeros(0, np.int32), False)
+    pos, lo, hi = np.empty((n, 3)), np.empty(n, np.int32), np.empty(n, np.int32)
+    _faces_nb(labels, pos, lo, hi, True)
+    return pos, lo, hi
+
+
+@numba.njit(cache=True)
+def _faces_nb(labels, pos, lo, hi, fill):  # pragma: no cover - compiled
+    nx, ny, nz = labels.shape
+    m = 0
+    for axis in range(3):
+        n0, n1, n2 = (nx - 1, ny, nz) if axis == 0 else ((ny - 1, nx, nz) if axis == 1 else (nz - 1, nx, ny))
+        for p in range(max(n0, 0)):
+            for q in range(n1):
+                for r in range(n2):
+                    if axis == 0:
+                        i, j, k = p, q, r
+                    elif axis == 1:
+                        i, j, k = q, p, r
+                    else:
+                        i, j, k = q, r, p
+                    a = labels[i, j, k]
+                    if a <= 0:
+                        continue
+                    if axis == 0:
+                        b = labels[i + 1, j, k]
+                    elif axis == 1:
+                        b = labels[i, j + 1, k]
+                    else:
+                        b = labels[i, j, k + 1]
+                    if b <= 0 or a == b:
+                        continue
+                    if fill:
+                        pos[m, 0], pos[m, 1], pos[m, 2] = i, j, k
+                        pos[m, axis] += 0.5
+                        lo[m] = min(a, b)
+                        hi[m] = max(a, b)
+                    m += 1
+    return m

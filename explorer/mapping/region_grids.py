@@ -239,3 +239,136 @@ def _geodesic_nb(mask, src, dist, owner):  # pragma: no cover - compiled
                         dist[a, b, c] = nd
                         owner[a, b, c] = o
                         heapq.heappush(heap, (nd, (a * ny + b) * nz + c))
+
+def ridge_owners(dist: np.ndarray, owner: np.ndarray, free: np.ndarray, clear: np.ndarray, ridge_code: np.ndarray,
+                 ridge_open: np.ndarray, resolution_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What each voxel takes from its nearest ridge voxel (`geodesic_nearest`'s `dist`, `owner`): the
+    ridge shape code ((nx,ny,nz) int8, 0 where unreached), whether it is a free voxel within twice the
+    owner's clearance (+1 voxel; bool) and the owner's openness (float32, the openness of ridge voxel
+    0 where unreached). One compiled pass, in float32 as the numpy expressions it replaces."""
+    code = np.empty(dist.shape, np.int8)
+    near = np.empty(dist.shape, np.bool_)
+    opn = np.empty(dist.shape, np.float32)
+    _owners_nb(dist.ravel(), owner.ravel(), free.ravel(), clear.ravel(), ridge_code.ravel(), ridge_open.ravel(),
+               np.float32(resolution_m), code.ravel(), near.ravel(), opn.ravel())
+    return code, near, opn
+
+
+@numba.njit(cache=True)
+def _owners_nb(dist, owner, free, clear, ridge_code, ridge_open, res, code, near, opn):  # pragma: no cover
+    two, one = np.float32(2.0), np.float32(1.0)
+    for i in range(dist.shape[0]):
+        o = owner[i]
+        if o < 0:
+            code[i] = 0
+            near[i] = False
+            opn[i] = ridge_open[0]
+            continue
+        code[i] = ridge_code[o]
+        opn[i] = ridge_open[o]
+        lim = np.float32(np.float32(np.float32(two * clear[o]) / res) + one)
+        near[i] = free[i] and dist[i] <= lim
+
+
+def count_labels(labels: np.ndarray, n: int) -> np.ndarray:
+    """`np.bincount(labels.ravel(), minlength=n + 1)` for a label grid of values 0..n ((n+1,) int64),
+    in one compiled pass without the int64 copy bincount makes."""
+    out = np.zeros(n + 1, np.int64)
+    if _count_nb(np.ascontiguousarray(labels).ravel(), out):
+        return np.bincount(labels.ravel(), minlength=n + 1)  # a value outside 0..n
+    return out
+
+
+@numba.njit(cache=True)
+def _count_nb(flat, out):  # pragma: no cover - compiled
+    n = out.shape[0]
+    for i in range(flat.shape[0]):
+        v = flat[i]
+        if v < 0 or v >= n:
+            return True
+        out[v] += 1
+    return False
+
+
+def mask_box(mask: np.ndarray, grow: int = 0) -> tuple[slice, ...] | None:
+    """Index slices of the bounding box of the True voxels of `mask`, grown by `grow` voxels (clipped
+    to the grid); None when `mask` holds none."""
+    axes = [np.flatnonzero(mask.any(axis=tuple(a for a in range(mask.ndim) if a != k))) for k in range(mask.ndim)]
+    if any(len(a) == 0 for a in axes):
+        return None
+    return tuple(slice(max(int(a[0]) - grow, 0), min(int(a[-1]) + 1 + grow, n))
+                 for a, n in zip(axes, mask.shape, strict=True))
+
+
+def dilate_cropped(seed: np.ndarray, iterations: int, mask: np.ndarray) -> np.ndarray:
+    """`ndimage.binary_dilation(seed, iterations=iterations, mask=mask)` (face neighbours) computed on
+    the bounding box of `seed` grown by `iterations` only: nothing further can be reached."""
+    box = mask_box(seed, iterations)
+    out = np.zeros(seed.shape, bool)
+    if box is None:
+        return out
+    out[box] = ndimage.binary_dilation(seed[box], iterations=iterations, mask=mask[box])
+    return out
+
+
+def wide_near(strict: np.ndarray, radius: int) -> np.ndarray:
+    """(nx, ny, nz) bool: within `radius` voxels (Chebyshev) of a voxel whose six face neighbours and
+    itself are all `strict` (the grid's outside counts as strict): `ndimage.maximum_filter(
+    ndimage.binary_erosion(strict, 6-connected, border_value=1), size=2 * radius + 1, cval=False)`,
+    as three compiled running-window passes."""
+    strict = np.ascontiguousarray(strict, np.bool_)
+    wide = np.empty(strict.shape, np.bool_)
+    _erode6_nb(strict, wide)
+    a = np.empty(strict.shape, np.bool_)
+    _any_window_nb(wide, a, 0, radius)
+    _any_window_nb(a, wide, 1, radius)
+    _any_window_nb(wide, a, 2, radius)
+    return a
+
+
+@numba.njit(cache=True)
+def _erode6_nb(strict, out):  # pragma: no cover - compiled
+    nx, ny, nz = strict.shape
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                out[i, j, k] = (strict[i, j, k] and (i == 0 or strict[i - 1, j, k])
+                                and (i == nx - 1 or strict[i + 1, j, k]) and (j == 0 or strict[i, j - 1, k])
+                                and (j == ny - 1 or strict[i, j + 1, k]) and (k == 0 or strict[i, j, k - 1])
+                                and (k == nz - 1 or strict[i, j, k + 1]))
+
+
+@numba.njit(cache=True, inline="always")
+def _line_at(src, axis, p, q, s, t):  # pragma: no cover - compiled
+    if axis == 0:
+        return src[t, q, s]
+    if axis == 1:
+        return src[p, t, s]
+    return src[p, q, t]
+
+
+@numba.njit(cache=True)
+def _any_window_nb(src, dst, axis, r):  # pragma: no cover - compiled
+    """dst[..] = any of src within r along `axis` (outside the grid: False)."""
+    n0, n1, n2 = src.shape
+    n = src.shape[axis]
+    nxt = np.empty(n, np.int64)  # index of the next True at or after t
+    for p in range(n0 if axis != 0 else 1):
+        for q in range(n1 if axis != 1 else 1):
+            for s in range(n2 if axis != 2 else 1):
+                nt = 1 << 30
+                for t in range(n - 1, -1, -1):
+                    if _line_at(src, axis, p, q, s, t):
+                        nt = t
+                    nxt[t] = nt
+                last = -(1 << 30)  # index of the last True seen along the line
+                for t in range(n):
+                    if _line_at(src, axis, p, q, s, t):
+                        last = t
+                    hit = t - last <= r or nxt[t] - t <= r
+                    if axis == 0:
+                        dst[t, q, s] = hit
+                    elif axis == 1:
+                        dst[p, t, s] = hit
+                    else:
+                        dst[p, q, t] = hit

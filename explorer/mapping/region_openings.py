@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+import numba
 import numpy as np
 
 from explorer.mapping._kernels import squared_edt_kernel
@@ -43,21 +44,31 @@ class Opening:
 
 def opening_direction(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray) -> np.ndarray:
     """Direction towards the unknown ((3,) unit, 0 if none) of one cluster: the mean of its voxels'
-    face neighbours that are unknown. fine: dense states whose [0, 0, 0] is map index `lo`;
-    voxels: (k, 3) map indices."""
-    local = voxels - lo
-    shape = np.asarray(fine.shape)
-    local = local[np.all((local >= 0) & (local < shape), axis=1)]
+    face neighbours that are unknown (a neighbour outside `fine` counts as unknown; voxels outside
+    `fine` are skipped). fine: dense states whose [0, 0, 0] is map index `lo`; voxels: (k, 3) map
+    indices. Compiled count (the sum is of integers, so exact); normalised in numpy."""
     direction = np.zeros(3)
-    if len(local) == 0:
+    if len(voxels) == 0:
         return direction
-    for off in _FACES:
-        nb = local + off
-        ok = np.all((nb >= 0) & (nb < shape), axis=1)
-        n_unknown = int((~ok).sum()) + int((fine[tuple(nb[ok].T)] == UNKNOWN).sum())
-        direction += off * n_unknown
+    _direction_counts_nb(np.ascontiguousarray(fine, np.int8), np.asarray(lo, np.int64),
+                         np.ascontiguousarray(voxels, np.int64), _FACES, direction)
     norm = np.linalg.norm(direction)
     return direction / norm if norm > 0 else direction
+
+
+@numba.njit(cache=True)
+def _direction_counts_nb(fine, lo, voxels, faces, out):  # pragma: no cover - compiled
+    nx, ny, nz = fine.shape
+    for q in range(voxels.shape[0]):
+        i, j, k = voxels[q, 0] - lo[0], voxels[q, 1] - lo[1], voxels[q, 2] - lo[2]
+        if i < 0 or j < 0 or k < 0 or i >= nx or j >= ny or k >= nz:
+            continue
+        for d in range(6):
+            a, b, c = i + faces[d, 0], j + faces[d, 1], k + faces[d, 2]
+            if a < 0 or b < 0 or c < 0 or a >= nx or b >= ny or c >= nz or fine[a, b, c] == UNKNOWN:
+                out[0] += faces[d, 0]
+                out[1] += faces[d, 1]
+                out[2] += faces[d, 2]
 
 
 def opening_width(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray, resolution_m: float,

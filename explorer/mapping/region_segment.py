@@ -24,13 +24,18 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
+from explorer.mapping.region_cache import interface_faces
 from explorer.mapping.region_grids import (
     clearance_grid,
     coarsen_states,
     coarsen_with_counts,
+    count_labels,
+    dilate_cropped,
     geodesic_nearest,
     label_cropped,
     narrowest_width,
+    ridge_owners,
+    wide_near,
     window_around,
 )
 from explorer.mapping.region_types import (
@@ -135,8 +140,7 @@ def _squeeze(strict: np.ndarray, free: np.ndarray, resolution_m: float, params: 
     if params.throat_half_m <= resolution_m * np.sqrt(2.0):
         # clearance >= throat_half_m exactly where all six face neighbours are strictly free (the grid's
         # outside is no obstacle): an erosion and a dilation instead of a distance transform
-        wide = ndimage.binary_erosion(strict, structure=_CONN6, border_value=1)
-        return free & ~ndimage.maximum_filter(wide, size=window, mode="constant", cval=False)
+        return free & ~wide_near(strict, window // 2)
     states = np.where(strict, FREE, OCCUPIED).astype(np.int8)
     return free & (_half_width(clearance_grid(states, resolution_m), resolution_m, params) < params.throat_half_m)
 
@@ -187,10 +191,8 @@ def _cores(states, clear, ridge, half, resolution_m, params, reuse=None, squeeze
     # Voronoi cells of the ridge: every free voxel belongs to its nearest ridge voxel through free space
     # (the same cross-section; geodesic, so never across a wall)
     d, nearest = geodesic_nearest(free | ridge, ridge)
-    reached = nearest >= 0
-    nearest = np.where(reached, nearest, 0).ravel()
-    owner_code = np.where(reached, ridge_code.ravel()[nearest].reshape(clear.shape), 0)
-    near_enough = free & reached & (d <= 2.0 * clear.ravel()[nearest].reshape(clear.shape) / resolution_m + 1.0)
+    owner_code, near_enough, owner_open = ridge_owners(d, nearest, free, clear, ridge_code, ridge_open,
+                                                       resolution_m)
     min_voxels = params.min_core_m3 / resolution_m**3
     reach = int(np.ceil(1.0 / resolution_m))
     grow = int(np.ceil(params.core_grow_m / resolution_m))
@@ -199,17 +201,15 @@ def _cores(states, clear, ridge, half, resolution_m, params, reuse=None, squeeze
         if not core.any():
             continue
         if value == 4:  # hysteresis: grow the open seeds over the fairly open space
-            owner_open = ridge_open.ravel()[nearest].reshape(clear.shape)
-            weak, _ = ndimage.label(near_enough & (owner_open >= params.ring.void_weak_fraction),
-                                    structure=_CONN18)
+            weak, _ = label_cropped(near_enough & (owner_open >= params.ring.void_weak_fraction), _CONN18)
             keep = np.zeros(int(weak.max()) + 1, bool)
             keep[np.unique(weak[core])] = True
             keep[0] = False
             core = keep[weak]
         if grow:
-            core = ndimage.binary_dilation(core, iterations=grow, mask=free & (labels == 0))
+            core = dilate_cropped(core, grow, free & (labels == 0))
         comp, n = label_cropped(core, _CONN18)
-        sizes = np.bincount(comp.ravel(), minlength=n + 1)
+        sizes = count_labels(comp, n)
         for k, sl in enumerate(ndimage.find_objects(comp), start=1):
             if sl is None or sizes[k] < min_voxels:
                 continue
@@ -268,23 +268,9 @@ def _absorb_fragments(labels: np.ndarray, small: list[int]) -> None:
 
 def _interfaces(labels: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
     """Voxel-coordinate midpoints of every face between two different labels, grouped by label pair."""
-    pos_all, lo_all, hi_all = [], [], []
-    for axis in range(3):
-        a = np.moveaxis(labels, axis, 0)[:-1]
-        b = np.moveaxis(labels, axis, 0)[1:]
-        m = (a != b) & (a > 0) & (b > 0)
-        if not m.any():
-            continue
-        pos = np.argwhere(m).astype(np.float64)
-        pos = pos[:, np.argsort([axis] + [i for i in range(3) if i != axis])]  # back to x, y, z order
-        pos[:, axis] += 0.5
-        la, lb = a[m], b[m]
-        pos_all.append(pos)
-        lo_all.append(np.minimum(la, lb))
-        hi_all.append(np.maximum(la, lb))
-    if not pos_all:
+    pos, lo, hi = interface_faces(labels)
+    if not len(pos):
         return {}
-    pos, lo, hi = np.concatenate(pos_all), np.concatenate(lo_all), np.concatenate(hi_all)
     key = lo.astype(np.int64) * (int(hi.max()) + 1) + hi
     order = np.argsort(key, kind="stable")
     key, pos, lo, hi = key[order], pos[order], lo[order], hi[order]
@@ -357,7 +343,7 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
             shapes.append(Shape.DEAD_END if dead and not is_throat else Shape.TUNNEL)
             if is_throat:
                 narrow.add(first + k)
-    sizes = np.bincount(labels.ravel(), minlength=len(shapes) + 1)
+    sizes = count_labels(labels, len(shapes))
     objs = ndimage.find_objects(labels, max_label=len(shapes))
     min_voxels = params.min_region_m3 / resolution_m**3
     small = [k for k in range(base + 1, len(shapes) + 1)
@@ -381,7 +367,7 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     remap = np.zeros(len(shapes) + 1, np.int32)
     remap[keep] = np.arange(1, len(keep) + 1)
     labels = remap[labels]
-    sizes = np.bincount(labels.ravel(), minlength=len(keep) + 1)
+    sizes = count_labels(labels, len(keep))
     touching = _touching(labels, boundary_faces, resolution_m)
     segments = {i + 1: Segment(i + 1, shapes[k - 1], int(sizes[i + 1]), (i + 1) in touching)
                 for i, k in enumerate(keep)}

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 
 from explorer.log import get_logger
-from explorer.mapping.region_openings import Opening, opening_direction, opening_width
+from explorer.mapping.region_openings import Opening, opening_width
 from explorer.mapping.region_types import FREE, OCCUPIED, Entrance, Region, RegionType, RegionUpdate, Shape
 
 if TYPE_CHECKING:
@@ -36,8 +36,8 @@ class UnexploredMixin:
 
     The annotations below declare (for the type checker only) the tracker state this mixin reads and
     writes; `RegionTracker.__init__` / `update` set them. `_geometry_cache` / `_geometry_seen` map a
-    cluster key to its opening width (float, metres) or, for keys starting with "dir", its opening
-    direction ((3,) unit vector)."""
+    cluster key to its opening width (float, metres); the direction is cheap (compiled) and not
+    cached."""
 
     vmap: Any  # the VoxelMap contract
     params: RegionParams
@@ -161,18 +161,6 @@ class UnexploredMixin:
         out = opening_width(fine, lo, voxels, resolution_m, margin_vox)
         self._geometry_seen[key] = out
         return out
-
-    def _cached_direction(self, fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray) -> np.ndarray:
-        """`opening_direction` (which reads the face neighbours of the cluster only), reused for a
-        cluster seen before when nothing changed within a block of it."""
-        key = ("dir", len(voxels), tuple(voxels[0]), tuple(voxels[-1]), tuple(voxels.sum(axis=0)))
-        vlo, vhi = voxels.min(axis=0) - lo, voxels.max(axis=0) - lo
-        reach = (0.5 * float(np.linalg.norm(vhi - vlo)) + 1.0) * self.vmap.resolution_m
-        hit = self._geometry_cache.get(key)
-        if hit is None or self._changes.changed_near(((vlo + vhi) / 2.0)[None], reach)[0]:
-            hit = opening_direction(fine, lo, voxels)
-        self._geometry_seen[key] = hit
-        return cast(np.ndarray, hit)
 
 
 def _id_number(rid: str) -> int:

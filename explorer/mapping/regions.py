@@ -171,8 +171,7 @@ class RegionTracker(UnexploredMixin):
         openings = find_openings(clusters, fine, lo, self.vmap.resolution_m, np.asarray(self.vmap.origin),
                                  self._labels_of, self.vmap.states_at, self.params.opening_min_width_m,
                                  self.params.opening_merge_m, self.params.probe_m, axis_of=self._axis_of,
-                                 geometry=geometry,
-                                 direction_of=self._cached_direction if self.params.incremental else None)
+                                 geometry=geometry)
         self._geometry_cache = self._geometry_seen
         self._attach_openings(openings, position, time_s, result)
         self._assign_clusters(clusters)

@@ -1,0 +1,107 @@
+"""The compiled fast paths of the region segmentation give exactly what the numpy / scipy expressions
+they replaced give (on random grids, including degenerate shapes)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from explorer.mapping.region_cache import interface_faces
+from explorer.mapping.region_grids import count_labels, dilate_cropped, ridge_owners, wide_near
+from explorer.mapping.region_openings import opening_direction
+from explorer.mapping.region_types import UNKNOWN
+
+_CONN6 = ndimage.generate_binary_structure(3, 1)
+SHAPES = [(40, 30, 9), (7, 9, 3), (1, 5, 2), (12, 1, 1)]
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_wide_near_is_erosion_then_maximum_filter(shape):
+    rng = np.random.default_rng(1)
+    for p in (0.3, 0.8, 0.97):
+        strict = rng.random(shape) < p
+        for r in (0, 1, 3):
+            wide = ndimage.binary_erosion(strict, structure=_CONN6, border_value=1)
+            ref = ndimage.maximum_filter(wide, size=2 * r + 1, mode="constant", cval=False)
+            assert np.array_equal(wide_near(strict, r), ref)
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_cropped_dilation_and_label_counts(shape):
+    rng = np.random.default_rng(2)
+    seed = rng.random(shape) < 0.02
+    mask = rng.random(shape) < 0.6
+    for it in (1, 2):
+        assert np.array_equal(dilate_cropped(seed, it, mask), ndimage.binary_dilation(seed, iterations=it, mask=mask))
+    assert not dilate_cropped(np.zeros(shape, bool), 1, mask).any()
+    labels = rng.integers(0, 5, shape).astype(np.int32)
+    assert np.array_equal(count_labels(labels, 6), np.bincount(labels.ravel(), minlength=7))
+    assert np.array_equal(count_labels(labels, 2), np.bincount(labels.ravel(), minlength=3))  # values above n
+
+
+def test_ridge_owners_matches_the_numpy_expressions():
+    rng = np.random.default_rng(3)
+    shape = (20, 15, 6)
+    owner = np.where(rng.random(shape) < 0.8, rng.integers(0, np.prod(shape), shape), -1).astype(np.int64)
+    dist = rng.random(shape).astype(np.float32) * 12
+    free = rng.random(shape) < 0.7
+    clear = (rng.random(shape) * 3).astype(np.float32)
+    code = rng.integers(0, 5, shape).astype(np.int8)
+    opn = rng.random(shape).astype(np.float32)
+    res = 0.4
+    got_code, got_near, got_open = ridge_owners(dist, owner, free, clear, code, opn, res)
+    reached = owner >= 0
+    nearest = np.where(reached, owner, 0).ravel()
+    assert np.array_equal(got_code, np.where(reached, code.ravel()[nearest].reshape(shape), 0))
+    ref_near = free & reached & (dist <= 2.0 * clear.ravel()[nearest].reshape(shape) / res + 1.0)
+    assert np.array_equal(got_near, ref_near)
+    assert np.array_equal(got_open, opn.ravel()[nearest].reshape(shape))
+
+
+def _direction_reference(fine, lo, voxels):
+    local = voxels - lo
+    shape = np.asarray(fine.shape)
+    local = local[np.all((local >= 0) & (local < shape), axis=1)]
+    direction = np.zeros(3)
+    if len(local) == 0:
+        return direction
+    for off in np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]]):
+        nb = local + off
+        ok = np.all((nb >= 0) & (nb < shape), axis=1)
+        direction += off * (int((~ok).sum()) + int((fine[tuple(nb[ok].T)] == UNKNOWN).sum()))
+    norm = np.linalg.norm(direction)
+    return direction / norm if norm > 0 else direction
+
+
+def test_opening_direction_matches_the_numpy_reference():
+    rng = np.random.default_rng(4)
+    fine = rng.integers(0, 3, (16, 12, 8)).astype(np.int8)
+    lo = np.array([5, -2, 3])
+    for k in (1, 5, 40):
+        voxels = rng.integers(-1, 18, (k, 3)) + lo
+        assert np.array_equal(opening_direction(fine, lo, voxels), _direction_reference(fine, lo, voxels))
+    assert not opening_direction(fine, lo, np.zeros((0, 3), np.int64)).any()
+
+
+def _faces_reference(labels):
+    pos_all, lo_all, hi_all = [], [], []
+    for axis in range(3):
+        a = np.moveaxis(labels, axis, 0)[:-1]
+        b = np.moveaxis(labels, axis, 0)[1:]
+        m = (a != b) & (a > 0) & (b > 0)
+        pos = np.argwhere(m).astype(np.float64)
+        pos = pos[:, np.argsort([axis] + [i for i in range(3) if i != axis])]
+        pos[:, axis] += 0.5
+        pos_all.append(pos)
+        lo_all.append(np.minimum(a[m], b[m]))
+        hi_all.append(np.maximum(a[m], b[m]))
+    return np.concatenate(pos_all), np.concatenate(lo_all), np.concatenate(hi_all)
+
+
+@pytest.mark.parametrize("shape", SHAPES + [(2, 2, 2)])
+def test_interface_faces_in_the_order_of_the_numpy_walk(shape):
+    rng = np.random.default_rng(5)
+    labels = rng.integers(0, 6, shape).astype(np.int32)
+    for got, ref in zip(interface_faces(labels), _faces_reference(labels), strict=True):
+        assert np.array_equal(got, ref)
