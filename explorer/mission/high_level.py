@@ -134,7 +134,15 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
             region_id = None
             continue
         yield from update_regions(ctx)
-        region_id = target if target in ctx.regions.regions else ctx.current_region
+        region_id = region_to_explore(ctx, target)
+
+
+def region_to_explore(ctx: MissionContext, target: str) -> str | None:
+    """The region to Explore on arrival: the target, or where the drone is when the target merged
+    into another region; None (decide again) when that one was explored before, so that no region
+    is explored twice."""
+    region_id = target if target in ctx.regions.regions else ctx.current_region
+    return None if region_id in ctx.explored else region_id
 
 
 def set_aside(ctx: MissionContext, target: str, result: NavResult, failures: dict[str, int]) -> None:
