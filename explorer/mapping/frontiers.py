@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from itertools import product
 
 import numpy as np
+from numba import njit
 from scipy import ndimage
 
 from explorer.log import get_logger
@@ -66,13 +67,33 @@ def frontier_voxels_in_box(vmap: VoxelMap, lo, hi) -> np.ndarray:
     sub = vmap.dense_states(clo, chi)
     o = clo - (lo - 1)
     st[o[0] : o[0] + sub.shape[0], o[1] : o[1] + sub.shape[1], o[2] : o[2] + sub.shape[2]] = sub
-    unk = st == UNKNOWN
-    near_unknown = (
-        unk[:-2, 1:-1, 1:-1] | unk[2:, 1:-1, 1:-1] | unk[1:-1, :-2, 1:-1]
-        | unk[1:-1, 2:, 1:-1] | unk[1:-1, 1:-1, :-2] | unk[1:-1, 1:-1, 2:]
-    )
-    mask = (st[1:-1, 1:-1, 1:-1] == FREE) & near_unknown
-    return np.argwhere(mask).astype(np.int64) + lo
+    return _frontier_indices_kernel(st, lo.astype(np.int64), np.int8(FREE), np.int8(UNKNOWN))
+
+
+@njit(cache=True)
+def _frontier_indices_kernel(st, lo, free, unknown):  # pragma: no cover - compiled
+    """(k, 3) int64 indices lo + (i, j, l) of the inner voxels of the padded state box `st` (int8, one
+    voxel of padding on each side) that are `free` with an `unknown` 6-neighbour, in C order (as
+    np.argwhere gives them): one pass instead of six shifted boolean copies of the box."""
+    a, b, c = st.shape[0] - 2, st.shape[1] - 2, st.shape[2] - 2
+    found = np.empty(max(a * b * c, 0), np.int64)
+    k = 0
+    for i in range(1, a + 1):
+        for j in range(1, b + 1):
+            for m in range(1, c + 1):
+                if st[i, j, m] == free and (
+                    st[i - 1, j, m] == unknown or st[i + 1, j, m] == unknown or st[i, j - 1, m] == unknown
+                    or st[i, j + 1, m] == unknown or st[i, j, m - 1] == unknown or st[i, j, m + 1] == unknown
+                ):
+                    found[k] = ((i - 1) * b + (j - 1)) * c + (m - 1)
+                    k += 1
+    out = np.empty((k, 3), np.int64)
+    for n in range(k):
+        f = found[n]
+        out[n, 0] = f // (b * c) + lo[0]
+        out[n, 1] = (f // c) % b + lo[1]
+        out[n, 2] = f % c + lo[2]
+    return out
 
 
 def _components(voxels: np.ndarray) -> list[np.ndarray]:
@@ -270,13 +291,12 @@ class FrontierTracker:
     def _rebuild(self, old_ids: list[int], pool: np.ndarray) -> None:
         """Replace clusters `old_ids` with the clusters of the voxels in `pool`, keeping ids by overlap."""
         shape = self.vmap.shape
-        old_keys, old_lab = [], []
-        for cid in old_ids:
-            v = self._remove(cid)
-            old_keys.append((v[:, 0] * shape[1] + v[:, 1]) * shape[2] + v[:, 2])
-            old_lab.append(np.full(len(v), cid, np.int64))
-        keys = np.concatenate(old_keys) if old_keys else np.zeros(0, np.int64)
-        labs = np.concatenate(old_lab) if old_lab else np.zeros(0, np.int64)
+        old_vox = [self._remove(cid) for cid in old_ids]
+        keys, labs = np.zeros(0, np.int64), np.zeros(0, np.int64)
+        if old_vox:  # keys and labels of every old voxel in one go (cluster by cluster, as before)
+            v = np.concatenate(old_vox)
+            keys = (v[:, 0] * shape[1] + v[:, 1]) * shape[2] + v[:, 2]
+            labs = np.repeat(np.asarray(old_ids, np.int64), [len(o) for o in old_vox])
         order = np.argsort(keys)
         keys, labs = keys[order], labs[order]
         max_vox = self.max_cluster_extent_m / self.vmap.resolution_m

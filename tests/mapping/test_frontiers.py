@@ -194,3 +194,21 @@ def test_hash_and_boxes_follow_the_clusters():
             qhi = qlo + rng.integers(0, 40, 3)
             brute = sorted(c for c, (lo, hi) in tracker._boxes.items() if np.all(lo <= qhi) and np.all(qlo <= hi))
             assert tracker._clusters_touching(qlo, qhi) == brute
+
+
+def test_frontier_kernel_equals_the_shifted_mask_reference():
+    """The compiled frontier test equals the six shifted boolean masks + argwhere it replaced."""
+    from explorer.mapping.frontiers import _OUTSIDE, _frontier_indices_kernel
+    from explorer.mapping.voxel_map import FREE, UNKNOWN
+
+    rng = np.random.default_rng(3)
+    for shape in [(1, 1, 1), (5, 1, 7), (12, 9, 6), (30, 20, 10)]:
+        st = rng.choice(np.array([0, 1, 2, _OUTSIDE], np.int8), size=tuple(n + 2 for n in shape))
+        st = st.astype(np.int8)
+        unk = st == UNKNOWN
+        near = (unk[:-2, 1:-1, 1:-1] | unk[2:, 1:-1, 1:-1] | unk[1:-1, :-2, 1:-1]
+                | unk[1:-1, 2:, 1:-1] | unk[1:-1, 1:-1, :-2] | unk[1:-1, 1:-1, 2:])
+        lo = np.array([4, -2, 9], np.int64)
+        expected = np.argwhere((st[1:-1, 1:-1, 1:-1] == FREE) & near).astype(np.int64) + lo
+        got = _frontier_indices_kernel(st, lo, np.int8(FREE), np.int8(UNKNOWN))
+        assert got.dtype == np.int64 and np.array_equal(got, expected)
