@@ -17,7 +17,8 @@ the first `--scans` of them. Per scan, as `expand_map` / `_execute` do:
 - total: the sum, and the real-time factor = flight seconds per scan (step / speed) / total.
 
 With `--compare` the map, clearance, frontier and validity modules of git commit `--before` are loaded
-into a temporary package and run side by side on the same scans, interleaved scan by scan (so machine
+into a temporary package and run side by side on the same scans (`--before-lazy`: its tracker on the
+same lazy schedule as the new one, to compare two lazy trackers like for like), interleaved scan by scan (so machine
 load hits both alike). Prints medians (ms) and ratios as JSON; CPU time medians too (steadier on a
 loaded machine).
 
@@ -174,7 +175,7 @@ def run(args) -> dict:
     if args.compare:
         old = load_before(args.before)
         pipelines["before"] = Pipeline(scene, old["voxel_map"].VoxelMap, old["frontiers"].FrontierTracker,
-                                       old["validity"].ValidityChecker, lazy=False)
+                                       old["validity"].ValidityChecker, lazy=args.before_lazy)
     speed = float(scene.robot.max_speed_mps)
     flight_s = args.step / speed
     read_every = max(1, int(round(1.0 / flight_s)))  # the FrontiersEvent: once per simulated second
@@ -208,6 +209,9 @@ def run(args) -> dict:
                                                           b.frontiers.frontier_voxel_indices()))
         lo, hi = a.vmap.known_index_box()
         out["same_clearance"] = bool(np.array_equal(a.vmap.dense_clearance(lo, hi), b.vmap.dense_clearance(lo, hi)))
+        out["same_clusters"] = bool(len(clusters["new"]) == len(clusters["before"]) and all(
+            x.id == y.id and np.array_equal(x.voxels, y.voxels) and np.array_equal(x.centroid, y.centroid)
+            for x, y in zip(clusters["new"], clusters["before"], strict=False)))
         out["same_states"] = bool(np.array_equal(a.vmap.dense_states(lo, hi), b.vmap.dense_states(lo, hi)))
         out["ratio_before_over_new"] = {
             s: round(out["before"][s]["mean_ms"] / max(out["new"][s]["mean_ms"], 1e-6), 2) for s in (*STAGES, "total")
@@ -224,4 +228,7 @@ if __name__ == "__main__":
     parser.add_argument("--lookahead-m", type=float, default=10.0, help="remaining path CheckCollision checks")
     parser.add_argument("--compare", action="store_true", help="also the code of git commit --before")
     parser.add_argument("--before", default="d3edbd04614176b3247451a7fd384bed98eef0b9")
+    parser.add_argument("--before-lazy", action="store_true",
+                        help="the --before tracker notes and reads on the same schedule as the new one (compare "
+                             "two lazy trackers like for like) instead of updating every scan")
     print(json.dumps(run(parser.parse_args()), indent=2))
