@@ -182,9 +182,67 @@ def label_cropped(mask: np.ndarray, structure: np.ndarray) -> tuple[np.ndarray, 
     if any(len(a) == 0 for a in axes):
         return out, 0
     box = tuple(slice(int(a[0]), int(a[-1]) + 1) for a in axes)
-    sub, n = ndimage.label(mask[box], structure=structure)
+    sub = np.zeros(out[box].shape, np.int32)
+    n = _label_nb(np.ascontiguousarray(mask[box], np.bool_), _backward_offsets(structure), sub)
     out[box] = sub
     return out, int(n)
+
+
+def _backward_offsets(structure: np.ndarray) -> np.ndarray:
+    """(k, 3) int64: the neighbour offsets of a 3x3x3 `structure` that come earlier in C order."""
+    offs = np.argwhere(np.asarray(structure, bool)) - 1
+    return np.ascontiguousarray(offs[[tuple(o) < (0, 0, 0) for o in offs.tolist()]], np.int64)
+
+
+@numba.njit(cache=True)
+def _label_nb(mask, offs, out):  # pragma: no cover - compiled
+    """Connected components of `mask` into `out` (int32, 0 off the mask), numbered 1.. in the C order
+    of each component's first voxel, as `ndimage.label` numbers them: union-find whose root is the
+    smallest flat index. Returns the number of components."""
+    nx, ny, nz = mask.shape
+    parent = np.empty(nx * ny * nz, np.int64)
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                if not mask[i, j, k]:
+                    continue
+                v = (i * ny + j) * nz + k
+                parent[v] = v
+                root = v  # the root of v's set, kept as the unions go
+                for d in range(offs.shape[0]):
+                    a, b, c = i + offs[d, 0], j + offs[d, 1], k + offs[d, 2]
+                    if a < 0 or b < 0 or c < 0 or a >= nx or b >= ny or c >= nz or not mask[a, b, c]:
+                        continue
+                    u = (a * ny + b) * nz + c
+                    while parent[u] != u:  # find, halving the path
+                        parent[u] = parent[parent[u]]
+                        u = parent[u]
+                    if u < root:
+                        parent[root] = u
+                        root = u
+                    elif root < u:
+                        parent[u] = root
+    return _number_nb(mask, parent, out.ravel())
+
+
+@numba.njit(cache=True)
+def _number_nb(mask, parent, flat):  # pragma: no cover - compiled
+    """Number the union-find sets of `_label_nb` in the C order of their roots (first voxels)."""
+    on = mask.ravel()
+    n = 0
+    for v in range(on.shape[0]):
+        if not on[v]:
+            continue
+        r = v
+        while parent[r] != r:
+            r = parent[r]
+        parent[v] = r
+        if r == v:
+            n += 1
+            flat[v] = n
+        else:
+            flat[v] = flat[r]
+    return n
 
 
 def geodesic_nearest(mask: np.ndarray, seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -268,107 +326,3 @@ def _owners_nb(dist, owner, free, clear, ridge_code, ridge_open, res, code, near
         opn[i] = ridge_open[o]
         lim = np.float32(np.float32(np.float32(two * clear[o]) / res) + one)
         near[i] = free[i] and dist[i] <= lim
-
-
-def count_labels(labels: np.ndarray, n: int) -> np.ndarray:
-    """`np.bincount(labels.ravel(), minlength=n + 1)` for a label grid of values 0..n ((n+1,) int64),
-    in one compiled pass without the int64 copy bincount makes."""
-    out = np.zeros(n + 1, np.int64)
-    if _count_nb(np.ascontiguousarray(labels).ravel(), out):
-        return np.bincount(labels.ravel(), minlength=n + 1)  # a value outside 0..n
-    return out
-
-
-@numba.njit(cache=True)
-def _count_nb(flat, out):  # pragma: no cover - compiled
-    n = out.shape[0]
-    for i in range(flat.shape[0]):
-        v = flat[i]
-        if v < 0 or v >= n:
-            return True
-        out[v] += 1
-    return False
-
-
-def mask_box(mask: np.ndarray, grow: int = 0) -> tuple[slice, ...] | None:
-    """Index slices of the bounding box of the True voxels of `mask`, grown by `grow` voxels (clipped
-    to the grid); None when `mask` holds none."""
-    axes = [np.flatnonzero(mask.any(axis=tuple(a for a in range(mask.ndim) if a != k))) for k in range(mask.ndim)]
-    if any(len(a) == 0 for a in axes):
-        return None
-    return tuple(slice(max(int(a[0]) - grow, 0), min(int(a[-1]) + 1 + grow, n))
-                 for a, n in zip(axes, mask.shape, strict=True))
-
-
-def dilate_cropped(seed: np.ndarray, iterations: int, mask: np.ndarray) -> np.ndarray:
-    """`ndimage.binary_dilation(seed, iterations=iterations, mask=mask)` (face neighbours) computed on
-    the bounding box of `seed` grown by `iterations` only: nothing further can be reached."""
-    box = mask_box(seed, iterations)
-    out = np.zeros(seed.shape, bool)
-    if box is None:
-        return out
-    out[box] = ndimage.binary_dilation(seed[box], iterations=iterations, mask=mask[box])
-    return out
-
-
-def wide_near(strict: np.ndarray, radius: int) -> np.ndarray:
-    """(nx, ny, nz) bool: within `radius` voxels (Chebyshev) of a voxel whose six face neighbours and
-    itself are all `strict` (the grid's outside counts as strict): `ndimage.maximum_filter(
-    ndimage.binary_erosion(strict, 6-connected, border_value=1), size=2 * radius + 1, cval=False)`,
-    as three compiled running-window passes."""
-    strict = np.ascontiguousarray(strict, np.bool_)
-    wide = np.empty(strict.shape, np.bool_)
-    _erode6_nb(strict, wide)
-    a = np.empty(strict.shape, np.bool_)
-    _any_window_nb(wide, a, 0, radius)
-    _any_window_nb(a, wide, 1, radius)
-    _any_window_nb(wide, a, 2, radius)
-    return a
-
-
-@numba.njit(cache=True)
-def _erode6_nb(strict, out):  # pragma: no cover - compiled
-    nx, ny, nz = strict.shape
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                out[i, j, k] = (strict[i, j, k] and (i == 0 or strict[i - 1, j, k])
-                                and (i == nx - 1 or strict[i + 1, j, k]) and (j == 0 or strict[i, j - 1, k])
-                                and (j == ny - 1 or strict[i, j + 1, k]) and (k == 0 or strict[i, j, k - 1])
-                                and (k == nz - 1 or strict[i, j, k + 1]))
-
-
-@numba.njit(cache=True, inline="always")
-def _line_at(src, axis, p, q, s, t):  # pragma: no cover - compiled
-    if axis == 0:
-        return src[t, q, s]
-    if axis == 1:
-        return src[p, t, s]
-    return src[p, q, t]
-
-
-@numba.njit(cache=True)
-def _any_window_nb(src, dst, axis, r):  # pragma: no cover - compiled
-    """dst[..] = any of src within r along `axis` (outside the grid: False)."""
-    n0, n1, n2 = src.shape
-    n = src.shape[axis]
-    nxt = np.empty(n, np.int64)  # index of the next True at or after t
-    for p in range(n0 if axis != 0 else 1):
-        for q in range(n1 if axis != 1 else 1):
-            for s in range(n2 if axis != 2 else 1):
-                nt = 1 << 30
-                for t in range(n - 1, -1, -1):
-                    if _line_at(src, axis, p, q, s, t):
-                        nt = t
-                    nxt[t] = nt
-                last = -(1 << 30)  # index of the last True seen along the line
-                for t in range(n):
-                    if _line_at(src, axis, p, q, s, t):
-                        last = t
-                    hit = t - last <= r or nxt[t] - t <= r
-                    if axis == 0:
-                        dst[t, q, s] = hit
-                    elif axis == 1:
-                        dst[p, t, s] = hit
-                    else:
-                        dst[p, q, t] = hit

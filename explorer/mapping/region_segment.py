@@ -24,20 +24,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from explorer.mapping.region_cache import interface_faces
 from explorer.mapping.region_grids import (
     clearance_grid,
     coarsen_states,
     coarsen_with_counts,
-    count_labels,
-    dilate_cropped,
     geodesic_nearest,
     label_cropped,
     narrowest_width,
     ridge_owners,
-    wide_near,
     window_around,
 )
+from explorer.mapping.region_kernels import box_max_filter, count_labels, dilate_cropped, interface_faces, wide_near
 from explorer.mapping.region_types import (
     FREE,
     OCCUPIED,
@@ -128,7 +125,7 @@ class Segmentation:
 def _half_width(clear: np.ndarray, resolution_m: float, params: SegmentParams) -> np.ndarray:
     """The widest clearance within `half_width_window_m` of each voxel (metres)."""
     window = 2 * int(np.ceil(params.half_width_window_m / resolution_m)) + 1
-    return ndimage.maximum_filter(clear, size=window, mode="constant", cval=0.0)
+    return box_max_filter(clear, window // 2, 0.0)
 
 
 def _squeeze(strict: np.ndarray, free: np.ndarray, resolution_m: float, params: SegmentParams) -> np.ndarray:
@@ -149,7 +146,7 @@ def _ridge(clear: np.ndarray, free: np.ndarray, half: np.ndarray, resolution_m: 
            params: SegmentParams) -> np.ndarray:
     """Centre voxels: local clearance maxima that are also near the widest clearance within
     `half_width_window_m` (`half`; which drops the medial branches into the corners of a cross-section)."""
-    local_max = ndimage.maximum_filter(clear, size=3, mode="constant", cval=0.0)
+    local_max = box_max_filter(clear, 1, 0.0)
     return (free & (clear >= local_max - 0.5 * resolution_m) & (clear >= params.min_ridge_clear_m)
             & (clear >= params.ridge_share * half))
 

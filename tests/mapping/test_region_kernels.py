@@ -7,8 +7,14 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from explorer.mapping.region_cache import interface_faces
-from explorer.mapping.region_grids import count_labels, dilate_cropped, ridge_owners, wide_near
+from explorer.mapping.region_grids import label_cropped, ridge_owners
+from explorer.mapping.region_kernels import (
+    box_max_filter,
+    count_labels,
+    dilate_cropped,
+    interface_faces,
+    wide_near,
+)
 from explorer.mapping.region_openings import opening_direction
 from explorer.mapping.region_types import UNKNOWN
 
@@ -105,3 +111,26 @@ def test_interface_faces_in_the_order_of_the_numpy_walk(shape):
     labels = rng.integers(0, 6, shape).astype(np.int32)
     for got, ref in zip(interface_faces(labels), _faces_reference(labels), strict=True):
         assert np.array_equal(got, ref)
+
+
+@pytest.mark.parametrize("shape", SHAPES + [(3, 3, 3)])
+def test_cropped_labelling_numbers_components_as_ndimage_label(shape):
+    rng = np.random.default_rng(6)
+    for p in (0.1, 0.4, 0.8):
+        mask = rng.random(shape) < p
+        for connectivity in (1, 2, 3):
+            structure = ndimage.generate_binary_structure(3, connectivity)
+            ref, n = ndimage.label(mask, structure=structure)
+            got, m = label_cropped(mask, structure)
+            assert m == n and np.array_equal(got, ref)
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_box_max_filter_is_scipys_maximum_filter(shape):
+    rng = np.random.default_rng(7)
+    values = (rng.random(shape) * 3).astype(np.float32)
+    values[rng.random(shape) < 0.4] = 0.0
+    for r in (1, 3, 5):
+        ref = ndimage.maximum_filter(values, size=2 * r + 1, mode="constant", cval=0.0)
+        got = box_max_filter(values, r)
+        assert got.dtype == ref.dtype and np.array_equal(got, ref)
