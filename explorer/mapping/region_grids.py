@@ -83,10 +83,21 @@ def clearance_grid(states: np.ndarray, resolution_m: float) -> np.ndarray:
     if states.size == 0:
         return np.zeros(states.shape, np.float32)
     big = float(sum(states.shape)) ** 2
-    sq = squared_edt_kernel(np.ascontiguousarray(states != OCCUPIED), big)
-    d = np.sqrt(np.minimum(sq, big)).astype(np.float32) * np.float32(resolution_m)
-    d[states != FREE] = 0.0
+    states = np.ascontiguousarray(states, np.int8)
+    sq = squared_edt_kernel(states != OCCUPIED, big)
+    d = np.empty(states.shape, np.float32)
+    _clearance_nb(sq.ravel(), states.ravel(), big, np.float32(resolution_m), d.ravel())
     return d
+
+
+@numba.njit(cache=True)
+def _clearance_nb(sq, states, big, res, out):  # pragma: no cover - compiled
+    """out = float32(sqrt(min(sq, big))) * res where FREE, else 0 (the numpy expression, fused)."""
+    for i in range(sq.shape[0]):
+        if states[i] != FREE:
+            out[i] = 0.0
+        else:
+            out[i] = np.float32(np.sqrt(min(sq[i], big))) * res
 
 
 def narrowest_width(clearance_m: np.ndarray, side: np.ndarray, other: np.ndarray, resolution_m: float,

@@ -206,3 +206,23 @@ def _any_window_nb(src, dst, axis, r):  # pragma: no cover - compiled
                     if line_at(src, axis, p, q, s, t):
                         last = t
                     line_set(dst, axis, p, q, s, t, t - last <= r or nxt[t] - t <= r)
+
+
+def ridge_mask(clear: np.ndarray, free: np.ndarray, local_max: np.ndarray, half: np.ndarray, drop: float,
+               min_clear: float, share: float) -> np.ndarray:
+    """`free & (clear >= local_max - drop) & (clear >= min_clear) & (clear >= share * half)` for float32
+    grids and Python float scalars, in float32 as numpy evaluates it (the scalars are cast to float32
+    first), one compiled pass."""
+    out = np.empty(clear.shape, np.bool_)
+    _ridge_nb(np.ascontiguousarray(clear, np.float32).ravel(), np.ascontiguousarray(free).ravel(),
+              np.ascontiguousarray(local_max, np.float32).ravel(), np.ascontiguousarray(half, np.float32).ravel(),
+              np.float32(drop), np.float32(min_clear), np.float32(share), out.ravel())
+    return out
+
+
+@numba.njit(cache=True)
+def _ridge_nb(clear, free, local_max, half, drop, min_clear, share, out):  # pragma: no cover - compiled
+    for i in range(clear.shape[0]):
+        c = clear[i]
+        out[i] = (free[i] and c >= np.float32(local_max[i] - drop) and c >= min_clear
+                  and c >= np.float32(share * half[i]))

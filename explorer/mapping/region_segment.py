@@ -34,7 +34,14 @@ from explorer.mapping.region_grids import (
     ridge_owners,
     window_around,
 )
-from explorer.mapping.region_kernels import box_max_filter, count_labels, dilate_cropped, interface_faces, wide_near
+from explorer.mapping.region_kernels import (
+    box_max_filter,
+    count_labels,
+    dilate_cropped,
+    interface_faces,
+    ridge_mask,
+    wide_near,
+)
 from explorer.mapping.region_types import (
     FREE,
     OCCUPIED,
@@ -147,8 +154,7 @@ def _ridge(clear: np.ndarray, free: np.ndarray, half: np.ndarray, resolution_m: 
     """Centre voxels: local clearance maxima that are also near the widest clearance within
     `half_width_window_m` (`half`; which drops the medial branches into the corners of a cross-section)."""
     local_max = box_max_filter(clear, 1, 0.0)
-    return (free & (clear >= local_max - 0.5 * resolution_m) & (clear >= params.min_ridge_clear_m)
-            & (clear >= params.ridge_share * half))
+    return ridge_mask(clear, free, local_max, half, 0.5 * resolution_m, params.min_ridge_clear_m, params.ridge_share)
 
 
 def _ridge_shapes(states, cells, half, resolution_m, params, reuse) -> tuple[np.ndarray, np.ndarray, int]:

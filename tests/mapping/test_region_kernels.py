@@ -7,16 +7,10 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from explorer.mapping.region_grids import label_cropped, ridge_owners
-from explorer.mapping.region_kernels import (
-    box_max_filter,
-    count_labels,
-    dilate_cropped,
-    interface_faces,
-    wide_near,
-)
+from explorer.mapping import region_kernels as rk
+from explorer.mapping.region_grids import clearance_grid, label_cropped, ridge_owners
 from explorer.mapping.region_openings import opening_direction
-from explorer.mapping.region_types import UNKNOWN
+from explorer.mapping.region_types import FREE, OCCUPIED, UNKNOWN
 
 _CONN6 = ndimage.generate_binary_structure(3, 1)
 SHAPES = [(40, 30, 9), (7, 9, 3), (1, 5, 2), (12, 1, 1)]
@@ -30,7 +24,7 @@ def test_wide_near_is_erosion_then_maximum_filter(shape):
         for r in (0, 1, 3):
             wide = ndimage.binary_erosion(strict, structure=_CONN6, border_value=1)
             ref = ndimage.maximum_filter(wide, size=2 * r + 1, mode="constant", cval=False)
-            assert np.array_equal(wide_near(strict, r), ref)
+            assert np.array_equal(rk.wide_near(strict, r), ref)
 
 
 @pytest.mark.parametrize("shape", SHAPES)
@@ -39,11 +33,12 @@ def test_cropped_dilation_and_label_counts(shape):
     seed = rng.random(shape) < 0.02
     mask = rng.random(shape) < 0.6
     for it in (1, 2):
-        assert np.array_equal(dilate_cropped(seed, it, mask), ndimage.binary_dilation(seed, iterations=it, mask=mask))
-    assert not dilate_cropped(np.zeros(shape, bool), 1, mask).any()
+        ref = ndimage.binary_dilation(seed, iterations=it, mask=mask)
+        assert np.array_equal(rk.dilate_cropped(seed, it, mask), ref)
+    assert not rk.dilate_cropped(np.zeros(shape, bool), 1, mask).any()
     labels = rng.integers(0, 5, shape).astype(np.int32)
-    assert np.array_equal(count_labels(labels, 6), np.bincount(labels.ravel(), minlength=7))
-    assert np.array_equal(count_labels(labels, 2), np.bincount(labels.ravel(), minlength=3))  # values above n
+    assert np.array_equal(rk.count_labels(labels, 6), np.bincount(labels.ravel(), minlength=7))
+    assert np.array_equal(rk.count_labels(labels, 2), np.bincount(labels.ravel(), minlength=3))  # values above n
 
 
 def test_ridge_owners_matches_the_numpy_expressions():
@@ -109,7 +104,7 @@ def _faces_reference(labels):
 def test_interface_faces_in_the_order_of_the_numpy_walk(shape):
     rng = np.random.default_rng(5)
     labels = rng.integers(0, 6, shape).astype(np.int32)
-    for got, ref in zip(interface_faces(labels), _faces_reference(labels), strict=True):
+    for got, ref in zip(rk.interface_faces(labels), _faces_reference(labels), strict=True):
         assert np.array_equal(got, ref)
 
 
@@ -132,5 +127,28 @@ def test_box_max_filter_is_scipys_maximum_filter(shape):
     values[rng.random(shape) < 0.4] = 0.0
     for r in (1, 3, 5):
         ref = ndimage.maximum_filter(values, size=2 * r + 1, mode="constant", cval=0.0)
-        got = box_max_filter(values, r)
+        got = rk.box_max_filter(values, r)
         assert got.dtype == ref.dtype and np.array_equal(got, ref)
+
+
+def test_clearance_grid_is_the_numpy_expression_over_the_edt():
+    rng = np.random.default_rng(8)
+    states = rng.integers(0, 3, (30, 20, 7)).astype(np.int8)
+    states[rng.random(states.shape) < 0.6] = FREE
+    big = float(sum(states.shape)) ** 2
+    sq = ndimage.distance_transform_edt(states != OCCUPIED) ** 2  # exact squared distances (integers)
+    ref = np.sqrt(np.minimum(sq, big)).astype(np.float32) * np.float32(0.4)
+    ref[states != FREE] = 0.0
+    assert np.array_equal(clearance_grid(states, 0.4), ref)
+
+
+def test_ridge_mask_compares_in_float32_as_numpy_does():
+    rng = np.random.default_rng(9)
+    shape = (25, 20, 6)
+    clear = (rng.integers(0, 12, shape) * 0.1).astype(np.float32)  # many ties with the thresholds
+    local_max = clear + (rng.integers(0, 4, shape) * 0.1).astype(np.float32)
+    half = (rng.integers(0, 14, shape) * 0.1).astype(np.float32)
+    free = rng.random(shape) < 0.8
+    for drop, min_clear, share in ((0.2, 0.3, 0.6), (0.1, 0.7, 0.7), (0.3, 0.0, 1.0)):
+        ref = free & (clear >= local_max - drop) & (clear >= min_clear) & (clear >= share * half)
+        assert np.array_equal(rk.ridge_mask(clear, free, local_max, half, drop, min_clear, share), ref)
