@@ -49,9 +49,11 @@ def run_bench(spec: BenchSpec, jobs: int = 1, progress: Callable[[Metrics], None
     todo = spec.missions()
     results: list[Metrics] = []
     outcomes: Iterable[Metrics]
-    if jobs > 1:
+    if len(todo) > 1:
         ctx = multiprocessing.get_context("spawn")
-        with ctx.Pool(jobs) as pool:
+        # One fresh process per mission, even with one job: OMPL's random generator is seeded once per
+        # process, so a second mission in the same process would not be the mission its seed names.
+        with ctx.Pool(max(1, jobs), maxtasksperchild=1) as pool:
             outcomes = pool.imap(fly_one, todo)
             for m in outcomes:
                 results.append(m)
