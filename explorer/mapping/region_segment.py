@@ -13,8 +13,9 @@ Pipeline (all on one dense `states` grid, int8 UNKNOWN/FREE/OCCUPIED):
 6. entrances are the interfaces between two labels; the width is twice the clearance at the
    narrowest cross-section of the narrower side within a few metres of the interface.
 
-A segmentation of the 1,100 m3 `mine` (150 x 115 x 13 voxels at 0.4 m) takes about 60 ms of CPU
-when the rings are reused (benchmarks/bench_regions.py).
+A whole tracker update over a `mine` flight (150 x 115 x 13 voxels at 0.4 m at the end) takes a median
+of about 58-60 ms of CPU on a loaded 2-core machine, 85-88 ms late in the flight, with the rings reused;
+the segmentation is about two thirds of it (benchmarks/bench_regions.py).
 """
 
 from __future__ import annotations
