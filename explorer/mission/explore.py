@@ -39,6 +39,10 @@ MIN_GAIN_M3 = 0.5
 MIN_RATE_M3_S = 0.5
 MISSION_STALE_FLIGHTS = 6
 MISSION_STALL_S = 60.0
+# Explore also calls a region done when its last STALE_FLIGHTS flights together gained less than
+# REGION_WINDOW_RATE_M3_S per second of flight (a third of a mission's average): a chamber's last
+# corners trickle in a few m3 a flight, each flight just above the stale line.
+REGION_WINDOW_RATE_M3_S = 1.5
 BANNED_GOAL_RADIUS_M = 1.5
 # A small frontier patch facing straight up or down is a pocket of floor or ceiling the camera's
 # vertical field of view has not covered yet (right under a hover point); it is seen as soon as the
@@ -76,10 +80,13 @@ class ProgressWatch:
     """Tells when exploring has stopped paying: see STALE_FLIGHTS, MIN_GAIN_M3 and MIN_RATE_M3_S. The
     same test serves every strategy (per region and per mission for `semantic`, per mission otherwise)."""
 
-    def __init__(self, ctx: MissionContext, stale_flights: int = STALE_FLIGHTS, stall_s: float = 0.0) -> None:
+    def __init__(self, ctx: MissionContext, stale_flights: int = STALE_FLIGHTS, stall_s: float = 0.0,
+                 window_rate_m3_s: float = 0.0) -> None:
         self.ctx = ctx
         self.stale_flights = stale_flights
         self.stall_s = stall_s
+        self.window_rate_m3_s = window_rate_m3_s
+        self.recent: list[tuple[float, float]] = []  # (gain m3, seconds) of the last stale_flights flights
         self.volume_m3 = known_volume_m3(ctx)
         self.since_s = ctx.clock.time_s
         self.last_gain_s = ctx.clock.time_s
@@ -93,6 +100,7 @@ class ProgressWatch:
         """After a flight: counts it as stale or not; returns its gain, m3."""
         volume, now = known_volume_m3(self.ctx), self.ctx.clock.time_s
         gain = volume - self.volume_m3
+        self.recent = [*self.recent, (gain, now - self.since_s)][-self.stale_flights:]
         if gain >= max(MIN_GAIN_M3, MIN_RATE_M3_S * (now - self.since_s)):
             self.flights, self.last_gain_s = 0, now
         else:
@@ -102,6 +110,10 @@ class ProgressWatch:
 
     @property
     def stalled(self) -> bool:
+        if self.window_rate_m3_s > 0 and len(self.recent) >= self.stale_flights:
+            gain, seconds = (sum(v) for v in zip(*self.recent, strict=True))
+            if gain < self.window_rate_m3_s * seconds:
+                return True
         return self.flights >= self.stale_flights and self.ctx.clock.time_s - self.last_gain_s >= self.stall_s
 
 
@@ -191,7 +203,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
                       current_region=region_id)
     reached = ctx.regions.region_at(ctx.drone.position) == region_id
     refused = 0
-    watch = ProgressWatch(ctx)
+    watch = ProgressWatch(ctx, window_rate_m3_s=REGION_WINDOW_RATE_M3_S)
     for _ in range(MAX_GOALS_PER_REGION):
         ctx.checkpoint()
         yield from update_regions(ctx)
