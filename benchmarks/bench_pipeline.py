@@ -36,6 +36,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from network_flight import flight_positions  # benchmarks/network_flight.py (this script's folder)
 
 from explorer.mapping import FrontierTracker, VoxelMap
 from explorer.planning.validity import ValidityChecker
@@ -47,39 +48,6 @@ STAGES = ("insert", "clearance", "frontiers", "validity")
 BEFORE_MODULES = {"_kernels": "explorer/mapping/_kernels.py", "clearance": "explorer/mapping/clearance.py",
                   "voxel_map": "explorer/mapping/voxel_map.py", "frontiers": "explorer/mapping/frontiers.py",
                   "validity": "explorer/planning/validity.py"}
-
-
-def flight_positions(scene, step_m: float, min_width_m: float = 1.0) -> np.ndarray:
-    """(k, 3) scan positions every `step_m` along a depth-first walk of the network from the node nearest
-    the start, flying back along a dead end's tunnel as a drone would (tunnels narrower than
-    `min_width_m` are not flown)."""
-    net = scene.network
-    nodes = {k: np.asarray(v, float) for k, v in net.nodes.items()}
-    adj: dict[str, list[str]] = {k: [] for k in nodes}
-    for t in net.tunnels:
-        if t.width_m >= min_width_m:
-            adj[t.start].append(t.end)
-            adj[t.end].append(t.start)
-    start = np.asarray(scene.start, float)
-    root = min(nodes, key=lambda k: np.linalg.norm(nodes[k] - start))
-    waypoints = [start, nodes[root]]
-    seen: set[frozenset[str]] = set()
-
-    def walk(a: str) -> None:
-        for b in adj[a]:
-            if frozenset((a, b)) in seen:
-                continue
-            seen.add(frozenset((a, b)))
-            waypoints.append(nodes[b])
-            walk(b)
-            waypoints.append(nodes[a])
-
-    walk(root)
-    way = np.asarray(waypoints)
-    seg = np.linalg.norm(np.diff(way, axis=0), axis=1)
-    along = np.concatenate([[0.0], np.cumsum(seg)])
-    at = np.arange(0.0, along[-1], step_m)
-    return np.stack([np.interp(at, along, way[:, k]) for k in range(3)], axis=1)
 
 
 def load_before(commit: str):

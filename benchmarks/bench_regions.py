@@ -22,40 +22,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from network_flight import flight_positions  # benchmarks/network_flight.py (this script's folder)
 
 from explorer.mapping import FrontierTracker, RegionParams, RegionTracker, VoxelMap
 from explorer.scene import load_scene
 from explorer.sim.sensor import ToFSensor
-
-
-def flight_positions(scene, step_m: float, min_width_m: float = 1.0) -> list[np.ndarray]:
-    """Scan positions every `step_m` along a depth-first walk of the network from the node nearest
-    the start (tunnels narrower than `min_width_m` are not flown; a walk back is not re-scanned)."""
-    net = scene.network
-    nodes = {k: np.asarray(v, float) for k, v in net.nodes.items()}
-    adj: dict[str, list[str]] = {k: [] for k in nodes}
-    for t in net.tunnels:
-        if t.width_m >= min_width_m:
-            adj[t.start].append(t.end)
-            adj[t.end].append(t.start)
-    start = np.asarray(scene.start, float)
-    root = min(nodes, key=lambda k: np.linalg.norm(nodes[k] - start))
-    points = [start]
-    seen_edges: set[frozenset[str]] = set()
-
-    def walk(a: str) -> None:
-        for b in adj[a]:
-            edge = frozenset((a, b))
-            if edge in seen_edges:
-                continue
-            seen_edges.add(edge)
-            pa, pb = nodes[a], nodes[b]
-            k = max(1, int(np.ceil(np.linalg.norm(pb - pa) / step_m)))
-            points.extend(pa + (pb - pa) * t for t in np.linspace(0, 1, k + 1)[1:])
-            walk(b)
-
-    walk(root)
-    return points
 
 
 def load_before(commit: str):
@@ -95,7 +66,7 @@ def run(scene_name: str, step_m: float, modes_wanted: list[str], before: str) ->
     trackers = {m: makers[m]() for m in modes}
     times: dict[str, list[float]] = {m: [] for m in modes}
     cpu: dict[str, list[float]] = {m: [] for m in modes}
-    for i, p in enumerate(flight_positions(scene, step_m)):
+    for i, p in enumerate(flight_positions(scene, step_m, fly_back=False)):
         frontiers.update(vmap.insert_scan(sensor.scan(p, time_s=float(i))))
         for m, tr in trackers.items():
             t0, c0 = time.perf_counter(), time.process_time()

@@ -5,6 +5,7 @@ no clash with other packages' test folders)."""
 from __future__ import annotations
 
 import functools
+import socket
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -19,6 +20,13 @@ from scripted_mission import ScriptedMission  # noqa: E402
 
 from server.app import create_app  # noqa: E402
 from server.settings import Settings  # noqa: E402
+
+
+def free_port() -> int:
+    """A loopback TCP port nobody listens on right now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def scripted(steps: int = 20, step_time_s: float = 0.5) -> Callable:

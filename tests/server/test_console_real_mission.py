@@ -4,13 +4,12 @@ restart; abort and recall reach the real mission mid-flight."""
 
 from __future__ import annotations
 
-import socket
 import time
 from pathlib import Path
 
 import pytest
 import viser
-from console_fixtures import make_client, wait_for, wait_until_ended  # noqa: F401
+from console_fixtures import free_port, make_client, wait_for, wait_until_ended  # noqa: F401
 from fastapi.testclient import TestClient
 
 from server.app import create_app
@@ -21,19 +20,13 @@ from server.settings import Settings
 pytestmark = pytest.mark.slow
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def flown(tmp_path_factory):
     """One full semantic mission on tjunction, watched as the console would. Its first scans see most
     of the scene (every arm is within the camera's 10 m), so it is paced at twice real time to be
     watchable at all."""
     data = tmp_path_factory.mktemp("real") / "data"
-    viser_server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+    viser_server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     scene3d = Scene3D(viser_server)
     app = create_app(Settings(data_dir=data, default_scene="tjunction"), scene3d=scene3d)
     with TestClient(app) as client:

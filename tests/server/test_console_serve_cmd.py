@@ -12,14 +12,9 @@ from pathlib import Path
 
 import httpx
 import pytest
+from console_fixtures import free_port  # noqa: E402
 
 pytestmark = pytest.mark.slow
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _explorer(*args: str, stderr: int = subprocess.PIPE) -> subprocess.Popen:
@@ -40,7 +35,7 @@ def _lines_until(proc: subprocess.Popen, prefix: str) -> list[str]:
 
 
 def test_serve_starts_the_console(tmp_path: Path):
-    port, viser_port = _free_port(), _free_port()
+    port, viser_port = free_port(), free_port()
     proc = _explorer("serve", "--port", str(port), "--viser-port", str(viser_port), "--scene", "tjunction",
                      "--data-dir", str(tmp_path / "data"), stderr=subprocess.DEVNULL)
     try:
@@ -66,7 +61,7 @@ def test_serve_starts_the_console(tmp_path: Path):
 
 
 def test_serve_off_loopback_prints_a_token(tmp_path: Path):
-    port, viser_port = _free_port(), _free_port()
+    port, viser_port = free_port(), free_port()
     proc = _explorer("serve", "--host", "0.0.0.0", "--port", str(port), "--viser-port", str(viser_port),
                      "--scene", "tjunction", "--data-dir", str(tmp_path / "data"), stderr=subprocess.DEVNULL)
     try:
@@ -79,8 +74,8 @@ def test_serve_off_loopback_prints_a_token(tmp_path: Path):
 
 
 def test_serve_refuses_bad_arguments_in_one_line(tmp_path: Path):
-    proc = _explorer("serve", "--scene", "atlantis", "--port", str(_free_port()), "--viser-port",
-                     str(_free_port()), "--data-dir", str(tmp_path / "d"))
+    proc = _explorer("serve", "--scene", "atlantis", "--port", str(free_port()), "--viser-port",
+                     str(free_port()), "--data-dir", str(tmp_path / "d"))
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 2
     assert "atlantis" in err and "Traceback" not in err
@@ -88,7 +83,7 @@ def test_serve_refuses_bad_arguments_in_one_line(tmp_path: Path):
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         taken = busy.getsockname()[1]
-        proc = _explorer("serve", "--port", str(taken), "--viser-port", str(_free_port()),
+        proc = _explorer("serve", "--port", str(taken), "--viser-port", str(free_port()),
                          "--data-dir", str(tmp_path / "d"))
         _, err = proc.communicate(timeout=60)
     assert proc.returncode == 2
