@@ -48,22 +48,18 @@ def fly_one(job: tuple[str, str, str, int]) -> Metrics:
 def run_bench(spec: BenchSpec, jobs: int = 1, progress: Callable[[Metrics], None] | None = None) -> list[Metrics]:
     todo = spec.missions()
     results: list[Metrics] = []
-    outcomes: Iterable[Metrics]
-    if len(todo) > 1:
-        ctx = multiprocessing.get_context("spawn")
-        # One fresh process per mission, even with one job: OMPL's random generator is seeded once per
-        # process, so a second mission in the same process would not be the mission its seed names.
-        with ctx.Pool(max(1, jobs), maxtasksperchild=1) as pool:
-            outcomes = pool.imap(fly_one, todo)
-            for m in outcomes:
-                results.append(m)
-                if progress:
-                    progress(m)
-    else:
-        for job in todo:
-            m = fly_one(job)
+
+    def collect(outcomes: Iterable[Metrics]) -> None:
+        for m in outcomes:
             results.append(m)
             if progress:
                 progress(m)
-    return results
 
+    if len(todo) > 1:
+        # One fresh process per mission, even with one job: OMPL's random generator is seeded once per
+        # process, so a second mission in the same process would not be the mission its seed names.
+        with multiprocessing.get_context("spawn").Pool(max(1, jobs), maxtasksperchild=1) as pool:
+            collect(pool.imap(fly_one, todo))
+    else:
+        collect(map(fly_one, todo))
+    return results

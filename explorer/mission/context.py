@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from explorer.knowledge import Reasoner, SemanticGraph
 from explorer.log import get_logger
@@ -111,7 +112,7 @@ class MissionContext:
     banned_goals: list[np.ndarray] = field(default_factory=list)
     entrance_seen_from: dict[str, float] = field(default_factory=dict)
     scan_origins: list[np.ndarray] = field(default_factory=list)  # where the drone scanned, 0.25 m apart
-    _origins_array: np.ndarray | None = field(default=None, repr=False)
+    _origins_tree: cKDTree | None = field(default=None, repr=False)
     current_region: str | None = None
     phase: str = "starting"
     reasoning_time_s: float = 0.0
@@ -151,7 +152,7 @@ class MissionContext:
         origin = np.asarray(scan.origin, dtype=np.float64)
         if not self.scan_origins or np.linalg.norm(origin - self.scan_origins[-1]) >= SCAN_ORIGIN_SPACING_M:
             self.scan_origins.append(origin.copy())
-            self._origins_array = None
+            self._origins_tree = None
         if scan.observations:
             added = self.hazards.add(scan.observations)
             if added:
@@ -159,11 +160,12 @@ class MissionContext:
                          added)
         return []
 
-    def scan_origins_array(self) -> np.ndarray:
-        """(k, 3) metres: the places scanned from (see `on_scan`), as one array (cached)."""
-        if self._origins_array is None:
-            self._origins_array = np.asarray(self.scan_origins, dtype=np.float64).reshape(-1, 3)
-        return self._origins_array
+    def scan_origins_tree(self) -> cKDTree | None:
+        """A k-d tree of the places scanned from (see `on_scan`), rebuilt only when one was added;
+        None before the first scan."""
+        if self._origins_tree is None and self.scan_origins:
+            self._origins_tree = cKDTree(np.asarray(self.scan_origins, dtype=np.float64))
+        return self._origins_tree
 
     def record_pose(self) -> None:
         p = self.drone.position

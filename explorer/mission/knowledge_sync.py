@@ -74,12 +74,11 @@ def note_sensing(ctx: MissionContext) -> None:
     """Remember how close the drone's gas detector has come to each region's anchor points: over every
     place it scanned from (the detector reads with every scan), so that a region first segmented after
     the drone flew past it still knows it was sensed."""
-    origins = ctx.scan_origins_array()
-    if not len(origins):
+    tree = ctx.scan_origins_tree()
+    if tree is None:
         return
     for rid, region in ctx.regions.regions.items():
-        pts = region_anchor_points(ctx, region)
-        d = float(np.sqrt(np.min(((pts[:, None, :] - origins[None, :, :]) ** 2).sum(axis=2))))
+        d = float(np.min(tree.query(region_anchor_points(ctx, region))[0]))
         if d < ctx.entrance_seen_from.get(rid, math.inf):
             ctx.entrance_seen_from[rid] = d
 
