@@ -32,7 +32,6 @@ See ``examples/avoid_dust_low_battery.lp``.
 from __future__ import annotations
 
 import re
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,6 +39,7 @@ from typing import Any
 import clingo
 from clingo import ast
 
+from explorer.compute_clock import compute_time
 from explorer.knowledge.costs import RegionCosts
 from explorer.knowledge.explain import region_sentences
 from explorer.knowledge.facts import FEEDER_RULES, FactFeed, FactRows, cost_rows, edge_costs_cm, graph_rows, symbol_text
@@ -179,7 +179,7 @@ class Reasoner:
         as tables through :class:`FactFeed` (facts.py: no text parse)."""
         if graph.robot_region is None:
             raise ValueError("the graph has no loc(rob, region): set_robot_location first")
-        start = time.perf_counter()
+        start = compute_time()
         ctl = clingo.Control(["--warn=none"])
         with ast.ProgramBuilder(ctl) as builder:
             for statement in self._statements():
@@ -199,7 +199,7 @@ class Reasoner:
                 break
             else:  # only operator rules adding constraints can make the program unsatisfiable
                 log.warning("the rules have no answer for this graph (query %s)", query)
-        return _read_atoms(shown), time.perf_counter() - start
+        return _read_atoms(shown), compute_time() - start
 
     def _statements(self) -> list[ast.AST]:
         """rules.lp, the fact feeder and the operator rules, parsed (once per rule set)."""

@@ -8,11 +8,11 @@ battery says so, BestRgnHome (phi4) gives the cheapest chain of regions home and
 
 from __future__ import annotations
 
-import time
 from collections.abc import Generator
 
 import numpy as np
 
+from explorer.compute_clock import compute_time
 from explorer.knowledge import Decision
 from explorer.log import get_logger
 from explorer.mapping.region_types import RegionType
@@ -40,7 +40,7 @@ def initial_scans(ctx: MissionContext) -> Generator[Event, None, None]:
 
 def decide(ctx: MissionContext, home: bool = False) -> Generator[Event, None, Decision]:
     """NextBestRgn (or BestRgnHome when `home`) on the graph as it is now; yields the DecisionEvent."""
-    t0 = time.perf_counter()
+    t0 = compute_time()
     assert ctx.graph is not None
     if not home:
         yield from mark_seen_regions(ctx)
@@ -48,7 +48,7 @@ def decide(ctx: MissionContext, home: bool = False) -> Generator[Event, None, De
     decision = (ctx.reasoner.best_region_home(ctx.graph, costs) if home
                 else ctx.reasoner.next_best_region(ctx.graph, costs))
     ctx.graph.set_derived(decision.derived)
-    elapsed = time.perf_counter() - t0
+    elapsed = compute_time() - t0
     ctx.reasoning_time_s += elapsed
     ctx.decisions += 1
     ctx.think(elapsed)

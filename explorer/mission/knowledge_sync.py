@@ -11,10 +11,10 @@ without a reading; until then both stay `unknown`, which the rules reject.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
+from explorer.compute_clock import compute_time
 from explorer.knowledge import Gas, RegionCosts, RegionNode, SemanticGraph, Vision
 from explorer.mapping.region_types import Region, RegionType
 from explorer.mission.context import MissionContext
@@ -207,13 +207,13 @@ def update_regions(ctx: MissionContext, charge: bool = True) -> list[RegionEvent
     if key == ctx.regions_key and ctx.graph is not None:
         return sync_graph(ctx)  # the map has not changed since the last segmentation
     ctx.regions_key = key
-    t0 = time.perf_counter()
+    t0 = compute_time()
     clusters = ctx.frontiers.all_clusters
     if ctx.surfaces is not None:  # the skin of a rough wall is no opening (explorer/mapping/frontier_surface.py)
         clusters = [c for c in clusters if not ctx.surfaces.is_skin(c)]
     upd = ctx.regions.update(ctx.drone.position, clusters, ctx.clock.time_s)
     events = sync_graph(ctx, upd.merged)
-    elapsed = time.perf_counter() - t0
+    elapsed = compute_time() - t0
     if charge:
         ctx.region_time_s += elapsed
         ctx.think(elapsed)

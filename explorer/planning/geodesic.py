@@ -11,10 +11,9 @@ passable voxel (a frontier, a region centroid near a wall) are joined to the pas
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
+from explorer.compute_clock import compute_time
 from explorer.log import get_logger
 from explorer.planning.grid_dijkstra import ball_offsets, grid_dijkstra
 from explorer.planning.validity import ValidityChecker
@@ -32,7 +31,7 @@ class GeodesicField:
 
     def __init__(self, validity: ValidityChecker, source: np.ndarray, coarsen: int = 1,
                  snap_radius_m: float = 1.0, max_distance_m: float = np.inf) -> None:
-        t0 = time.perf_counter()
+        t0 = compute_time()
         self.validity = validity
         vmap = validity.vmap
         self.source = np.asarray(source, dtype=np.float64).reshape(3).copy()
@@ -51,7 +50,7 @@ class GeodesicField:
             self.corner = snap.corner.copy()
             seeds, seed_dist = self._snap(self.source[None])[0]
             self.distance = grid_dijkstra(self.passable, seeds, seed_dist, self.cell_m, max_distance_m)
-        self.compute_time_s = time.perf_counter() - t0
+        self.compute_time_s = compute_time() - t0
         log.debug("geodesic field from %s: %s cells, %.1f ms", np.round(self.source, 2).tolist(),
                   self.passable.shape, 1e3 * self.compute_time_s)
 

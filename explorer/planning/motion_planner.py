@@ -11,7 +11,6 @@ Planners are chosen by name from `PLANNERS` (every OMPL geometric planner the bi
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -20,6 +19,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from explorer.compute_clock import compute_time
 from explorer.errors import UnknownNameError
 from explorer.log import get_logger
 from explorer.planning.validity import ValidityChecker, ValiditySnapshot, densify, path_length
@@ -134,7 +134,7 @@ class MotionPlanner:
 
     def solve(self, q: MPQuery) -> PlanResult:
         """CallMP: run the query. Never raises for planning failures (they are PlanStatus values)."""
-        t0 = time.perf_counter()
+        t0 = compute_time()
         self.planner_calls += 1
         counter = [0]
         try:
@@ -142,7 +142,7 @@ class MotionPlanner:
         except Exception as exc:  # an OMPL error must not take the mission down
             log.exception("planner %s failed", self.planner_name)
             result = PlanResult(PlanStatus.ERROR, message=f"{type(exc).__name__}: {exc}")
-        result.planning_time_s = time.perf_counter() - t0
+        result.planning_time_s = compute_time() - t0
         result.validity_checks = counter[0]
         self.validity_checks += counter[0]
         log.debug("plan %s -> %s in %.1f ms (%d checks): %s", self.planner_name, result.status.name,

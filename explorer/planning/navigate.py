@@ -16,7 +16,6 @@ map, planner timeout, battery) come back as a `NavResult` with a message and a l
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field, fields
 from enum import Enum
@@ -24,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from explorer.compute_clock import compute_time
 from explorer.log import get_logger
 from explorer.mission.events import (
     Event,
@@ -239,7 +239,7 @@ def _prepare_start_and_goal(ctx: NavContext, goal: Goal, stats: NavStats,
 
 def _resolve_goal(ctx: NavContext, request: NavGoal, stats: NavStats) -> Goal | None:
     """SetGoal for a region, or validate (and if needed move) a given point. Timed as frontier time."""
-    t0 = time.perf_counter()
+    t0 = compute_time()
     validity = ctx.planner.validity
     robot = np.asarray(ctx.drone.position, dtype=np.float64)
     if request.position is not None:
@@ -250,7 +250,7 @@ def _resolve_goal(ctx: NavContext, request: NavGoal, stats: NavStats) -> Goal | 
         spec = getattr(ctx.sensor, "spec", None)
         goal = set_goal(request.region_type, request.clusters, ctx.vmap, robot, validity.robot_radius_m,
                         request.entrance, validity=validity, sensor_v_fov_deg=getattr(spec, "v_fov_deg", None))
-    stats.frontier_time_s += time.perf_counter() - t0
+    stats.frontier_time_s += compute_time() - t0
     if goal is not None:
         log.debug("SetGoal -> %s (%s)", goal.position.round(2).tolist(), goal.reason)
     return goal
@@ -285,10 +285,10 @@ def _call_mp(ctx: NavContext, goal: Goal, stats: NavStats) -> Generator[Event, N
 
 def _check_power(ctx: NavContext, plan: PlanResult, stats: NavStats) -> tuple[bool, str]:
     """CheckPower with the way home estimated through known free space from the path's end."""
-    t0 = time.perf_counter()
+    t0 = compute_time()
     home_field = GeodesicField(ctx.planner.validity, ctx.home, coarsen=ctx.params.home_coarsen)
     home_end, home_start = home_field.distance_at(np.stack([plan.path[-1], plan.path[0]]))
-    stats.geodesic_time_s += time.perf_counter() - t0
+    stats.geodesic_time_s += compute_time() - t0
     home_cost = home_end if np.isfinite(home_end) else home_start + plan.length_m
     p = ctx.params
     est = estimate_power(ctx.drone.battery_remaining_s, plan.length_m, home_cost, ctx.drone.max_speed_mps,
@@ -386,12 +386,12 @@ def expand_map(ctx: NavContext, stats: NavStats | None = None,
                          occupied_volume_m3=float(ctx.vmap.occupied_volume_m3),
                          changed_min=ctx.vmap.origin + lo * res, changed_max=ctx.vmap.origin + (hi + 1) * res)
     if ctx.frontiers is not None and not getattr(update, "empty", False):
-        t0 = time.perf_counter()
+        t0 = compute_time()
         if hasattr(ctx.frontiers, "note"):
             ctx.frontiers.note(update)  # lazy: the clusters catch up when someone reads them
         else:
             ctx.frontiers.update(update)
-        stats.frontier_time_s += time.perf_counter() - t0
+        stats.frontier_time_s += compute_time() - t0
         ctx.frontiers_stale = True
     if ctx.frontiers_stale and (emit_frontiers or ctx.clock.time_s - ctx.last_frontiers_event_s
                                 >= ctx.params.frontiers_event_period_s - 1e-9):
@@ -403,9 +403,9 @@ def expand_map(ctx: NavContext, stats: NavStats | None = None,
 
 def frontiers_event(ctx: NavContext, stats: NavStats | None = None) -> FrontiersEvent:
     """The FrontiersEvent of the clusters now (reading them brings the lazy tracker up to date)."""
-    t0 = time.perf_counter()
+    t0 = compute_time()
     clusters = ctx.frontiers.clusters
-    (stats or ctx.stats).frontier_time_s += time.perf_counter() - t0
+    (stats or ctx.stats).frontier_time_s += compute_time() - t0
     ctx.last_frontiers_event_s = float(ctx.clock.time_s)
     ctx.frontiers_stale = False
     return FrontiersEvent(ctx.clock.time_s, clusters=[_cluster_dict(c) for c in clusters])
