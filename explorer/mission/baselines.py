@@ -9,17 +9,18 @@ not switch off (sensor, map, frontier tracker, planner, battery check, hazard no
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Generator
 
 import numpy as np
 
+from explorer.compute_clock import compute_time
 from explorer.mapping import FrontierCluster
 from explorer.mission.context import MissionContext, MissionStop
 from explorer.mission.events import DecisionEvent, Event, StatusEvent
 from explorer.mission.explore import (
     MAX_BATTERY_REFUSALS,
     ProgressWatch,
+    note_failure,
     note_unaffordable,
     note_visit,
     usable_clusters,
@@ -50,10 +51,10 @@ def frontier_loop(ctx: MissionContext, rank: Ranker, label: str) -> Generator[Ev
     while True:
         ctx.checkpoint()
         ctx.phase = "exploring"
-        t0 = time.perf_counter()
+        t0 = compute_time()
         clusters = usable_clusters(ctx, ctx.frontiers.clusters)
         ranked = rank(ctx, clusters) if clusters else []
-        elapsed = time.perf_counter() - t0
+        elapsed = compute_time() - t0
         ctx.reasoning_time_s += elapsed
         ctx.think(elapsed)
         yield DecisionEvent(ctx.clock.time_s, formula=label, chosen=str(ranked[0][0].id) if ranked else None,
@@ -73,7 +74,7 @@ def frontier_loop(ctx: MissionContext, rank: Ranker, label: str) -> Generator[Ev
                 watch.observe()
                 break
             if outcome.result is NavResult.PATH_NOT_FOUND:
-                ctx.frontiers.exclude(cluster.id)
+                note_failure(ctx, outcome, [cluster])  # as in Explore: a goal failing twice is banned
                 continue
             if outcome.result is NavResult.ABORTED:
                 ctx.checkpoint()

@@ -33,11 +33,12 @@ MAX_BATTERY_REFUSALS = 3
 # wall, blind cones, range-noise specks), which cost a flight each for a few litres.
 # A whole mission (or, for `semantic`, a run of regions) is over by the same test only after
 # MISSION_STALE_FLIGHTS stale flights in a row and MISSION_STALL_S seconds: far frontiers may remain
-# when the near ones stopped paying.
+# when the near ones stopped paying. (Six flights were too many once frontiers seen close up are no
+# goals: the last ones are far, and `frontier` flew 40-48 s each for about 1 m3 for another 100 s.)
 STALE_FLIGHTS = 3
 MIN_GAIN_M3 = 0.5
 MIN_RATE_M3_S = 0.5
-MISSION_STALE_FLIGHTS = 6
+MISSION_STALE_FLIGHTS = 3
 MISSION_STALL_S = 60.0
 # Explore also calls a region done when its last STALE_FLIGHTS flights together gained less than
 # REGION_WINDOW_RATE_M3_S per second of flight (a third of a mission's average): a chamber's last
@@ -52,6 +53,12 @@ POCKET_MAX_VOXELS = 40
 POCKET_MIN_VERTICAL = 0.8
 # Any frontier patch smaller than this (0.16 m2 at 0.2 m) is a speck between wall returns, not an opening.
 SPECK_MAX_VOXELS = 20
+# A frontier the camera had in its field of view from closer than this and that is still a frontier is
+# one the sensor cannot resolve from the flyable space around it (a voxel at a grazing angle, a gap
+# behind a ledge): at 1 degree a ray every 3.5 cm at 2 m resolves any 0.2 m voxel in open view. Flights
+# to such patches gained 0.1-1.2 m3 each in problem-4 traces, while every frontier worth a flight (20-140
+# m3) had been seen from 2.3 m or farther.
+SEEN_CLOSE_M = 2.0
 
 
 class ExploreResult(Enum):
@@ -119,8 +126,9 @@ class ProgressWatch:
 
 def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[FrontierCluster]:
     """FindFrontier's filter: frontiers the drone may go to. Not excluded (PathNotFound), not a floor
-    or ceiling pocket, not the skin of a rough wall (explorer/mapping/frontier_surface.py), not inside
-    a no-fly zone of a sensed hazard, not at a banned goal."""
+    or ceiling pocket, not the skin of a rough wall (explorer/mapping/frontier_surface.py), not one the
+    camera already had in view close up (`seen_close_up`), not inside a no-fly zone of a sensed
+    hazard, not at a banned goal."""
     excluded = ctx.frontiers.excluded_ids
     out = []
     for c in clusters:
@@ -133,12 +141,31 @@ def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> lis
         if ctx.surfaces is not None and ctx.surfaces.is_skin(c):
             continue
         centroid = np.asarray(c.centroid, dtype=np.float64)
+        if seen_close_up(ctx, centroid):
+            continue
         if not ctx.hazards.empty and ctx.hazards.too_close(centroid[None], ctx.hazards.margin_m + 0.5)[0]:
             continue
         if any(np.linalg.norm(centroid - b) < BANNED_GOAL_RADIUS_M for b in ctx.banned_goals):
             continue
         out.append(c)
     return out
+
+
+def seen_close_up(ctx: MissionContext, point: np.ndarray, radius_m: float = SEEN_CLOSE_M) -> bool:
+    """Whether the drone scanned from within `radius_m` of `point` ((3,) metres) with `point` inside
+    the camera's vertical field of view (see SEEN_CLOSE_M): a frontier there that is still a frontier
+    is not worth a flight. Straight above or below a scan origin does not count (the camera's blind
+    cones)."""
+    tree = ctx.scan_origins_tree()
+    if tree is None:
+        return False
+    near = tree.query_ball_point(point, radius_m)
+    if not near:
+        return False
+    offsets = point - tree.data[near]
+    half_fov = np.radians(ctx.scene.sensor.v_fov_deg / 2.0)
+    horizontal = np.hypot(offsets[:, 0], offsets[:, 1])
+    return bool(np.any(np.abs(offsets[:, 2]) <= np.tan(half_fov) * horizontal))
 
 
 def local_first(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[FrontierCluster]:
