@@ -44,6 +44,10 @@ MISSION_STALL_S = 60.0
 # REGION_WINDOW_RATE_M3_S per second of flight (a third of a mission's average): a chamber's last
 # corners trickle in a few m3 a flight, each flight just above the stale line.
 REGION_WINDOW_RATE_M3_S = 1.5
+# When the flights around the drone stopped paying, a frontier patch of at least OPENING_MIN_VOXELS (about
+# 5 m2 at 0.2 m, half a tunnel's cross-section) still left in the region is an opening, not a leftover:
+# Explore then goes on with such patches only, once (a chamber's far side held 5 % of the mine).
+OPENING_MIN_VOXELS = 120
 BANNED_GOAL_RADIUS_M = 1.5
 # A small frontier patch facing straight up or down is a pocket of floor or ceiling the camera's
 # vertical field of view has not covered yet (right under a hover point); it is seen as soon as the
@@ -231,6 +235,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
     reached = ctx.regions.region_at(ctx.drone.position) == region_id
     refused = 0
     watch = ProgressWatch(ctx, window_rate_m3_s=REGION_WINDOW_RATE_M3_S)
+    openings_only = False
     for _ in range(MAX_GOALS_PER_REGION):
         ctx.checkpoint()
         yield from update_regions(ctx)
@@ -238,6 +243,8 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
             log.info("%s merged into another region while exploring it", region_id)
             break
         frontier_clusters = usable_clusters(ctx, ctx.regions.frontiers_of(region_id))
+        if openings_only:
+            frontier_clusters = [c for c in frontier_clusters if c.size >= OPENING_MIN_VOXELS]
         if not frontier_clusters:
             break
         region = ctx.regions.regions[region_id]
@@ -248,8 +255,11 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
             note_visit(ctx, outcome)
             watch.observe()
             if watch.stalled:
-                log.info("%s: %d flights without new space; explored", region_id, watch.flights)
-                break
+                if openings_only or not any(c.size >= OPENING_MIN_VOXELS for c in frontier_clusters):
+                    log.info("%s: %d flights without new space; explored", region_id, watch.flights)
+                    break
+                openings_only = True  # see OPENING_MIN_VOXELS
+                watch = ProgressWatch(ctx, window_rate_m3_s=REGION_WINDOW_RATE_M3_S)
             continue
         if outcome.result is NavResult.PATH_NOT_FOUND:
             note_failure(ctx, outcome, frontier_clusters)
@@ -263,6 +273,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
             return ExploreResult.BATTERY_LIMIT
     if sensed_hazardous(ctx, region_id):  # phi1 rejects it from now on, for what the sensors found
         log.info("%s: hazard sensed in it; not marked explored", region_id)
+        ctx.left_hazardous.add(region_id)  # rejected from now on, whatever later readings say
         return ExploreResult.HAZARDOUS
     if not reached and region_id in ctx.regions.regions:
         ctx.unreachable.add(region_id)

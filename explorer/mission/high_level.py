@@ -32,6 +32,11 @@ from explorer.planning.navigate import expand_map
 
 log = get_logger(__name__)
 
+# Navigate to a chosen region's entrance is skipped when the drone is this close to it and the region's
+# frontiers are known: the flight would be a planner call for a metre or two that Explore's first flight
+# through the entrance makes anyway.
+AT_ENTRANCE_M = 2.5
+
 
 def initial_scans(ctx: MissionContext) -> Generator[Event, None, None]:
     """FusePC + GetInitMap: scan at the start (the camera sees 360 degrees at once)."""
@@ -73,6 +78,9 @@ def go_to_region(ctx: MissionContext, region_id: str) -> Generator[Event, None, 
         goal = NavGoal(region_type=region.type, clusters=clusters, region_id=region_id)
         outcome = yield from navigate(ctx.nav, goal)
         return outcome.result
+    if (entrance is not None and region.known and clusters
+            and np.linalg.norm(entrance.position - ctx.drone.position) <= AT_ENTRANCE_M):
+        return NavResult.EXECUTED  # already at its entrance: Explore's first flight goes in from here
     goal = NavGoal(region_type=RegionType.ENTRY, clusters=clusters, entrance=entrance, region_id=region_id)
     ctx.phase = "navigating"
     yield StatusEvent(ctx.clock.time_s, phase="navigating", message=f"to {region_id}", current_region=region_id)
@@ -139,10 +147,10 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
 
 def region_to_explore(ctx: MissionContext, target: str) -> str | None:
     """The region to Explore on arrival: the target, or where the drone is when the target merged
-    into another region; None (decide again) when that one was explored before, so that no region
-    is explored twice."""
+    into another region; None (decide again) when Explore ran on that one before (whatever its
+    result), so that no region is explored twice."""
     region_id = target if target in ctx.regions.regions else ctx.current_region
-    return None if region_id in ctx.explored else region_id
+    return None if region_id in ctx.explored or ctx.explore_calls[region_id] else region_id
 
 
 def set_aside(ctx: MissionContext, target: str, result: NavResult, failures: dict[str, int]) -> None:

@@ -196,7 +196,11 @@ def region_costs(ctx: MissionContext) -> RegionCosts:
             e = np.asarray(shared[0])
             edges[(a, b)] = float(np.linalg.norm(ra.centroid - e) + np.linalg.norm(e - rb.centroid))
     battery_pct = 100.0 * ctx.drone.battery_remaining_s / max(ctx.drone.spec.endurance_s, 1e-9)
-    return RegionCosts(robot_to_region_m=robot_to_region, edge_cost_m=edges, battery_pct=battery_pct)
+    # A region whose Explore ended on a hazard sensed inside it stays rejected, with that reason, even when
+    # a later reading near its entrance is clean (the gas sits deeper in).
+    left = [f"avoid({rid}, hazard_sensed)." for rid in sorted(ctx.left_hazardous) if rid in graph.regions]
+    return RegionCosts(robot_to_region_m=robot_to_region, edge_cost_m=edges, battery_pct=battery_pct,
+                       extra_facts=left)
 
 
 def update_regions(ctx: MissionContext, charge: bool = True) -> list[RegionEvent]:
