@@ -201,14 +201,17 @@ def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -
         problem = yield from _prepare_start_and_goal(ctx, goal, stats, flown)
         if problem:
             return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, problem)
+        home_field = None
+        if ctx.params.check_power:
+            home_field = yield from _home_field(ctx, stats)
+            if not _connected(home_field, ctx.drone.position, goal.position):
+                return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, "no way through known free space to the "
+                                "goal (the way-home grid connects the drone but not the goal)")
         plan = yield from _call_mp(ctx, goal, stats)
         if not plan.ok:
             return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, f"{plan.status.name}: {plan.message}")
-        if ctx.params.check_power:
-            geodesic0 = stats.geodesic_time_s
-            ok, message = _check_power(ctx, plan, stats)
-            if ctx.params.think_time_s is None:  # the way-home estimate is thinking time too
-                yield from _think(ctx, stats, stats.geodesic_time_s - geodesic0)
+        if home_field is not None:
+            ok, message = _check_power(ctx, plan, home_field)
             if not ok:
                 return _outcome(ctx, NavResult.BATTERY_LIMIT, goal, message)
         how = yield from _execute(ctx, plan.path, stats, flown)
@@ -283,12 +286,31 @@ def _call_mp(ctx: NavContext, goal: Goal, stats: NavStats) -> Generator[Event, N
     return plan
 
 
-def _check_power(ctx: NavContext, plan: PlanResult, stats: NavStats) -> tuple[bool, str]:
-    """CheckPower with the way home estimated through known free space from the path's end."""
+def _home_field(ctx: NavContext, stats: NavStats) -> Generator[Event, None, GeodesicField]:
+    """Distances home through known free space as the map is now (CheckPower's way home); computing it
+    is thinking time."""
     t0 = compute_time()
-    home_field = GeodesicField(ctx.planner.validity, ctx.home, coarsen=ctx.params.home_coarsen)
+    field = GeodesicField(ctx.planner.validity, ctx.home, coarsen=ctx.params.home_coarsen)
+    elapsed = compute_time() - t0
+    stats.geodesic_time_s += elapsed
+    if ctx.params.think_time_s is None:
+        yield from _think(ctx, stats, elapsed)
+    return field
+
+
+def _connected(home_field: GeodesicField, position: np.ndarray, goal: np.ndarray) -> bool:
+    """Whether the goal can be reached at all before OMPL is asked (a failed query costs its whole time
+    limit, 0.5 s, where this costs nothing more): when the way-home grid reaches the drone, it reaches
+    every state connected to the drone, and its cells are free when any voxel in them is (an over-
+    approximation of the planner's free space), so a goal it does not reach has no path. When the grid
+    does not reach the drone either (a start snapped off the grid), the planner is asked anyway."""
+    at_drone, at_goal = home_field.distance_at(np.stack([position, goal]))
+    return not (np.isfinite(at_drone) and not np.isfinite(at_goal))
+
+
+def _check_power(ctx: NavContext, plan: PlanResult, home_field: GeodesicField) -> tuple[bool, str]:
+    """CheckPower with the way home estimated through known free space from the path's end."""
     home_end, home_start = home_field.distance_at(np.stack([plan.path[-1], plan.path[0]]))
-    stats.geodesic_time_s += compute_time() - t0
     home_cost = home_end if np.isfinite(home_end) else home_start + plan.length_m
     p = ctx.params
     est = estimate_power(ctx.drone.battery_remaining_s, plan.length_m, home_cost, ctx.drone.max_speed_mps,

@@ -158,11 +158,22 @@ def test_empty_map_and_timeout_are_typed_results():
     g[1:15, 1:-1, 1:-1] = FREE
     g[25:39, 1:-1, 1:-1] = FREE
     g[15:25] = UNKNOWN
-    ctx = make_ctx(GridMap(g), None, start=(1.5, 2.0, 1.0), time_limit_s=0.05)
+    ctx = make_ctx(GridMap(g), None, start=(1.5, 2.0, 1.0), time_limit_s=0.05, check_power=False)
     events, out = run(navigate(ctx, np.array([6.5, 2.0, 1.0])))
     assert out.result is NavResult.PATH_NOT_FOUND
     assert out.message.startswith(("TIMEOUT", "NOT_FOUND"))
     assert isinstance(events[-1], PlanEvent) and events[-1].status in ("TIMEOUT", "NOT_FOUND")
+
+
+def test_a_goal_the_way_home_grid_does_not_connect_costs_no_planner_call():
+    g = np.full((40, 20, 10), OCCUPIED, np.int8)
+    g[1:15, 1:-1, 1:-1] = FREE
+    g[25:39, 1:-1, 1:-1] = FREE  # a second free room behind unknown space: no way there
+    g[15:25] = UNKNOWN
+    ctx = make_ctx(GridMap(g), None, start=(1.5, 2.0, 1.0))
+    events, out = run(navigate(ctx, np.array([6.5, 2.0, 1.0])))
+    assert out.result is NavResult.PATH_NOT_FOUND and "known free space" in out.message
+    assert out.stats.planner_calls == 0 and not any(isinstance(e, PlanEvent) for e in events)
 
 
 def test_abort_flag_stops_flight(corridor):
