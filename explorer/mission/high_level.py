@@ -25,6 +25,8 @@ from explorer.mission.explore import (
     explore,
     mark_seen_regions,
     note_failure,
+    note_visit,
+    usable_clusters,
 )
 from explorer.mission.knowledge_sync import region_anchor_points, region_costs, update_regions
 from explorer.planning import NavGoal, NavParams, NavResult, navigate
@@ -32,10 +34,6 @@ from explorer.planning.navigate import expand_map
 
 log = get_logger(__name__)
 
-# Navigate to a chosen region's entrance is skipped when the drone is this close to it and the region's
-# frontiers are known: the flight would be a planner call for a metre or two that Explore's first flight
-# through the entrance makes anyway.
-AT_ENTRANCE_M = 2.5
 
 
 def initial_scans(ctx: MissionContext) -> Generator[Event, None, None]:
@@ -64,29 +62,31 @@ def decide(ctx: MissionContext, home: bool = False) -> Generator[Event, None, De
 
 
 def go_to_region(ctx: MissionContext, region_id: str) -> Generator[Event, None, NavResult]:
-    """Navigate to the entrance of the chosen region (SetGoal for an entry: its middle)."""
+    """Navigate to the chosen region. A region the map already holds with frontiers the drone may go to
+    is flown into directly, to the goal SetGoal picks for its type (the first flight Explore would make
+    after a stop at the entrance: one planner call instead of two); a region known only by its entrance
+    is flown to the entrance (SetGoal for an entry: its middle), from where the camera sees into it."""
     region = ctx.regions.regions[region_id]
     clusters = ctx.regions.frontiers_of(region_id)
+    usable = usable_clusters(ctx, clusters) if region.known else []
     entrance = None
     if region.entrance_ids:
         entrances = [ctx.regions.entrances[e] for e in region.entrance_ids if e in ctx.regions.entrances]
         if entrances:
             entrance = min(entrances, key=lambda e: float(np.linalg.norm(e.position - ctx.drone.position)))
-    if region.known and entrance is None:
-        if not clusters:
+    if region.known and (usable or entrance is None):
+        if not usable:
             return NavResult.EXECUTED
-        goal = NavGoal(region_type=region.type, clusters=clusters, region_id=region_id)
-        outcome = yield from navigate(ctx.nav, goal)
-        return outcome.result
-    if (entrance is not None and region.known and clusters
-            and np.linalg.norm(entrance.position - ctx.drone.position) <= AT_ENTRANCE_M):
-        return NavResult.EXECUTED  # already at its entrance: Explore's first flight goes in from here
-    goal = NavGoal(region_type=RegionType.ENTRY, clusters=clusters, entrance=entrance, region_id=region_id)
+        goal = NavGoal(region_type=region.type, clusters=usable, region_id=region_id)
+    else:
+        goal = NavGoal(region_type=RegionType.ENTRY, clusters=clusters, entrance=entrance, region_id=region_id)
     ctx.phase = "navigating"
     yield StatusEvent(ctx.clock.time_s, phase="navigating", message=f"to {region_id}", current_region=region_id)
     outcome = yield from navigate(ctx.nav, goal)
+    if outcome.result is NavResult.EXECUTED and goal.region_type is not RegionType.ENTRY:
+        note_visit(ctx, outcome)
     if outcome.result is NavResult.PATH_NOT_FOUND:
-        note_failure(ctx, outcome, clusters)
+        note_failure(ctx, outcome, usable or clusters)
     return outcome.result
 
 
