@@ -489,6 +489,27 @@ def lookup_kernel(idx, shape, btab, pool, fill, oob):
     return out
 
 
+@njit(cache=True, nogil=True)
+def count_state_in_mask_kernel(state, block_coords, n_blocks, mask, value):
+    """How many voxels of the first `n_blocks` allocated blocks are in `value` and True in `mask`
+    (a dense (nx, ny, nz) bool grid over the map's own index space; voxels beyond it do not count)."""
+    nx, ny, nz = mask.shape
+    total = 0
+    for r in range(n_blocks):
+        bx = np.int64(block_coords[r, 0]) << BLOCK_SHIFT
+        by = np.int64(block_coords[r, 1]) << BLOCK_SHIFT
+        bz = np.int64(block_coords[r, 2]) << BLOCK_SHIFT
+        for loc in range(BLOCK3):
+            if state[r, loc] != value:
+                continue
+            i = bx + (loc >> (2 * BLOCK_SHIFT))
+            j = by + ((loc >> BLOCK_SHIFT) & BLOCK_MASK)
+            k = bz + (loc & BLOCK_MASK)
+            if i < nx and j < ny and k < nz and mask[i, j, k]:
+                total += 1
+    return total
+
+
 @njit(cache=True)
 def raycast_kernel(origin, dirs, max_range, grid_origin, res, shape, btab, state):
     """Distance (metres) along each unit ray to the entry of the first non-free voxel, and its state.

@@ -337,6 +337,16 @@ class VoxelMap:
         )
         return (self._block_coords[rows].astype(np.int64) << K.BLOCK_SHIFT) + local
 
+    def free_voxels_in(self, mask: np.ndarray) -> int:
+        """How many free voxels lie where `mask` ((nx, ny, nz) bool over this map's index space, the
+        map's shape) is True: one compiled pass over the allocated blocks, without listing the free
+        voxels (what scoring asks every couple of simulated seconds)."""
+        mask = np.ascontiguousarray(mask, dtype=np.bool_)
+        if mask.shape != tuple(int(n) for n in self.shape):
+            raise ValueError(f"mask shape {mask.shape} is not the map's {tuple(self.shape)}")
+        return int(K.count_state_in_mask_kernel(self._state, self._block_coords, int(self._nalloc[0]), mask,
+                                                np.int8(FREE)))
+
     def free_voxel_indices(self) -> np.ndarray:
         """(k, 3) int64 indices of the free voxels."""
         return self._indices_in_state(FREE)

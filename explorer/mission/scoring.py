@@ -22,16 +22,17 @@ def coverage(vmap: VoxelMap, truth: GroundTruth, target: np.ndarray | None = Non
     """Share of `coverage_target(truth)` that the drone's map marks free (0..1)."""
     target = coverage_target(truth) if target is None else target
     total = int(np.count_nonzero(target))
-    idx = vmap.free_voxel_indices()
-    if total == 0 or not len(idx):
+    if total == 0 or vmap.free_voxel_count == 0:
         return 0.0
-    if np.allclose(vmap.origin, truth.origin) and abs(vmap.resolution_m - truth.resolution_m) < 1e-9:
-        cells = np.asarray(idx, dtype=np.int64)  # the same grid: no round trip through metres
+    same_grid = np.allclose(vmap.origin, truth.origin) and abs(vmap.resolution_m - truth.resolution_m) < 1e-9
+    if same_grid and target.shape == tuple(int(n) for n in vmap.shape):
+        covered = vmap.free_voxels_in(target)  # the same grid: count in place, nothing listed
     else:
+        idx = vmap.free_voxel_indices()
         cells = np.floor((vmap.index_to_world(idx) - truth.origin) / truth.resolution_m).astype(np.int64)
-    inside = np.all((cells >= 0) & (cells < np.array(target.shape)), axis=1)
-    cells = cells[inside]
-    covered = int(np.count_nonzero(target[cells[:, 0], cells[:, 1], cells[:, 2]]))
+        inside = np.all((cells >= 0) & (cells < np.array(target.shape)), axis=1)
+        cells = cells[inside]
+        covered = int(np.count_nonzero(target[cells[:, 0], cells[:, 1], cells[:, 2]]))
     return float(min(1.0, covered / total))
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from numba import njit
 
 from explorer.log import get_logger
 from explorer.planning.grid_dijkstra import ball_offsets, grid_dijkstra
@@ -47,7 +48,7 @@ class GeodesicField:
             self.distance = np.full((1, 1, 1), np.inf)
         else:
             snap = validity.snapshot()  # shared with the planner: no second gather of the map
-            self.passable = _coarsen_any(snap.mask, self.coarsen).copy()
+            self.passable = _coarsen_any(snap.mask, self.coarsen)
             self.corner = snap.corner.copy()
             seeds, seed_dist = self._snap(self.source[None])[0]
             self.distance = grid_dijkstra(self.passable, seeds, seed_dist, self.cell_m, max_distance_m)
@@ -86,13 +87,27 @@ class GeodesicField:
 
 
 def _coarsen_any(mask: np.ndarray, factor: int) -> np.ndarray:
-    """(ceil(nx/f), ceil(ny/f), ceil(nz/f)) bool: a cell is True when any of its voxels is."""
+    """(ceil(nx/f), ceil(ny/f), ceil(nz/f)) bool: a cell is True when any of its voxels is. Always a new
+    array (the planner's snapshot mask it is given changes in place).
+
+    One compiled pass over the mask: numpy's pad + six-axis reshape + `any` took about 12 ms on a
+    mine-sized snapshot, most of a CheckPower's way-home field."""
     if factor == 1:
-        return np.ascontiguousarray(mask)
-    pad = [(0, (-n) % factor) for n in mask.shape]
-    m = np.pad(mask, pad)
-    nx, ny, nz = (s // factor for s in m.shape)
-    return np.ascontiguousarray(m.reshape(nx, factor, ny, factor, nz, factor).any(axis=(1, 3, 5)))
+        return np.array(mask, dtype=np.bool_, order="C")
+    out = np.zeros(tuple(-(-n // factor) for n in mask.shape), dtype=np.bool_)
+    _coarsen_any_kernel(np.ascontiguousarray(mask, dtype=np.bool_), factor, out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _coarsen_any_kernel(mask, factor, out):  # pragma: no cover - compiled
+    nx, ny, nz = mask.shape
+    for i in range(nx):
+        ci = i // factor
+        for j in range(ny):
+            cj = j // factor
+            for k in range(nz):
+                out[ci, cj, k // factor] |= mask[i, j, k]
 
 
 def path_costs(validity: ValidityChecker, source: np.ndarray, targets: np.ndarray, coarsen: int = 1,

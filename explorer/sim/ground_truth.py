@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import open3d as o3d
@@ -32,6 +32,7 @@ from scipy import ndimage
 from explorer.log import get_logger
 from explorer.scene.model import Hazard, Scene
 from explorer.scene.network import point_in_network
+from explorer.sim import truth_cache
 
 log = get_logger(__name__)
 
@@ -87,6 +88,9 @@ class GroundTruth:
         in_hazard = self._lookup(self.hazard, points, False)
         infeasible = self._lookup(self.interior & ~self.feasible, points, False)
         return in_hazard | infeasible
+
+
+_FIELDS = tuple(f.name for f in fields(GroundTruth))
 
 
 def blocks_robot(hazard: Hazard) -> bool:
@@ -278,15 +282,31 @@ def _scene_key(scene: Scene, res: float) -> str:
         h.update(np.ascontiguousarray(arr).tobytes())
     hazards = [(hz.box.min.tolist(), hz.box.max.tolist(), hz.gas, hz.vision) for hz in scene.hazards]
     h.update(repr(hazards).encode())
-    h.update(repr((scene.robot.radius_m, res)).encode())
+    h.update(repr((scene.robot.radius_m, res, scene.network)).encode())
     return h.hexdigest()
 
 
-def compute_ground_truth(scene: Scene, resolution_m: float = 0.2) -> GroundTruth:
-    """The reachable and feasible free space of `scene` (cached per scene content and resolution)."""
+def compute_ground_truth(scene: Scene, resolution_m: float = 0.2, disk_cache: bool = True) -> GroundTruth:
+    """The reachable and feasible free space of `scene`, cached per scene content and resolution in
+    memory and (`disk_cache`) on disk across processes (`explorer.sim.truth_cache`)."""
     key = _scene_key(scene, resolution_m)
     if key in _CACHE:
         return _CACHE[key]
+    cached = truth_cache.load(key) if disk_cache else None
+    if cached is not None:
+        gt = GroundTruth(**cached)
+    else:
+        gt = _compute(scene, resolution_m)
+        if disk_cache:
+            truth_cache.store(key, {name: getattr(gt, name) for name in _FIELDS})
+    if len(_CACHE) >= _CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[key] = gt
+    return gt
+
+
+def _compute(scene: Scene, resolution_m: float) -> GroundTruth:
+    """The ground truth from the mesh, steps 1-4 of the module docstring (uncached)."""
     res, radius = float(resolution_m), float(scene.robot.radius_m)
     origin = np.asarray(scene.bounds_min, dtype=np.float64)
     shape = _grid_shape(scene, res)
@@ -318,14 +338,10 @@ def compute_ground_truth(scene: Scene, resolution_m: float = 0.2) -> GroundTruth
     feasible, feasible_m3 = swept_free_space(feasible_centres, classes, walls, interior, origin, res, reach_m,
                                              rc, exclude=hazard)
     _, interior_m3 = swept_free_space(interior, classes, walls, interior, origin, res, res, rc)
-    gt = GroundTruth(
+    return GroundTruth(
         origin=origin, resolution_m=res, reachable=reachable, feasible=feasible, reachable_centres=centres,
         feasible_centres=feasible_centres, interior=interior, hazard=hazard,
         reachable_free_volume_m3=reachable_m3,
         feasible_free_volume_m3=feasible_m3,
         interior_volume_m3=interior_m3,
     )
-    if len(_CACHE) >= _CACHE_SIZE:
-        _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[key] = gt
-    return gt

@@ -32,3 +32,18 @@ def test_a_trajectory_through_a_hazard_is_caught():
     truth = compute_ground_truth(scene, 0.2)
     assert not entered_hazard(np.array([[3.0, 0.0, 1.3], [10.0, 0.0, 1.3]]), truth)
     assert entered_hazard(np.array([[12.0, 0.0, 1.3], [12.0, -6.0, 1.3]]), truth)  # into the gas branch
+
+
+def test_coverage_counted_in_place_equals_listing_the_free_voxels():
+    scene = load_scene("mine")
+    truth = compute_ground_truth(scene, 0.2)
+    target = coverage_target(truth)
+    vmap = VoxelMap(scene.bounds_min, scene.bounds_max)
+    sensor = ToFSensor(scene, seed=0)
+    for dx in (0.0, 6.0, 12.0):
+        vmap.insert_scan(sensor.scan(np.asarray(scene.start, float) + [dx, 0.0, 0.0]))
+        idx = vmap.free_voxel_indices()
+        assert vmap.free_voxels_in(np.ones(tuple(vmap.shape), bool)) == len(idx) == vmap.free_voxel_count
+        listed = int(np.count_nonzero(target[idx[:, 0], idx[:, 1], idx[:, 2]]))
+        assert vmap.free_voxels_in(target) == listed
+        assert coverage(vmap, truth, target) == listed / int(np.count_nonzero(target))

@@ -62,3 +62,17 @@ def test_cost_matrix_is_symmetric_and_matches_single_fields():
 def test_empty_map_field_is_infinite():
     validity = ValidityChecker(GridMap(np.zeros((10, 10, 10), np.int8)), RADIUS)
     assert np.isinf(GeodesicField(validity, np.ones(3)).distance_at(np.ones((2, 3)))).all()
+
+
+@pytest.mark.parametrize("factor", [1, 2, 3])
+def test_coarsening_marks_a_cell_when_any_voxel_is_passable(factor):
+    from explorer.planning.geodesic import _coarsen_any
+
+    mask = np.random.default_rng(factor).random((7, 10, 5)) < 0.05
+    pad = [(0, (-n) % factor) for n in mask.shape]
+    m = np.pad(mask, pad)
+    nx, ny, nz = (s // factor for s in m.shape)
+    expected = m.reshape(nx, factor, ny, factor, nz, factor).any(axis=(1, 3, 5))
+    out = _coarsen_any(mask, factor)
+    assert out.dtype == bool and np.array_equal(out, expected)
+    assert out is not mask and not np.shares_memory(out, mask)

@@ -1,0 +1,101 @@
+"""Ground truth kept on disk between processes, so a mission does not pay the scene's ground truth
+(about a second for `mine`) every time it starts in a fresh process (benchmarks run each mission in
+its own process, since OMPL's random generator is process-wide).
+
+Why it is safe: the file name is a hash of everything the result depends on, the scene's content and
+parameters (`key`, from the caller), the code that computes it (the source of `ground_truth.py` and of
+the network geometry it prunes with), open3d's version and this module's format number. A file that
+is missing, unreadable, truncated or written under another key is ignored and the ground truth is
+recomputed and written again (atomically: a temporary file renamed into place). A cache that cannot
+be written (read-only home) costs nothing but the recomputation.
+
+Where: `$EXPLORER_CACHE_DIR/ground-truth` when that variable is set (the mesh cache's variable),
+else `~/.cache/mine-explorer/ground-truth`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+from pathlib import Path
+
+import numpy as np
+import open3d as o3d
+
+from explorer.log import get_logger
+
+log = get_logger(__name__)
+
+FORMAT_VERSION = 1
+_GRIDS = ("reachable", "feasible", "reachable_centres", "feasible_centres", "interior", "hazard")
+_VOLUMES = ("reachable_free_volume_m3", "feasible_free_volume_m3", "interior_volume_m3")
+_SOURCES = (Path(__file__).with_name("ground_truth.py"),
+            Path(__file__).resolve().parents[1] / "scene" / "network.py")
+
+
+def cache_dir() -> Path:
+    """The folder of the ground-truth files (not created here)."""
+    root = os.environ.get("EXPLORER_CACHE_DIR")
+    return (Path(root) if root else Path.home() / ".cache" / "mine-explorer") / "ground-truth"
+
+
+def code_version() -> str:
+    """Hash of the code the ground truth depends on: a change to it invalidates every cached file."""
+    h = hashlib.blake2b(digest_size=12)
+    h.update(f"format {FORMAT_VERSION} open3d {o3d.__version__} numpy {np.__version__}".encode())
+    for src in _SOURCES:
+        try:
+            h.update(src.read_bytes())
+        except OSError:
+            h.update(f"missing {src.name}".encode())
+    return h.hexdigest()
+
+
+def cache_path(key: str) -> Path:
+    """The file for a scene key (the caller's hash of the scene and resolution) under this code."""
+    full = hashlib.blake2b(f"{key} {code_version()}".encode(), digest_size=16).hexdigest()
+    return cache_dir() / f"truth-{full}.npz"
+
+
+def load(key: str) -> dict | None:
+    """The fields of a cached GroundTruth (grids as (nx, ny, nz) bool, origin (3,) float64, resolution
+    and volumes as floats), or None when there is no valid file for `key`."""
+    path = cache_path(key)
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if str(data["key"]) != key or int(data["format"]) != FORMAT_VERSION:
+                log.warning("ignoring ground-truth cache %s: written for another scene", path)
+                return None
+            shape = tuple(int(n) for n in data["shape"])
+            count = int(np.prod(shape))
+            fields: dict = {name: np.unpackbits(data[name], count=count).astype(bool).reshape(shape)
+                            for name in _GRIDS}
+            fields["origin"] = np.asarray(data["origin"], dtype=np.float64).reshape(3)
+            fields["resolution_m"] = float(data["resolution_m"])
+            fields.update({name: float(data[name]) for name in _VOLUMES})
+            return fields
+    except Exception as exc:  # a damaged or truncated file of any kind: recompute
+        log.warning("ignoring unreadable ground-truth cache %s: %s", path, exc)
+        return None
+
+
+def store(key: str, fields: dict) -> None:
+    """Write a GroundTruth's fields (as `load` returns them) for `key`; failures are only logged."""
+    path = cache_path(key)
+    shape = np.asarray(fields["reachable"].shape, dtype=np.int64)
+    arrays = {name: np.packbits(np.asarray(fields[name], dtype=bool).ravel()) for name in _GRIDS}
+    arrays.update({name: np.float64(fields[name]) for name in _VOLUMES})
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(tmp, key=np.str_(key), format=np.int64(FORMAT_VERSION), shape=shape,
+                 origin=np.asarray(fields["origin"], dtype=np.float64),
+                 resolution_m=np.float64(fields["resolution_m"]), **arrays)
+        tmp.replace(path)
+    except OSError as exc:
+        log.debug("ground-truth cache not written (%s)", exc)
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
