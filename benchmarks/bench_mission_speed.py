@@ -11,7 +11,8 @@ compiled-kernel cache survives between runs); `--warmup` runs one mission of eac
 which should agree: the change is meant to make the same mission faster, not a different one.
 
     .venv/bin/python benchmarks/bench_mission_speed.py --before main --runs 3
-    .venv/bin/python benchmarks/bench_mission_speed.py --jobs mine:problem-4:0,mine-loops:problem-5:1 --runs 1
+    .venv/bin/python benchmarks/bench_mission_speed.py --jobs mine:problem-4:0,mine-loops:problem-5:1 --runs 1 \
+        --think-time 0
 """
 
 from __future__ import annotations
@@ -28,17 +29,19 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 BEHAVIOUR = ("coverage", "t90_s", "planner_calls", "scans", "regions_explored", "regions_discovered",
-             "returned_home", "entered_hazard", "regions_explored_twice", "end_reason")
+             "returned_home", "entered_hazard", "regions_explored_twice", "end_reason", "trajectory_digest")
 TIMING = ("speedup_vs_real_time", "thinking_share", "wall_time_s", "exploration_time_s", "frontier_time_s",
           "reasoning_time_s", "planning_time_s", "cpu_s")
 ONE_MISSION = """
-import json, os, sys, time
+import hashlib, json, os, sys, time
 from explorer.mission import Mission, MissionConfig
 from explorer.scene import load_scene
 scene_name, preset, seed = sys.argv[1], sys.argv[2], int(sys.argv[3])
+think = None if sys.argv[4] == "measured" else float(sys.argv[4])
 scene = load_scene(scene_name)
 budget = scene.missions[preset].budget_s if preset in scene.missions else None
-mission = Mission(scene, MissionConfig(strategy="semantic", budget_s=budget, seed=seed), preset=preset)
+config = MissionConfig(strategy="semantic", budget_s=budget, seed=seed, think_time_s=think)
+mission = Mission(scene, config, preset=preset)
 cpu0 = time.process_time()
 for _ in mission.run():
     pass
@@ -46,6 +49,7 @@ out = mission.metrics().to_dict()
 out.pop("coverage_curve", None)
 out["cpu_s"] = time.process_time() - cpu0
 out["load1"] = os.getloadavg()[0]
+out["trajectory_digest"] = hashlib.blake2b(mission.trajectory.round(6).tobytes(), digest_size=8).hexdigest()
 print("METRICS " + json.dumps(out))
 """
 
@@ -66,11 +70,14 @@ def checkout(commit: str) -> Path:
     return root
 
 
-def run_mission(tree: Path, scene: str, preset: str, seed: int) -> dict:
-    """One mission of the code in `tree`, in a fresh interpreter; its metrics."""
+def run_mission(tree: Path, scene: str, preset: str, seed: int, think: str = "measured") -> dict:
+    """One mission of the code in `tree`, in a fresh interpreter; its metrics. `think`: "measured" (the
+    clock pays the measured compute time, as missions run) or fixed seconds per decision (then the
+    simulated timeline no longer depends on the machine, and two codes that decide alike fly the same
+    trajectory: `trajectory_digest` is equal)."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    proc = subprocess.run([sys.executable, "-c", ONE_MISSION, scene, preset, str(seed)], capture_output=True,
-                          text=True, env=env, cwd=str(tree), check=False)
+    proc = subprocess.run([sys.executable, "-c", ONE_MISSION, scene, preset, str(seed), think],
+                          capture_output=True, text=True, env=env, cwd=str(tree), check=False)
     for line in proc.stdout.splitlines():
         if line.startswith("METRICS "):
             return json.loads(line[len("METRICS "):])
@@ -90,6 +97,8 @@ def main() -> None:
     ap.add_argument("--jobs", default="mine:problem-1:0", help="scene:preset:seed, comma-separated")
     ap.add_argument("--runs", type=int, default=3, help="missions per job and code path")
     ap.add_argument("--warmup", action="store_true", help="one unrecorded mission of each code path first")
+    ap.add_argument("--think-time", default="measured",
+                    help="'measured' or fixed seconds per decision (0: compare trajectories exactly)")
     args = ap.parse_args()
     trees = {"old": checkout(args.before), "new": REPO}
     jobs = [(s, p, int(k)) for s, p, k in (j.split(":") for j in args.jobs.split(","))]
@@ -102,7 +111,7 @@ def main() -> None:
         for i in range(args.runs):
             order = ("old", "new") if i % 2 == 0 else ("new", "old")
             for name in order:
-                runs[name].append(run_mission(trees[name], scene, preset, seed))
+                runs[name].append(run_mission(trees[name], scene, preset, seed, args.think_time))
         old, new = summarise(runs["old"]), summarise(runs["new"])
         ratios = {k: new[f"median_{k}"] / old[f"median_{k}"] for k in TIMING if old[f"median_{k}"]}
         report["jobs"][f"{scene}:{preset}:{seed}"] = {"old": old, "new": new, "new_over_old": ratios}

@@ -96,10 +96,12 @@ def _frontier_indices_kernel(st, lo, free, unknown):  # pragma: no cover - compi
     return out
 
 
-def _components(voxels: np.ndarray) -> list[np.ndarray]:
-    """26-connected components of a set of (k, 3) voxel indices."""
+def _components(voxels: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """26-connected components of a set of (k, 3) voxel indices, and their inclusive bounding boxes
+    (lo, hi: (m, 3) int64), all in one pass (per-component min / max calls cost more than the
+    labelling when a re-clustering touches a hundred small clusters)."""
     if len(voxels) == 0:
-        return []
+        return [], np.zeros((0, 3), np.int64), np.zeros((0, 3), np.int64)
     lo = voxels.min(axis=0)
     rel = voxels - lo
     grid = np.zeros(tuple(int(n) for n in rel.max(axis=0) + 1), bool)
@@ -107,8 +109,11 @@ def _components(voxels: np.ndarray) -> list[np.ndarray]:
     labels, _ = ndimage.label(grid, structure=np.ones((3, 3, 3), bool))
     lab = labels[rel[:, 0], rel[:, 1], rel[:, 2]]
     order = np.argsort(lab, kind="stable")
+    ordered = voxels[order]
     cuts = np.flatnonzero(np.diff(lab[order])) + 1
-    return np.split(voxels[order], cuts)
+    starts = np.concatenate([[0], cuts])
+    return (np.split(ordered, cuts), np.minimum.reduceat(ordered, starts, axis=0),
+            np.maximum.reduceat(ordered, starts, axis=0))
 
 
 def _split(voxels: np.ndarray, max_extent_vox: float) -> list[np.ndarray]:
@@ -124,6 +129,20 @@ def _split(voxels: np.ndarray, max_extent_vox: float) -> list[np.ndarray]:
             out.append(v)
             continue
         pieces += [v[side], v[~side]]
+    return out
+
+
+def _pieces(pool: np.ndarray, max_extent_vox: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The clusters of `pool` ((k, 3) frontier voxel indices): its components, those wider than
+    `max_extent_vox` split (`_split`), each with its inclusive bounding box (voxels, lo, hi)."""
+    comps, los, his = _components(pool)
+    fits = (his - los).max(axis=1) + 1 <= max_extent_vox if len(comps) else np.zeros(0, bool)
+    out = []
+    for n, comp in enumerate(comps):
+        if fits[n] or len(comp) < 2:
+            out.append((comp, los[n], his[n]))
+        else:
+            out.extend((p, p.min(axis=0), p.max(axis=0)) for p in _split(comp, max_extent_vox))
     return out
 
 
@@ -300,7 +319,8 @@ class FrontierTracker:
         order = np.argsort(keys)
         keys, labs = keys[order], labs[order]
         max_vox = self.max_cluster_extent_m / self.vmap.resolution_m
-        pieces = [p for comp in _components(pool) for p in _split(comp, max_vox)]
+        boxed = _pieces(pool, max_vox)
+        pieces = [p for p, _, _ in boxed]
         assigned: dict[int, int] = {}
         used: set[int] = set()
         if len(keys) and pieces:
@@ -321,15 +341,15 @@ class FrontierTracker:
                         used.add(cid)
         for cid in set(old_ids) - used:
             self._excluded.discard(cid)
-        for n, p in enumerate(pieces):
+        for n, (p, lo, hi) in enumerate(boxed):
             kept_id = assigned.get(n)
             if kept_id is None:
                 kept_id = self._next_id
                 self._next_id += 1
-            self._add(kept_id, p)
+            self._add(kept_id, p, lo, hi)
 
-    def _add(self, cid: int, voxels: np.ndarray) -> None:
-        lo, hi = voxels.min(axis=0), voxels.max(axis=0)
+    def _add(self, cid: int, voxels: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        """File cluster `cid`: its voxels (k, 3) and inclusive bounding box lo, hi (3,) int64."""
         self._voxels[cid] = voxels
         self._boxes[cid] = (lo, hi)
         self._box_ints[cid] = (int(lo[0]), int(lo[1]), int(lo[2]), int(hi[0]), int(hi[1]), int(hi[2]))

@@ -90,7 +90,7 @@ def _coarsen_any(mask: np.ndarray, factor: int) -> np.ndarray:
     """(ceil(nx/f), ceil(ny/f), ceil(nz/f)) bool: a cell is True when any of its voxels is. Always a new
     array (the planner's snapshot mask it is given changes in place).
 
-    One compiled pass over the mask: numpy's pad + six-axis reshape + `any` took about 12 ms on a
+    Compiled, axis by axis: numpy's pad + six-axis reshape + `any` took about 12 ms on a
     mine-sized snapshot, most of a CheckPower's way-home field."""
     if factor == 1:
         return np.array(mask, dtype=np.bool_, order="C")
@@ -101,13 +101,30 @@ def _coarsen_any(mask: np.ndarray, factor: int) -> np.ndarray:
 
 @njit(cache=True, nogil=True)
 def _coarsen_any_kernel(mask, factor, out):  # pragma: no cover - compiled
+    """OR `mask` into `out` one axis at a time (x, then y, then z), as bytes: the first two passes run
+    over whole contiguous rows (vectorised), the last over a quarter of the data at factor 2."""
     nx, ny, nz = mask.shape
+    mx, my, _ = out.shape
+    src = mask.view(np.uint8).reshape(nx, ny * nz)
+    rows = np.zeros((mx, ny * nz), np.uint8)
     for i in range(nx):
-        ci = i // factor
+        r = rows[i // factor]
+        s = src[i]
+        for q in range(ny * nz):
+            r[q] |= s[q]
+    rows3 = rows.reshape(mx, ny, nz)
+    cols = np.zeros((mx, my, nz), np.uint8)
+    for a in range(mx):
         for j in range(ny):
-            cj = j // factor
+            c = cols[a, j // factor]
+            s = rows3[a, j]
             for k in range(nz):
-                out[ci, cj, k // factor] |= mask[i, j, k]
+                c[k] |= s[k]
+    dst = out.view(np.uint8)
+    for a in range(mx):
+        for b in range(my):
+            for k in range(nz):
+                dst[a, b, k // factor] |= cols[a, b, k]
 
 
 def path_costs(validity: ValidityChecker, source: np.ndarray, targets: np.ndarray, coarsen: int = 1,

@@ -91,6 +91,17 @@ def _endpoints_kernel(origin, dirs, t, hit, t_end, t_surface, spurious, dropped,
     return out, out_hit
 
 
+@njit(cache=True, nogil=True)
+def _set_origins(rays, origin):  # pragma: no cover - compiled
+    """rays[:, :3] = origin for the (n, 6) float32 ray buffer: numpy's broadcast into three of six
+    columns walks the buffer element by element (about 0.2 ms a scan, as much as the noise draw)."""
+    ox, oy, oz = origin[0], origin[1], origin[2]
+    for i in range(rays.shape[0]):
+        rays[i, 0] = ox
+        rays[i, 1] = oy
+        rays[i, 2] = oz
+
+
 def ray_directions(spec: SensorSpec) -> np.ndarray:
     """(n, 3) float32 unit vectors, sensor frame = world frame axes (the drone does not rotate its
     camera): azimuths every `h_res_deg` over `h_fov_deg` (a full circle without a duplicate at 360,
@@ -182,7 +193,7 @@ class ToFSensor:
 
     def _cast(self, origin: np.ndarray) -> np.ndarray:
         """(n,) float32 wall distances from `origin` (inf = none); one `cast_rays` over the shared buffer."""
-        self._rays[:, :3] = origin.astype(np.float32)
+        _set_origins(self._rays, origin.astype(np.float32))
         return self._raycaster.cast_rays(self._rays_tensor)["t_hit"].numpy()
 
     def scan(self, origin: np.ndarray, time_s: float = 0.0) -> Scan:
