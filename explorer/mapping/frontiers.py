@@ -310,7 +310,7 @@ class FrontierTracker:
     def _rebuild(self, old_ids: list[int], pool: np.ndarray) -> None:
         """Replace clusters `old_ids` with the clusters of the voxels in `pool`, keeping ids by overlap."""
         shape = self.vmap.shape
-        old_vox = [self._remove(cid) for cid in old_ids]
+        old_vox = [self._voxels[cid] for cid in old_ids]
         keys, labs = np.zeros(0, np.int64), np.zeros(0, np.int64)
         if old_vox:  # keys and labels of every old voxel in one go (cluster by cluster, as before)
             v = np.concatenate(old_vox)
@@ -341,12 +341,32 @@ class FrontierTracker:
                         used.add(cid)
         for cid in set(old_ids) - used:
             self._excluded.discard(cid)
+        unchanged = self._unchanged_small(old_ids, old_vox, boxed, assigned)
+        for cid in old_ids:
+            if cid not in unchanged:
+                self._remove(cid)
         for n, (p, lo, hi) in enumerate(boxed):
             kept_id = assigned.get(n)
             if kept_id is None:
                 kept_id = self._next_id
                 self._next_id += 1
+            elif kept_id in unchanged:
+                continue
             self._add(kept_id, p, lo, hi)
+
+    def _unchanged_small(self, old_ids: list[int], old_vox: list[np.ndarray], boxed: list, assigned: dict[int, int]
+                         ) -> set[int]:
+        """The old ids of the unreported clusters (under `min_cluster_voxels`) that a re-clustering gave
+        back voxel for voxel, in the same order: their filing (box, hash cells) would come out the same,
+        and with nothing to describe, re-filing them is all a rebuild would do (most of the clusters a
+        scan's box touches are such specks)."""
+        before = dict(zip(old_ids, old_vox, strict=True))
+        out = set()
+        for n, cid in assigned.items():
+            p, old = boxed[n][0], before[cid]
+            if len(p) < self.min_cluster_voxels and p.shape == old.shape and np.array_equal(p, old):
+                out.add(cid)
+        return out
 
     def _add(self, cid: int, voxels: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
         """File cluster `cid`: its voxels (k, 3) and inclusive bounding box lo, hi (3,) int64."""

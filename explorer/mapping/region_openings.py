@@ -124,11 +124,11 @@ def find_openings(clusters: list[ClusterLike], fine: np.ndarray, lo: np.ndarray,
         if not direction.any() or abs(direction[2]) > max_vertical:
             continue
         centre = (vox.mean(axis=0) + 0.5) * resolution_m + origin
+        probe = centre + direction * probe_m
+        if state_at(probe[None])[0] != UNKNOWN:  # one map lookup: before the passage axis's PCA
+            continue
         axis = axis_of(centre) if axis_of is not None else None
         if axis is not None and abs(float(direction @ axis)) < 0.6:
-            continue
-        probe = centre + direction * probe_m
-        if state_at(probe[None])[0] != UNKNOWN:
             continue
         width = width_of(fine, lo, vox, resolution_m, margin)
         if width < min_width_m:

@@ -100,9 +100,18 @@ class RegionTracker(UnexploredMixin):
     def region_at(self, point: np.ndarray) -> str | None:
         """Id of the region containing `point` ((3,) metres), the nearest within one coarse voxel when
         it falls on a boundary voxel; an unexplored region when the point is behind its opening."""
-        lab = self._label_at(np.asarray(point, float).reshape(1, 3), search=1)[0]
-        if lab:
-            return self._label_ids.get(int(lab))
+        return self.regions_at(np.asarray(point, float).reshape(1, 3))[0]
+
+    def regions_at(self, points: np.ndarray) -> list[str | None]:
+        """`region_at` of each of the (n, 3) points (metres), with one label lookup for all of them (the
+        hazard attribution asks for thousands of sensed cells at every region sync)."""
+        pts = np.asarray(points, float).reshape(-1, 3)
+        labs = self._label_at(pts, search=1)
+        return [self._label_ids.get(int(lab)) if lab else self._placeholder_at(p)
+                for lab, p in zip(labs, pts, strict=True)]
+
+    def _placeholder_at(self, point: np.ndarray) -> str | None:
+        """The unexplored region whose opening or probe is nearest `point`, within placeholder_match_m."""
         best, best_d = None, self.params.placeholder_match_m
         for ph in self._placeholders.values():
             d = float(min(np.linalg.norm(ph.opening.probe - point), np.linalg.norm(ph.opening.position - point)))

@@ -56,8 +56,7 @@ def attribute_hazards(ctx: MissionContext) -> dict[str, dict[str, str]]:
     if not len(cells):
         return out
     anchors = {rid: region_anchor_points(ctx, r) for rid, r in ctx.regions.regions.items()}
-    for point, (kind, value) in zip(cells, labels, strict=True):
-        rid = ctx.regions.region_at(point)
+    for point, (kind, value), rid in zip(cells, labels, ctx.regions.regions_at(cells), strict=True):
         if rid is None or rid not in ctx.regions.regions:
             best, best_d = None, ATTRIBUTION_RADIUS_M
             for other, pts in anchors.items():

@@ -212,3 +212,41 @@ def test_frontier_kernel_equals_the_shifted_mask_reference():
         expected = np.argwhere((st[1:-1, 1:-1, 1:-1] == FREE) & near).astype(np.int64) + lo
         got = _frontier_indices_kernel(st, lo, np.int8(FREE), np.int8(UNKNOWN))
         assert got.dtype == np.int64 and np.array_equal(got, expected)
+
+
+def test_unchanged_specks_kept_as_filed_give_the_same_tracker_as_refiling_them(monkeypatch):
+    """Skipping the re-filing of small clusters that came back voxel for voxel changes nothing: ids,
+    voxels (in order), boxes, hash cells and the reported clusters equal those of a tracker that re-files
+    every cluster it re-clusters."""
+    rng = np.random.default_rng(3)
+    scans = [tunnel_scan((x, 1.5, 1.2), max_range=float(rng.uniform(3.0, 6.0)), n=4000)
+             for x in (2.0, 3.0, 5.5, 4.0, 8.0, 12.0, 11.0, 16.0, 15.0)]
+    trackers = []
+    skipped = []
+    for skip in (True, False):
+        vmap = new_map()
+        tracker = FrontierTracker(vmap, min_cluster_voxels=12, max_cluster_extent_m=1.5)
+        if not skip:
+            monkeypatch.setattr(tracker, "_unchanged_small", lambda *args: set())
+        else:
+            def counted(*args, original=tracker._unchanged_small):
+                out = original(*args)
+                skipped.append(len(out))
+                return out
+
+            monkeypatch.setattr(tracker, "_unchanged_small", counted)
+        for scan in scans:
+            tracker.note(vmap.insert_scan(scan))
+            tracker.flush()
+        trackers.append(tracker)
+    kept, refiled = trackers
+    assert sum(skipped) > 0  # the shortcut was taken
+    assert kept._voxels.keys() == refiled._voxels.keys()
+    for cid, v in kept._voxels.items():
+        assert np.array_equal(v, refiled._voxels[cid])
+        assert kept._box_ints[cid] == refiled._box_ints[cid]
+        assert sorted(kept._cells_of[cid]) == sorted(refiled._cells_of[cid])
+    assert kept._hash == refiled._hash
+    assert [(c.id, c.size, c.centroid.tolist(), c.opening_width_m) for c in kept.all_clusters] == \
+        [(c.id, c.size, c.centroid.tolist(), c.opening_width_m) for c in refiled.all_clusters]
+    check_consistent(kept)

@@ -83,6 +83,18 @@ def test_opening_becomes_an_unexplored_region_then_the_region_behind_it():
     assert not any(tracker.frontiers_of(r) for r in tracker.regions)
 
 
+def test_regions_at_many_points_equals_region_at_each():
+    seen = carve((30, 30, 5), RES, T_BOXES, unknown_boxes=[((0, 16, 0), (30, 30, 5))])
+    tracker = RegionTracker(GridMap(seen, RES), 0.3, 10.0)
+    tracker.update(np.array([15.0, 10.0, 2.5]), frontier_clusters(seen, RES), 0.0)
+    points = np.random.default_rng(0).uniform([0, 0, 0], [30, 30, 5], (400, 3))
+    points[:3] = [[15.0, 10.0, 2.5], [15.0, 17.5, 2.0], [3.0, 10.0, 1.5]]  # a tunnel, the opening, an end
+    got = tracker.regions_at(points)
+    assert got == [tracker.region_at(p) for p in points]
+    assert any(r is not None and not tracker.regions[r].known for r in got)  # an unexplored one, too
+    assert None in got and len(set(got)) >= 3
+
+
 def test_loop_closing_is_recognised_without_duplicates():
     # two T junctions joined by two parallel tunnels: a loop, seen first from one side only
     boxes = [tunnel_x(1, 29, 5, 2.5), tunnel_x(1, 29, 25, 2.5), tunnel_y(5, 25, 8, 2.5), tunnel_y(5, 25, 22, 2.5)]
