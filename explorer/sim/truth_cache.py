@@ -4,10 +4,10 @@ its own process, since OMPL's random generator is process-wide).
 
 Why it is safe: the file name is a hash of everything the result depends on, the scene's content and
 parameters (`key`, from the caller), the code that computes it (the source of `ground_truth.py` and of
-the network geometry it prunes with), open3d's version and this module's format number. A file that
-is missing, unreadable, truncated or written under another key is ignored and the ground truth is
-recomputed and written again (atomically: a temporary file renamed into place). A cache that cannot
-be written (read-only home) costs nothing but the recomputation.
+the network geometry it prunes with), the versions of open3d, numpy and scipy, and this module's format
+number. A file that is missing, unreadable, truncated or written under another key is ignored and the
+ground truth is recomputed and written again (atomically: a temporary file renamed into place). A
+cache that cannot be written (read-only home) costs nothing but the recomputation.
 
 Where: `$EXPLORER_CACHE_DIR/ground-truth` when that variable is set (the mesh cache's variable),
 else `~/.cache/mine-explorer/ground-truth`.
@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import open3d as o3d
+import scipy
 
 from explorer.log import get_logger
 
@@ -43,7 +44,8 @@ def cache_dir() -> Path:
 def code_version() -> str:
     """Hash of the code the ground truth depends on: a change to it invalidates every cached file."""
     h = hashlib.blake2b(digest_size=12)
-    h.update(f"format {FORMAT_VERSION} open3d {o3d.__version__} numpy {np.__version__}".encode())
+    h.update(f"format {FORMAT_VERSION} open3d {o3d.__version__} numpy {np.__version__} scipy {scipy.__version__}"
+             .encode())
     for src in _SOURCES:
         try:
             h.update(src.read_bytes())
