@@ -96,10 +96,12 @@ def _frontier_indices_kernel(st, lo, free, unknown):  # pragma: no cover - compi
     return out
 
 
-def _components(voxels: np.ndarray) -> list[np.ndarray]:
-    """26-connected components of a set of (k, 3) voxel indices."""
+def _components(voxels: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """26-connected components of a set of (k, 3) voxel indices, and their inclusive bounding boxes
+    (lo, hi: (m, 3) int64), all in one pass (per-component min / max calls cost more than the
+    labelling when a re-clustering touches a hundred small clusters)."""
     if len(voxels) == 0:
-        return []
+        return [], np.zeros((0, 3), np.int64), np.zeros((0, 3), np.int64)
     lo = voxels.min(axis=0)
     rel = voxels - lo
     grid = np.zeros(tuple(int(n) for n in rel.max(axis=0) + 1), bool)
@@ -107,8 +109,11 @@ def _components(voxels: np.ndarray) -> list[np.ndarray]:
     labels, _ = ndimage.label(grid, structure=np.ones((3, 3, 3), bool))
     lab = labels[rel[:, 0], rel[:, 1], rel[:, 2]]
     order = np.argsort(lab, kind="stable")
+    ordered = voxels[order]
     cuts = np.flatnonzero(np.diff(lab[order])) + 1
-    return np.split(voxels[order], cuts)
+    starts = np.concatenate([[0], cuts])
+    return (np.split(ordered, cuts), np.minimum.reduceat(ordered, starts, axis=0),
+            np.maximum.reduceat(ordered, starts, axis=0))
 
 
 def _split(voxels: np.ndarray, max_extent_vox: float) -> list[np.ndarray]:
@@ -124,6 +129,20 @@ def _split(voxels: np.ndarray, max_extent_vox: float) -> list[np.ndarray]:
             out.append(v)
             continue
         pieces += [v[side], v[~side]]
+    return out
+
+
+def _pieces(pool: np.ndarray, max_extent_vox: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The clusters of `pool` ((k, 3) frontier voxel indices): its components, those wider than
+    `max_extent_vox` split (`_split`), each with its inclusive bounding box (voxels, lo, hi)."""
+    comps, los, his = _components(pool)
+    fits = (his - los).max(axis=1) + 1 <= max_extent_vox if len(comps) else np.zeros(0, bool)
+    out = []
+    for n, comp in enumerate(comps):
+        if fits[n] or len(comp) < 2:
+            out.append((comp, los[n], his[n]))
+        else:
+            out.extend((p, p.min(axis=0), p.max(axis=0)) for p in _split(comp, max_extent_vox))
     return out
 
 
@@ -291,7 +310,7 @@ class FrontierTracker:
     def _rebuild(self, old_ids: list[int], pool: np.ndarray) -> None:
         """Replace clusters `old_ids` with the clusters of the voxels in `pool`, keeping ids by overlap."""
         shape = self.vmap.shape
-        old_vox = [self._remove(cid) for cid in old_ids]
+        old_vox = [self._voxels[cid] for cid in old_ids]
         keys, labs = np.zeros(0, np.int64), np.zeros(0, np.int64)
         if old_vox:  # keys and labels of every old voxel in one go (cluster by cluster, as before)
             v = np.concatenate(old_vox)
@@ -300,7 +319,8 @@ class FrontierTracker:
         order = np.argsort(keys)
         keys, labs = keys[order], labs[order]
         max_vox = self.max_cluster_extent_m / self.vmap.resolution_m
-        pieces = [p for comp in _components(pool) for p in _split(comp, max_vox)]
+        boxed = _pieces(pool, max_vox)
+        pieces = [p for p, _, _ in boxed]
         assigned: dict[int, int] = {}
         used: set[int] = set()
         if len(keys) and pieces:
@@ -321,15 +341,35 @@ class FrontierTracker:
                         used.add(cid)
         for cid in set(old_ids) - used:
             self._excluded.discard(cid)
-        for n, p in enumerate(pieces):
+        unchanged = self._unchanged_small(old_ids, old_vox, boxed, assigned)
+        for cid in old_ids:
+            if cid not in unchanged:
+                self._remove(cid)
+        for n, (p, lo, hi) in enumerate(boxed):
             kept_id = assigned.get(n)
             if kept_id is None:
                 kept_id = self._next_id
                 self._next_id += 1
-            self._add(kept_id, p)
+            elif kept_id in unchanged:
+                continue
+            self._add(kept_id, p, lo, hi)
 
-    def _add(self, cid: int, voxels: np.ndarray) -> None:
-        lo, hi = voxels.min(axis=0), voxels.max(axis=0)
+    def _unchanged_small(self, old_ids: list[int], old_vox: list[np.ndarray], boxed: list, assigned: dict[int, int]
+                         ) -> set[int]:
+        """The old ids of the unreported clusters (under `min_cluster_voxels`) that a re-clustering gave
+        back voxel for voxel, in the same order: their filing (box, hash cells) would come out the same,
+        and with nothing to describe, re-filing them is all a rebuild would do (most of the clusters a
+        scan's box touches are such specks)."""
+        before = dict(zip(old_ids, old_vox, strict=True))
+        out = set()
+        for n, cid in assigned.items():
+            p, old = boxed[n][0], before[cid]
+            if len(p) < self.min_cluster_voxels and p.shape == old.shape and np.array_equal(p, old):
+                out.add(cid)
+        return out
+
+    def _add(self, cid: int, voxels: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        """File cluster `cid`: its voxels (k, 3) and inclusive bounding box lo, hi (3,) int64."""
         self._voxels[cid] = voxels
         self._boxes[cid] = (lo, hi)
         self._box_ints[cid] = (int(lo[0]), int(lo[1]), int(lo[2]), int(hi[0]), int(hi[1]), int(hi[2]))

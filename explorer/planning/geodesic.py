@@ -12,6 +12,7 @@ passable voxel (a frontier, a region centroid near a wall) are joined to the pas
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from explorer.compute_clock import compute_time
 from explorer.log import get_logger
@@ -46,7 +47,7 @@ class GeodesicField:
             self.distance = np.full((1, 1, 1), np.inf)
         else:
             snap = validity.snapshot()  # shared with the planner: no second gather of the map
-            self.passable = _coarsen_any(snap.mask, self.coarsen).copy()
+            self.passable = _coarsen_any(snap.mask, self.coarsen)
             self.corner = snap.corner.copy()
             seeds, seed_dist = self._snap(self.source[None])[0]
             self.distance = grid_dijkstra(self.passable, seeds, seed_dist, self.cell_m, max_distance_m)
@@ -85,13 +86,44 @@ class GeodesicField:
 
 
 def _coarsen_any(mask: np.ndarray, factor: int) -> np.ndarray:
-    """(ceil(nx/f), ceil(ny/f), ceil(nz/f)) bool: a cell is True when any of its voxels is."""
+    """(ceil(nx/f), ceil(ny/f), ceil(nz/f)) bool: a cell is True when any of its voxels is. Always a new
+    array (the planner's snapshot mask it is given changes in place).
+
+    Compiled, axis by axis: numpy's pad + six-axis reshape + `any` took about 12 ms on a
+    mine-sized snapshot, most of a CheckPower's way-home field."""
     if factor == 1:
-        return np.ascontiguousarray(mask)
-    pad = [(0, (-n) % factor) for n in mask.shape]
-    m = np.pad(mask, pad)
-    nx, ny, nz = (s // factor for s in m.shape)
-    return np.ascontiguousarray(m.reshape(nx, factor, ny, factor, nz, factor).any(axis=(1, 3, 5)))
+        return np.array(mask, dtype=np.bool_, order="C")
+    out = np.zeros(tuple(-(-n // factor) for n in mask.shape), dtype=np.bool_)
+    _coarsen_any_kernel(np.ascontiguousarray(mask, dtype=np.bool_), factor, out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _coarsen_any_kernel(mask, factor, out):  # pragma: no cover - compiled
+    """OR `mask` into `out` one axis at a time (x, then y, then z), as bytes: the first two passes run
+    over whole contiguous rows (vectorised), the last over a quarter of the data at factor 2."""
+    nx, ny, nz = mask.shape
+    mx, my, _ = out.shape
+    src = mask.view(np.uint8).reshape(nx, ny * nz)
+    rows = np.zeros((mx, ny * nz), np.uint8)
+    for i in range(nx):
+        r = rows[i // factor]
+        s = src[i]
+        for q in range(ny * nz):
+            r[q] |= s[q]
+    rows3 = rows.reshape(mx, ny, nz)
+    cols = np.zeros((mx, my, nz), np.uint8)
+    for a in range(mx):
+        for j in range(ny):
+            c = cols[a, j // factor]
+            s = rows3[a, j]
+            for k in range(nz):
+                c[k] |= s[k]
+    dst = out.view(np.uint8)
+    for a in range(mx):
+        for b in range(my):
+            for k in range(nz):
+                dst[a, b, k // factor] |= cols[a, b, k]
 
 
 def path_costs(validity: ValidityChecker, source: np.ndarray, targets: np.ndarray, coarsen: int = 1,
