@@ -16,6 +16,7 @@ map, planner timeout, battery) come back as a `NavResult` with a message and a l
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field, fields
 from enum import Enum
@@ -124,7 +125,11 @@ class NavParams:
     deterministic runs). planning_time_s: OMPL time limit (None: the planner's). home_coarsen: grid
     coarsening of the way-home field. max_recovery_m: how far a drifted start may be moved.
     frontiers_event_period_s: simulated seconds between two FrontiersEvents while flying (the frontier
-    tracker is lazy: reading its clusters for the event is what costs; 0 = every scan)."""
+    tracker is lazy: reading its clusters for the event is what costs; 0 = every scan).
+    frontiers_event_min_wall_s: and at least this much wall-clock time between two while flying, unless
+    the think time is fixed (deterministic runs keep their event stream): a console shows a few updates
+    a second, while a mission simulated at 20x real time would read the clusters 20 times a second for
+    it. The frontiers at the end of each flight always go out."""
 
     max_replans: int = 5
     scan_spacing_m: float | None = None
@@ -138,6 +143,7 @@ class NavParams:
     max_recovery_m: float = 1.5
     display_points: int = 2000
     frontiers_event_period_s: float = 1.0
+    frontiers_event_min_wall_s: float = 0.25
 
 
 @dataclass
@@ -160,6 +166,7 @@ class NavContext:
     on_map_update: Callable[[Any, Any], Sequence[Event] | None] | None = None
     stats: NavStats = field(default_factory=NavStats)
     last_frontiers_event_s: float = -np.inf
+    last_frontiers_event_wall_s: float = -np.inf
     frontiers_stale: bool = False
 
 
@@ -415,12 +422,20 @@ def expand_map(ctx: NavContext, stats: NavStats | None = None,
             ctx.frontiers.update(update)
         stats.frontier_time_s += compute_time() - t0
         ctx.frontiers_stale = True
-    if ctx.frontiers_stale and (emit_frontiers or ctx.clock.time_s - ctx.last_frontiers_event_s
-                                >= ctx.params.frontiers_event_period_s - 1e-9):
+    if ctx.frontiers_stale and (emit_frontiers or _frontiers_event_due(ctx)):
         yield frontiers_event(ctx, stats)
     if ctx.on_map_update is not None:
         yield from ctx.on_map_update(scan, update) or ()
     return update
+
+
+def _frontiers_event_due(ctx: NavContext) -> bool:
+    """Whether a FrontiersEvent is due while flying: see NavParams.frontiers_event_min_wall_s."""
+    p = ctx.params
+    if ctx.clock.time_s - ctx.last_frontiers_event_s < p.frontiers_event_period_s - 1e-9:
+        return False
+    return p.think_time_s is not None or time.perf_counter() - ctx.last_frontiers_event_wall_s >= \
+        p.frontiers_event_min_wall_s
 
 
 def frontiers_event(ctx: NavContext, stats: NavStats | None = None) -> FrontiersEvent:
@@ -429,6 +444,7 @@ def frontiers_event(ctx: NavContext, stats: NavStats | None = None) -> Frontiers
     clusters = ctx.frontiers.clusters
     (stats or ctx.stats).frontier_time_s += compute_time() - t0
     ctx.last_frontiers_event_s = float(ctx.clock.time_s)
+    ctx.last_frontiers_event_wall_s = time.perf_counter()
     ctx.frontiers_stale = False
     return FrontiersEvent(ctx.clock.time_s, clusters=[_cluster_dict(c) for c in clusters])
 
