@@ -232,3 +232,23 @@ def test_frontiers_are_noted_each_scan_and_sent_once_per_simulated_second(corrid
     eager.recompute_all()
     assert np.array_equal(eager.frontier_voxel_indices(), ctx.frontiers.frontier_voxel_indices())
     assert {c["id"] for c in sent[-1].clusters} == {c.id for c in ctx.frontiers.clusters}
+
+
+def test_frontier_events_are_rate_limited_in_wall_time_only_with_measured_thinking(corridor):
+    """With measured think time a FrontiersEvent while flying also waits frontiers_event_min_wall_s of
+    wall-clock time (a viewer sees a few a second); the one at the end of the flight always goes out.
+    A fixed think time keeps the simulated-time schedule, so its event stream does not depend on the
+    machine."""
+    from explorer.mapping import FrontierTracker
+    from explorer.mission.events import FrontiersEvent
+
+    _, vmap, sensor = corridor
+    counts = {}
+    for think in (None, 0.1):
+        ctx = make_ctx(vmap, sensor, scan_spacing_m=None, think_time_s=think, frontiers_event_min_wall_s=1e9)
+        ctx.frontiers = FrontierTracker(vmap)
+        ctx.frontiers.recompute_all()
+        events, out = run(navigate(ctx, np.array([9.0, 1.4, 1.0])))
+        assert out.result is NavResult.EXECUTED, out.message
+        counts[think] = sum(isinstance(e, FrontiersEvent) for e in events)
+    assert counts[None] <= 2 < counts[0.1]
