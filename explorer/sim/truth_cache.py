@@ -88,14 +88,15 @@ def store(key: str, fields: dict) -> None:
     """Write a GroundTruth's fields (as `load` returns them) for `key`; failures are only logged."""
     path = cache_path(key)
     shape = np.asarray(fields["reachable"].shape, dtype=np.int64)
-    arrays = {name: np.packbits(np.asarray(fields[name], dtype=bool).ravel()) for name in _GRIDS}
-    arrays.update({name: np.float64(fields[name]) for name in _VOLUMES})
+    arrays: dict[str, np.ndarray] = {name: np.packbits(np.asarray(fields[name], dtype=bool).ravel())
+                                     for name in _GRIDS}
+    arrays.update({name: np.asarray(fields[name], dtype=np.float64) for name in _VOLUMES})
     tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savez(tmp, key=np.str_(key), format=np.int64(FORMAT_VERSION), shape=shape,
                  origin=np.asarray(fields["origin"], dtype=np.float64),
-                 resolution_m=np.float64(fields["resolution_m"]), **arrays)
+                 resolution_m=np.float64(fields["resolution_m"]), allow_pickle=False, **arrays)
         tmp.replace(path)
     except OSError as exc:
         log.debug("ground-truth cache not written (%s)", exc)
