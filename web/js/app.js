@@ -318,7 +318,7 @@ function renderRegion(n) {
   $("region-detail").innerHTML = `
     <div class="head"><b>${esc(n.id)}</b> <span class="chip">${esc(n.type)}</span>
       <span class="chip" style="color:var(--${n.state})">${esc(n.state)}</span>${chosen}${rejected}</div>
-    ${sentence ? `<p class="why">${esc(sentence)}</p>` : '<p class="muted small">The last decision says nothing about this region.</p>'}
+    ${sentence ? `<p class="why">${esc(sentence)}</p>` : '<p class="why muted small">The last decision says nothing about this region.</p>'}
     ${reasons && reasons.length ? `<ul class="reasons">${reasons.map((r) => `<li>${esc(r)}</li>`).join("")}</ul>` : ""}
     <dl class="kv">
       <dt>exp</dt><dd>${esc(p.exp)}</dd><dt>vis</dt><dd>${esc(p.vis)}</dd><dt>gas</dt><dd>${esc(p.gas)}</dd>
