@@ -117,6 +117,13 @@ class SimClock:
         return self.time_s
 
 
+# A conflict this close to the goal (the map filled in around a frontier viewpoint) ends the flight where
+# the path is still valid instead of re-planning: the camera sees 10 m, a metre short of the viewpoint sees
+# the same frontier, and the re-plan would cost a planner call (5 of 14 re-plans in a problem-1 mission).
+# Not on the way home (CheckPower off): home is where the drone must end.
+STOP_SHORT_M = 1.0
+
+
 @dataclass
 class NavParams:
     """max_replans: re-plans after conflicts before PATH_NOT_FOUND. scan_spacing_m: metres flown
@@ -359,17 +366,37 @@ def _execute(ctx: NavContext, path: np.ndarray, stats: NavStats, flown: list) ->
         spacing = ctx.drone.max_speed_mps * period
     configurations = densify(path, max(spacing, 1e-3))[1:]
     validity = ctx.planner.validity
-    for k, q in enumerate(configurations):
+    step = 0.25 * validity.resolution_m
+    k = 0
+    while k < len(configurations):
         if ctx.should_abort():
             return "abort"
         remaining = np.vstack([ctx.drone.position[None], configurations[k:]])
-        bad = validity.first_invalid(remaining)
+        bad = validity.first_invalid(remaining, step)
         if bad is not None:
-            where = densify(remaining, 0.25 * validity.resolution_m)[bad]
+            where = densify(remaining, step)[bad]
+            keep = _valid_prefix(remaining, bad, step) if ctx.params.check_power else 0
+            if keep and np.linalg.norm(where - configurations[-1]) <= STOP_SHORT_M:
+                log.info("CheckCollision: conflict at %s next to the goal; the flight ends short of it",
+                         where.round(2).tolist())
+                configurations = configurations[:k + keep]
+                continue
             log.info("CheckCollision: remaining path conflicts with the map at %s", where.round(2).tolist())
             return f"conflict at {where.round(2).tolist()}"
-        yield from _move_and_scan(ctx, q, stats, flown)
+        yield from _move_and_scan(ctx, configurations[k], stats, flown)
+        k += 1
     return "done"
+
+
+def _valid_prefix(remaining: np.ndarray, bad: int, step_m: float) -> int:
+    """How many configurations after the drone's position (remaining[0]) can still be flown when the
+    first invalid sample of densify(remaining, step_m) is `bad`: every vertex before the segment holding
+    it, and that segment's start vertex unless it is the invalid sample itself."""
+    lengths = np.linalg.norm(np.diff(remaining, axis=0), axis=1)
+    counts = np.maximum(np.ceil(lengths / step_m).astype(np.int64), 1)
+    starts = np.cumsum(counts) - counts
+    segment = int(np.searchsorted(starts, bad, side="right") - 1)
+    return segment if starts[segment] < bad else segment - 1
 
 
 def _move_and_scan(ctx: NavContext, q: np.ndarray, stats: NavStats,

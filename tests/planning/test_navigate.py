@@ -252,3 +252,12 @@ def test_frontier_events_are_rate_limited_in_wall_time_only_with_measured_thinki
         assert out.result is NavResult.EXECUTED, out.message
         counts[think] = sum(isinstance(e, FrontiersEvent) for e in events)
     assert counts[None] <= 2 < counts[0.1]
+
+
+def test_valid_prefix_counts_the_configurations_before_the_conflict():
+    from explorer.planning.navigate import _valid_prefix
+
+    remaining = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]])  # 4 samples a segment at 0.25 m
+    assert _valid_prefix(remaining, 9, 0.25) == 2  # inside the last segment: its start vertex is fine
+    assert _valid_prefix(remaining, 8, 0.25) == 1  # the last segment's start vertex itself is invalid
+    assert _valid_prefix(remaining, 2, 0.25) == 0  # already the first segment: nothing to fly
