@@ -29,6 +29,7 @@ from explorer.log import get_logger
 log = get_logger(__name__)
 
 FORMAT_VERSION = 1
+MAX_FILES = 32  # ground-truth files kept (see prune)
 _GRIDS = ("reachable", "feasible", "reachable_centres", "feasible_centres", "interior", "hazard")
 _VOLUMES = ("reachable_free_volume_m3", "feasible_free_volume_m3", "interior_volume_m3")
 _SOURCES = (Path(__file__).with_name("ground_truth.py"),
@@ -102,3 +103,22 @@ def store(key: str, fields: dict) -> None:
         log.debug("ground-truth cache not written (%s)", exc)
         with contextlib.suppress(OSError):
             tmp.unlink(missing_ok=True)
+        return
+    prune(path.parent)
+
+
+def prune(folder: Path, keep: int = MAX_FILES) -> int:
+    """Delete all but the `keep` most recently written ground-truth files in `folder` (every code
+    change and scene edit leaves a file of up to a few MB behind); returns how many were deleted.
+    Files another process removes meanwhile are skipped."""
+    files = []
+    for f in folder.glob("truth-*.npz"):
+        with contextlib.suppress(OSError):
+            files.append((f.stat().st_mtime, f))
+    files.sort(key=lambda mf: mf[0], reverse=True)
+    removed = 0
+    for _, f in files[keep:]:
+        with contextlib.suppress(OSError):
+            f.unlink()
+            removed += 1
+    return removed

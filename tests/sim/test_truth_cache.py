@@ -85,3 +85,17 @@ def test_an_unwritable_cache_only_costs_the_computation(box, tmp_path, monkeypat
     blocker.write_text("not a folder")
     monkeypatch.setenv("EXPLORER_CACHE_DIR", str(blocker))
     assert compute_ground_truth(box).reachable_free_volume_m3 == pytest.approx(6 * 4 * 2.5, rel=0.03)
+
+
+def test_the_cache_keeps_only_the_newest_files(tmp_path) -> None:
+    import os
+
+    from explorer.sim.truth_cache import prune
+
+    for n in range(5):
+        f = tmp_path / f"truth-{n}.npz"
+        f.write_bytes(b"x")
+        os.utime(f, (1000 + n, 1000 + n))
+    (tmp_path / "other.txt").write_text("not ours")
+    assert prune(tmp_path, keep=2) == 3
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["other.txt", "truth-3.npz", "truth-4.npz"]
