@@ -23,9 +23,9 @@ import os
 import statistics
 import subprocess
 import sys
-import tarfile
-import tempfile
 from pathlib import Path
+
+from git_tree import revision_tree  # benchmarks/git_tree.py (this script's folder)
 
 REPO = Path(__file__).resolve().parents[1]
 BEHAVIOUR = ("coverage", "t90_s", "planner_calls", "scans", "regions_explored", "regions_discovered",
@@ -52,22 +52,6 @@ out["load1"] = os.getloadavg()[0]
 out["trajectory_digest"] = hashlib.blake2b(mission.trajectory.round(6).tobytes(), digest_size=8).hexdigest()
 print("METRICS " + json.dumps(out))
 """
-
-
-def checkout(commit: str) -> Path:
-    """The tree of `commit` under /tmp (extracted once per commit hash)."""
-    sha = subprocess.run(["git", "rev-parse", commit], capture_output=True, text=True, check=True,
-                         cwd=REPO).stdout.strip()
-    root = Path(tempfile.gettempdir()) / "bench_mission_speed" / sha[:12]
-    if not (root / "explorer").is_dir():
-        root.mkdir(parents=True, exist_ok=True)
-        archive = subprocess.run(["git", "archive", sha], capture_output=True, check=True, cwd=REPO).stdout
-        tar_path = root / "tree.tar"
-        tar_path.write_bytes(archive)
-        with tarfile.open(tar_path) as tar:
-            tar.extractall(root, filter="data")
-        tar_path.unlink()
-    return root
 
 
 def run_mission(tree: Path, scene: str, preset: str, seed: int, think: str = "measured") -> dict:
@@ -100,7 +84,7 @@ def main() -> None:
     ap.add_argument("--think-time", default="measured",
                     help="'measured' or fixed seconds per decision (0: compare trajectories exactly)")
     args = ap.parse_args()
-    trees = {"old": checkout(args.before), "new": REPO}
+    trees = {"old": revision_tree(args.before, "bench_mission_speed"), "new": REPO}
     jobs = [(s, p, int(k)) for s, p, k in (j.split(":") for j in args.jobs.split(","))]
     if args.warmup:
         for tree in trees.values():

@@ -38,6 +38,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from git_tree import revision_tree  # benchmarks/git_tree.py (this script's folder)
+
 from explorer.knowledge import Reasoner, RegionCosts, SemanticGraph
 from explorer.knowledge.synthetic import move_robot_to_dead_end, random_mine_graph, straight_line_costs
 
@@ -133,24 +135,20 @@ def _child(source: Path | None, n: int, args: argparse.Namespace) -> list[float]
 
 
 def _compare(args: argparse.Namespace) -> None:
-    repo = Path(__file__).resolve().parents[1]
-    with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(["git", "-C", str(repo), "archive", args.before, "explorer"], check=True,
-                                 capture_output=True).stdout
-        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-        print(f"before = {args.before}, now = working tree; {args.rounds} alternating rounds per size")
-        print(_header())
-        for n in args.sizes:
-            runs: dict[str, list[list[float]]] = {"before": [], "now": []}
-            for r in range(args.rounds):
-                order = [("before", Path(tmp)), ("now", None)]
-                for label, source in order if r % 2 == 0 else order[::-1]:
-                    runs[label].append(_child(source, n, args))
-            med = {k: [statistics.median(v[i] for v in runs[k]) for i in range(len(COLUMNS))] for k in runs}
-            for label in ("before", "now"):
-                print(f"{n:>8} {label:>6}" + " ".join(f"{v:>10.2f}" for v in med[label]))
-            ratio = [b / a if a > 0 else float("nan") for b, a in zip(med["before"], med["now"], strict=True)]
-            print(f"{n:>8} {'ratio':>6}" + " ".join(f"{v:>9.2f}x" for v in ratio) + "   (before / now)")
+    tmp = revision_tree(args.before, "bench_reasoner")
+    print(f"before = {args.before}, now = working tree; {args.rounds} alternating rounds per size")
+    print(_header())
+    for n in args.sizes:
+        runs: dict[str, list[list[float]]] = {"before": [], "now": []}
+        for r in range(args.rounds):
+            order = [("before", tmp), ("now", None)]
+            for label, source in order if r % 2 == 0 else order[::-1]:
+                runs[label].append(_child(source, n, args))
+        med = {k: [statistics.median(v[i] for v in runs[k]) for i in range(len(COLUMNS))] for k in runs}
+        for label in ("before", "now"):
+            print(f"{n:>8} {label:>6}" + " ".join(f"{v:>10.2f}" for v in med[label]))
+        ratio = [b / a if a > 0 else float("nan") for b, a in zip(med["before"], med["now"], strict=True)]
+        print(f"{n:>8} {'ratio':>6}" + " ".join(f"{v:>9.2f}x" for v in ratio) + "   (before / now)")
 
 
 def main() -> None:
