@@ -39,7 +39,7 @@ from explorer.planning.geodesic import GeodesicField
 from explorer.planning.goal_selection import Goal, set_goal
 from explorer.planning.motion_planner import MotionPlanner, PlanResult, set_mp_query
 from explorer.planning.power import estimate_power
-from explorer.planning.validity import FREE, densify
+from explorer.planning.validity import FREE, densify, segment_samples
 
 log = get_logger(__name__)
 
@@ -392,8 +392,7 @@ def _valid_prefix(remaining: np.ndarray, bad: int, step_m: float) -> int:
     """How many configurations after the drone's position (remaining[0]) can still be flown when the
     first invalid sample of densify(remaining, step_m) is `bad`: every vertex before the segment holding
     it, and that segment's start vertex unless it is the invalid sample itself."""
-    lengths = np.linalg.norm(np.diff(remaining, axis=0), axis=1)
-    counts = np.maximum(np.ceil(lengths / step_m).astype(np.int64), 1)
+    counts = segment_samples(remaining, step_m)
     starts = np.cumsum(counts) - counts
     segment = int(np.searchsorted(starts, bad, side="right") - 1)
     return segment if starts[segment] < bad else segment - 1

@@ -27,6 +27,13 @@ FREE = 1  # the map's voxel state for known free space (explorer.mapping.voxel_m
 ROOMY_PENALTY_M = 1.0  # see ValidityChecker.nearest_valid_state(roomy_margin_m=...)
 
 
+def segment_samples(path: np.ndarray, step_m: float) -> np.ndarray:
+    """(k - 1,) int64: how many samples `densify` puts on each segment of the (k, 3) polyline, its
+    start vertex included and its end vertex not (the last vertex closes the sequence)."""
+    d = np.diff(np.asarray(path, dtype=np.float64).reshape(-1, 3), axis=0)
+    return np.maximum(np.ceil(np.linalg.norm(d, axis=1) / step_m).astype(np.int64), 1)
+
+
 def densify(path: np.ndarray, step_m: float) -> np.ndarray:
     """Samples along a polyline no further apart than `step_m`, vertices included.
 
@@ -36,7 +43,7 @@ def densify(path: np.ndarray, step_m: float) -> np.ndarray:
     if len(path) < 2:
         return path.copy()
     d = path[1:] - path[:-1]
-    n = np.maximum(np.ceil(np.linalg.norm(d, axis=1) / step_m).astype(np.int64), 1)
+    n = segment_samples(path, step_m)
     seg = np.repeat(np.arange(len(d)), n)  # all segments at once: CheckCollision runs this every scan
     k = np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n)
     t = k.astype(np.float64)[:, None] / n[seg][:, None]
