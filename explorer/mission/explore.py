@@ -204,6 +204,7 @@ def note_visit(ctx: MissionContext, outcome: NavOutcome) -> None:
 def note_unaffordable(ctx: MissionContext, outcome: NavOutcome) -> bool:
     """CheckPower refused this goal: never try it again (the battery only goes down). Returns whether
     there was a frontier goal to set aside (False: nothing else to try)."""
+    ctx.battery_refusals += 1
     goal = outcome.goal
     if goal is None or goal.cluster_id is None:
         return False

@@ -158,6 +158,7 @@ def set_aside(ctx: MissionContext, target: str, result: NavResult, failures: dic
     home (a nearer one may not be). PathNotFound twice: excluded. Either way the rules then reject it
     as unreachable."""
     if result is NavResult.BATTERY_LIMIT:
+        ctx.battery_refusals += 1
         ctx.unreachable.add(target)
         return
     failures[target] = failures.get(target, 0) + 1

@@ -131,6 +131,8 @@ class Mission:
         stopped = None
         try:
             reason = yield from self._observe(STRATEGY_FUNCTIONS[self.config.strategy](ctx), t0)
+            if reason == "explored" and ctx.battery_refusals:
+                reason = "budget"  # nothing left within the battery's reach; what is beyond it is not done
         except MissionStop as stop:
             stopped = stop.kind
             reason = {"abort": "aborted", "recall": "recalled", "steps": "step_limit"}[stop.kind]

@@ -7,10 +7,17 @@ simplified and smoothed by OMPL's simplifier, then re-checked at a quarter voxel
 snapshot; if smoothing broke validity, the unsimplified path is kept instead.
 
 Planners are chosen by name from `PLANNERS` (every OMPL geometric planner the bindings expose).
+
+Determinism: OMPL draws every sampler's seed from one process-wide generator, so seeding it once per
+process made a mission's plans depend on every query the process had run before (the same seed flew
+a different mission as the second one in a server or a worker: coverage 0.71, then 0.53, then 0.44).
+Each query now re-seeds that generator from (planner seed, query number) just before OMPL creates
+its samplers, under a lock, so query k of a mission gets the same random numbers in any process.
 """
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -30,7 +37,8 @@ ou.setLogLevel(ou.LOG_WARN)
 _PLANNER_NAMES = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "SORRTstar", "AORRTC", "BITstar",
                   "PRM", "PRMstar", "KPIECE1", "BKPIECE1", "LBKPIECE1", "FMT", "BFMT")
 PLANNERS: dict[str, type] = {name: getattr(og, name) for name in _PLANNER_NAMES if hasattr(og, name)}
-_seeded: list[int] = []
+# Held from re-seeding until the query's last sample: OMPL's seed generator is process-wide.
+_OMPL_RNG_LOCK = threading.Lock()
 # Motion checks every quarter voxel, in OMPL and in the re-check alike: the re-check then samples the
 # same points OMPL checked on its own edges (same segment count) and catches what simplification broke.
 CHECK_STEP_VOXELS = 0.25
@@ -107,13 +115,9 @@ class MotionPlanner:
         self.validity = ValidityChecker(vmap, robot_radius_m, safety_margin_m, discretisation_allowance_m)
         self.time_limit_s = float(time_limit_s)
         self.range_m = range_m
+        self.seed = int(seed)
         self.planner_calls = 0
         self.validity_checks = 0
-        if not _seeded:  # OMPL's seed is process-wide and only takes effect before its first sample
-            ou.RNG.setSeed(int(seed) + 1)
-            _seeded.append(int(seed))
-        elif _seeded[0] != int(seed):
-            log.debug("OMPL already seeded with %d in this process; seed %d ignored", _seeded[0], seed)
 
     @property
     def robot_radius_m(self) -> float:
@@ -161,17 +165,19 @@ class MotionPlanner:
         direct = np.stack([q.start, q.goal])
         if self._dense_ok(snap, direct, counter):
             return PlanResult(PlanStatus.EXACT, direct, length_m=path_length(direct), message="direct")
-        ss, space = self._setup(snap, q, counter)
-        status = ss.solve(q.time_limit_s)
-        if not ss.haveExactSolutionPath():
-            timed_out = status.getStatus() in (ob.PlannerStatus.TIMEOUT,
-                                               ob.PlannerStatus.APPROXIMATE_SOLUTION)
-            return PlanResult(PlanStatus.TIMEOUT if timed_out else PlanStatus.NOT_FOUND,
-                              message=f"OMPL {self.planner_name}: {status.asString()} "
-                              f"within {q.time_limit_s:.2f} s")
-        raw = _path_array(ss.getSolutionPath())
-        ss.simplifySolution(q.simplify_time_s)
-        smooth = _path_array(ss.getSolutionPath())
+        with _OMPL_RNG_LOCK:
+            _seed_ompl(query_seed(self.seed, self.planner_calls))
+            ss, space = self._setup(snap, q, counter)
+            status = ss.solve(q.time_limit_s)
+            if not ss.haveExactSolutionPath():
+                timed_out = status.getStatus() in (ob.PlannerStatus.TIMEOUT,
+                                                   ob.PlannerStatus.APPROXIMATE_SOLUTION)
+                return PlanResult(PlanStatus.TIMEOUT if timed_out else PlanStatus.NOT_FOUND,
+                                  message=f"OMPL {self.planner_name}: {status.asString()} "
+                                  f"within {q.time_limit_s:.2f} s")
+            raw = _path_array(ss.getSolutionPath())
+            ss.simplifySolution(q.simplify_time_s)
+            smooth = _path_array(ss.getSolutionPath())
         for path, how in ((smooth, "simplified"), (raw, "unsimplified (smoothing broke validity)")):
             path = _pin_ends(path, q)
             if self._dense_ok(snap, path, counter):
@@ -208,6 +214,23 @@ class MotionPlanner:
         samples = densify(path, CHECK_STEP_VOXELS * snap.resolution_m)
         counter[0] += len(samples)
         return bool(snap.is_valid(samples).all())
+
+
+def query_seed(seed: int, call: int) -> int:
+    """OMPL's seed for query number `call` of a planner seeded `seed`: positive (OMPL ignores 0),
+    different for neighbouring seeds and calls, the same in every process."""
+    return (int(seed) * 1_000_003 + int(call) * 7919) % 2_147_483_629 + 1
+
+
+def _seed_ompl(seed: int) -> None:
+    """Re-seed OMPL's process-wide seed generator. OMPL logs an error when samplers were made before
+    (they keep their own sequences; ours are made afresh per query, after this), so it is muted."""
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(seed)
+    finally:
+        ou.setLogLevel(level)
 
 
 def _path_array(path) -> np.ndarray:

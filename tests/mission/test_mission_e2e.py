@@ -1,6 +1,8 @@
 """End-to-end missions on small scenes: full exploration with return home, hazards and a too-narrow
 passage discovered and never entered, a budget that forces an early return."""
 
+from pathlib import Path
+
 import numpy as np
 
 from explorer.mission.events import DecisionEvent, EndEvent, MoveEvent
@@ -61,6 +63,15 @@ def test_a_budget_forces_an_early_safe_return(fly):
     assert m.returned_home
     assert m.exploration_time_s <= 25.0
     assert m.battery_left_s >= 0.0
-    assert m.end_reason in ("budget", "explored")
+    assert m.end_reason == "budget"  # what it left was out of the battery's reach, not explored
     full, _ = fly("corridor")
     assert m.volume_free_m3 < full.metrics().volume_free_m3
+
+
+def test_the_same_seed_flies_the_same_mission_again_in_the_same_process(crossroads_mission, fly):
+    """A server or a bench worker runs many missions in one process: the second run of a seed must
+    not inherit random state from the first (OMPL's seed generator is process-wide)."""
+    first, _ = crossroads_mission
+    again, _ = fly(Path(__file__).parent / "scenes" / "crossroads")
+    assert first.ctx.planner.planner_calls == again.ctx.planner.planner_calls
+    assert np.array_equal(first.trajectory, again.trajectory)

@@ -117,3 +117,20 @@ def test_disconnected_goal_times_out_without_exception():
 def test_validity_requirement_is_radius_margin_and_half_voxel(corridor):
     planner = MotionPlanner(corridor[1], 0.3, safety_margin_m=0.1)
     assert planner.validity.required_clearance_m == pytest.approx(0.3 + 0.1 + 0.1, abs=2e-3)
+
+
+def test_query_k_gives_the_same_path_in_any_process_history(corridor):
+    """OMPL's seed generator is process-wide: a planner's k-th query must not depend on what other
+    planners (earlier missions in a server or a worker) asked before it."""
+    _, vmap = corridor
+    start, goal = np.array([1.0, 1.0, 1.2]), np.array([11.0, 9.0, 1.2])
+
+    def two_paths(seed: int) -> list[np.ndarray]:
+        planner = MotionPlanner(vmap, RADIUS, seed=seed)
+        return [planner.plan(start, goal).path for _ in range(2)]
+
+    first = two_paths(3)
+    MotionPlanner(vmap, RADIUS, seed=9).plan(start, goal)  # other queries in between
+    again = two_paths(3)
+    assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
+    assert not np.array_equal(first[0], two_paths(4)[0])  # the seed matters
