@@ -149,6 +149,26 @@ def test_console_shows_api_errors_clearly(console_url, new_page):
     playwright_api.expect(toast).to_contain_text("not valid YAML", timeout=20_000)
 
 
+def test_a_mission_started_elsewhere_brings_its_scene_into_the_panel(console_url, new_page):
+    """A mission started through the API on another scene than the selected one: the console follows
+    it, and the Scene panel turns to that scene (its facts and endurance belong to the mission)."""
+    page = new_page(1400, 900)
+    expect = playwright_api.expect
+    page.goto(console_url["console"])
+    expect(page.locator("#server-badge")).to_have_text("online", timeout=20_000)
+    expect(page.locator("#scene-select")).to_have_value("tjunction")
+    created = page.request.post(f"{console_url['console']}api/missions",
+                                data={"scene": "corridor", "strategy": "nearest", "budget_s": 20})
+    assert created.ok, created.text()
+    mission_id = created.json()["id"]
+    page.reload()
+    expect(page.locator("#mission-id")).to_have_text(mission_id, timeout=20_000)
+    expect(page.locator("#scene-select")).to_have_value("corridor", timeout=20_000)
+    expect(page.locator("#scene-facts")).to_contain_text("reachable free", timeout=30_000)
+    expect(page.locator("#history tbody tr").first).to_contain_text("corridor", timeout=30_000)
+    expect(page.locator("#mission-badge")).to_contain_text("no mission", timeout=90_000)  # it ends
+
+
 def _wait_for_text(page, selector: str, ok, timeout_s: float = 60.0) -> str:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:

@@ -6,7 +6,7 @@ import { GraphMap } from "./graphmap.js";
 const $ = (id) => document.getElementById(id);
 const state = {
   online: false, health: null, scenes: [], scene: null, followed: null, detail: null, graph: null,
-  stream: null, graphDirty: true, polling: null, viserSet: false, selectedRegion: null,
+  stream: null, graphDirty: true, polling: null, viserSet: false, selectedRegion: null, sceneShown: false,
 };
 
 const FORMULAS = {
@@ -204,6 +204,7 @@ async function control(action) {
 
 function follow(id, running) {
   state.followed = id;
+  state.sceneShown = false;
   state.graphDirty = true;
   state.selectedRegion = null;
   $("mission-id").textContent = id;
@@ -232,6 +233,7 @@ async function poll() {
     if (id !== state.followed) return;
     state.detail = d;
     running = d.state === "running";
+    if (!state.sceneShown) { state.sceneShown = true; await showMissionScene(d.scene); }
     renderStatus(d);
     renderDecision(d.last_decision);
     drawCoverage($("coverage-chart"), d.coverage_curve);
@@ -246,6 +248,16 @@ async function poll() {
   }
   updateButtons();
   if (running) state.polling = setTimeout(poll, 500);
+}
+
+// A mission followed from the history or started elsewhere (the API, another console) may fly another
+// scene than the one selected: the Scene panel turns to it once, so its facts, the graph's floor plan
+// and the battery bar (the scene's endurance) belong to the mission on screen.
+async function showMissionScene(name) {
+  const sel = $("scene-select");
+  if (!name || sel.value === name || !state.scenes.some((s) => s.name === name)) return;
+  sel.value = name;
+  await selectScene(name);
 }
 
 function drawGraph() {
