@@ -63,6 +63,10 @@ SPECK_MAX_VOXELS = 20
 # to such patches gained 0.1-1.2 m3 each in problem-4 traces, while every frontier worth a flight (20-140
 # m3) had been seen from 2.3 m or farther.
 SEEN_CLOSE_M = 2.0
+# A patch smaller than an opening (OPENING_MIN_VOXELS) is a leftover already when seen from within
+# SMALL_SEEN_CLOSE_M: in budget-120 traces, flights to 21-62 voxel patches seen from 2.0-2.5 m gained
+# 0.1-0.8 m3 each for 3-20 s of flight (a branch's SetGoal sends the drone to the farthest one).
+SMALL_SEEN_CLOSE_M = 3.0
 
 
 class ExploreResult(Enum):
@@ -145,7 +149,7 @@ def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> lis
         if ctx.surfaces is not None and ctx.surfaces.is_skin(c):
             continue
         centroid = np.asarray(c.centroid, dtype=np.float64)
-        if seen_close_up(ctx, centroid):
+        if seen_close_up(ctx, centroid, SEEN_CLOSE_M if c.size >= OPENING_MIN_VOXELS else SMALL_SEEN_CLOSE_M):
             continue
         if not ctx.hazards.empty and ctx.hazards.too_close(centroid[None], ctx.hazards.margin_m + 0.5)[0]:
             continue
