@@ -12,9 +12,16 @@ import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
-BUDGETS = {"problem-1": "unlimited", "problem-2": "470 s", "problem-3": "340 s", "problem-4": "240 s",
-           "problem-5": "loops, unlimited"}
 STRATEGIES = ("semantic", "frontier", "nearest")
+
+
+def budget_label(scene: str, preset: str) -> str:
+    """"unlimited" or "165 s": the preset's budget as the scene file gives it."""
+    from explorer.scene import load_scene  # the scenes are the one source of the budgets
+
+    budget = load_scene(scene).missions[preset].budget_s
+    loops = "loops, " if scene == "mine-loops" else ""
+    return f"{loops}unlimited" if budget is None else f"{budget:g} s"
 
 
 def _f(row: dict[str, str], key: str) -> float:
@@ -49,7 +56,7 @@ def table(rows: list[dict[str, str]]) -> str:
             think = [100 * (_f(r, "frontier_time_s") + _f(r, "reasoning_time_s") + _f(r, "planning_time_s"))
                      / _f(r, "exploration_time_s") for r in g]
             ends = Counter(r["end_reason"] for r in g)
-            label = f"{preset.split('-')[1]} ({BUDGETS.get(preset, '')})" if i == 0 else ""
+            label = f"{preset.split('-')[1]} ({budget_label(g[0]['scene'], preset)})" if i == 0 else ""
             out.append("| " + " | ".join([
                 label, strategy, str(len(g)),
                 _median_range([_f(r, "coverage") for r in g], ".2f"),

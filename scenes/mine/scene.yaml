@@ -43,8 +43,11 @@ hazards:
   - {name: dusty, box: {min: [44, -14, -0.5], max: [48, -3.5, 3.5]}, vision: dust}
 robot: {radius: 0.3, max_speed_mps: 1.0, endurance_s: 900}
 sensor: {range_m: 10.0, h_fov_deg: 360, v_fov_deg: 90, h_res_deg: 1.0, v_res_deg: 1.0, rate_hz: 5, noise_std_m: 0.01}
+# The paper's Problems 2-4 gave 470, 340 and 240 s to a drone that needed 571 s for the whole mine
+# (Table I, Problem 1): 82, 60 and 42 % of it. Ours explores this mine in about 200 s (README, Table I),
+# so the paper's seconds would never bind; the presets keep the paper's fractions of 200 s instead.
 missions:
   problem-1: {budget_s: null}
-  problem-2: {budget_s: 470}
-  problem-3: {budget_s: 340}
-  problem-4: {budget_s: 240}
+  problem-2: {budget_s: 165}
+  problem-3: {budget_s: 120}
+  problem-4: {budget_s: 85}

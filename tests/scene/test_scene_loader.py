@@ -59,7 +59,7 @@ def test_bundled_scenes_load_with_their_presets() -> None:
     assert {"mine", "mine-loops", "tjunction", "corridor"} <= set(list_scenes())
     mine = load_scene("mine")
     assert set(mine.missions) == {"problem-1", "problem-2", "problem-3", "problem-4"}
-    assert mine.missions["problem-2"].budget_s == 470 and mine.missions["problem-1"].budget_s is None
+    assert mine.missions["problem-2"].budget_s == 165 and mine.missions["problem-1"].budget_s is None
     assert load_scene("mine-loops").missions["problem-5"].budget_s is None
     assert {h.gas for h in mine.hazards} >= {"flammable"} and {h.vision for h in mine.hazards} >= {"fog", "dust"}
     assert mine.faces.dtype == np.int64 and mine.vertices.shape[1] == 3

@@ -41,7 +41,7 @@ def test_scenes_lists_bundled_with_presets(client):  # noqa: F811
     assert {"tjunction", "corridor", "mine"} <= set(scenes)
     assert scenes["tjunction"]["origin"] == "bundled"
     assert [p["name"] for p in scenes["mine"]["presets"]] == ["problem-1", "problem-2", "problem-3", "problem-4"]
-    assert scenes["mine"]["presets"][1]["budget_s"] == 470
+    assert scenes["mine"]["presets"][1]["budget_s"] == 165
 
 
 def test_scene_detail_has_ground_truth_volume(client):  # noqa: F811
