@@ -32,12 +32,15 @@ class RegionCosts:
     region. `edge_cost_m`: cost of each conn edge (a, b), either order; an edge left out falls back
     to the straight-line distance between the two region centroids (a lower bound).
     `battery_pct`: remaining battery in percent, for operator rules (``battery_pct(N)``).
+    `frontier_worth_m`: what each region's open frontier is worth, metres of flight (``worth/2``);
+    phi2 ranks the robot's neighbours by fMinDist less it. Empty = the paper's phi2, distance alone.
     `extra_facts`: further facts in clingo syntax for operator rules (e.g. ``"dusty_season."``).
     """
 
     robot_to_region_m: dict[str, float] = field(default_factory=dict)
     edge_cost_m: dict[tuple[str, str], float] = field(default_factory=dict)
     battery_pct: float | None = None
+    frontier_worth_m: dict[str, float] = field(default_factory=dict)
     extra_facts: list[str] = field(default_factory=list)
 
     def edge_cost(self, graph: SemanticGraph, a: str, b: str) -> float:
@@ -49,6 +52,6 @@ class RegionCosts:
 
     def to_facts(self, graph: SemanticGraph) -> str:
         """``cost/3`` for every conn edge (once; the rules make it symmetric), ``dist/2`` / ``unreachable/1`` for the
-        regions in `robot_to_region_m`, ``battery_pct/1`` and the extra facts."""
+        regions in `robot_to_region_m`, ``battery_pct/1``, ``worth/2`` and the extra facts."""
         text = render_facts(cost_rows(graph, self, edge_costs_cm(graph, self)))
         return text + "".join(fact.strip() + "\n" for fact in self.extra_facts)

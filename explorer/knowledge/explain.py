@@ -13,7 +13,7 @@ import clingo
 if TYPE_CHECKING:
     from explorer.knowledge.reasoner import Decision
 
-_FORMULA_WORDS = {"phi2": "the nearest candidate next to the robot (φ2)",
+_FORMULA_WORDS = {"phi2": "the nearest candidate next to the robot, less its frontier's worth (φ2)",
                   "phi3": "the cheapest route through explored regions (φ3)",
                   "phi4": "the cheapest way home (φ4)"}
 
@@ -42,8 +42,10 @@ def _phrase(atom: clingo.Symbol, decision: Decision) -> str:
         ("rejected", "unreachable"): lambda: "no path through known free space",
         ("rejected", "avoid"): lambda: f"avoided by an operator rule ({args[0]})",
         ("chosen", "cost"): lambda: f"chosen: {_FORMULA_WORDS.get(decision.formula, 'chosen')}, cost {_m(args[0])}",
-        ("beaten", "cost"): lambda: f"candidate, but its cost {_m(args[0])} is higher than the chosen "
-                                    f"{decision.chosen}'s",
+        ("beaten", "cost"): lambda: f"candidate, but its cost {_m(args[0])} (less its frontier's worth) is "
+                                    f"higher than the chosen {decision.chosen}'s",
+        ("chosen", "worth"): lambda: f"its open frontier counts as {_m(args[0])} of flight",
+        ("beaten", "worth"): lambda: f"its open frontier counts as {_m(args[0])} of flight",
         ("beaten", "no_known_route"): lambda: "candidate, but no route through explored regions reaches it",
         ("deferred", "not_neighbour"): lambda: f"candidate, but not next to the robot's region {args[0]}; "
                                                f"φ2 looks at neighbours first",

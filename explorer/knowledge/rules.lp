@@ -13,6 +13,8 @@
 %   cost(X, Y, C)    once per conn pair: cost of moving between X and Y (fMinNeigh / fMinCost).
 %   dist(R, C)       fMinDist: path cost from the robot to R.   unreachable(R): no known path.
 %   battery_pct(N)   remaining battery, percent (for operator rules).
+%   worth(R, W)      what R's open frontier is worth, in cm of flight (the mission's estimate of what
+%                    the camera will see through it); phi2 ranks neighbours by fMinDist less it.
 %   query(next)      NextBestRgn (phi2, else phi3)      query(home)  BestRgnHome (phi4).
 %
 % Extension points for operator rules (added after this file):
@@ -22,7 +24,7 @@
 
 #defined region/6.  #defined dist/2.   #defined unreachable/1.  #defined battery_pct/1.  #defined avoid/2.
 #defined avoid_route/2.  #defined penalty/2.  #defined home/1.  #defined loc/2.  #defined conn/2.
-#defined cost/3.  #defined query/1.  #defined fdim/2.
+#defined cost/3.  #defined query/1.  #defined fdim/2.  #defined worth/2.
 
 % ---- the semantic network's predicates --------------------------------------------------------
 region(R) :- region(R, _, _, _, _, _).
@@ -58,13 +60,20 @@ rejected(X, unreachable) :- open(X), unreachable(X).
 rejected(X, avoid(Why)) :- open(X), avoid(X, Why).
 
 % ---- phi2: the candidate next to the robot's region with the least fMinDist ----------------------
+% ... less what its open frontier is worth (worth/2): between two neighbours a few metres apart, the
+% one that opens onto a chamber beats the one that opens onto a dead end (the paper's phi2 compares
+% fMinDist alone; without worth facts this is exactly that).
 has_dist(X) :- dist(X, _).
 extra(X, P) :- candidate(X), P = #sum { C : penalty(X, C) }.
 fmindist(X, C + P) :- candidate(X), dist(X, C), extra(X, P).
 fmindist(X, C + P) :- candidate(X), not has_dist(X), here(Y), cost(Y, X, C), extra(X, P).
 near(X, C) :- succ(X, Y), here(Y), fmindist(X, C).
-closer(X2, X) :- near(X, C), near(X2, C2), C2 < C.
-closer(X2, X) :- near(X, C), near(X2, C), X2 < X.
+has_worth(X) :- worth(X, _).
+worth_of(X, W) :- near(X, _), worth(X, W).
+worth_of(X, 0) :- near(X, _), not has_worth(X).
+score(X, C - W) :- near(X, C), worth_of(X, W).
+closer(X2, X) :- score(X, S), score(X2, S2), S2 < S.
+closer(X2, X) :- score(X, S), score(X2, S), X2 < X.
 best(X, Y) :- near(X, _), here(Y), not closer(_, X).
 phi2 :- best(_, _).
 
@@ -84,6 +93,8 @@ target(X) :- query(next), not phi2, succ(X, Z), reach(Z).
 % ---- why the chosen region won ------------------------------------------------------------------
 chosen(X, cost(C)) :- best(X, _), near(X, C).
 beaten(X, cost(C)) :- near(X, C), not best(X, _).
+chosen(X, worth(W)) :- best(X, _), worth_of(X, W), W > 0.
+beaten(X, worth(W)) :- near(X, _), not best(X, _), worth_of(X, W), W > 0.
 deferred(X, not_neighbour(Y)) :- phi2, candidate(X), not near(X, _), here(Y).
 
 % ---- phi3 and phi4: choosing among routes ---------------------------------------------------------

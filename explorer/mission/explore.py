@@ -67,6 +67,14 @@ SEEN_CLOSE_M = 2.0
 # SMALL_SEEN_CLOSE_M: in budget-120 traces, flights to 21-62 voxel patches seen from 2.0-2.5 m gained
 # 0.1-0.8 m3 each for 3-20 s of flight (a branch's SetGoal sends the drone to the farthest one).
 SMALL_SEEN_CLOSE_M = 3.0
+# phi2 ranks the robot's neighbours by fMinDist less what their open frontier is worth: 0.1 m of flight
+# per frontier voxel (a 3 m tunnel's cross-section, ~200 voxels, is worth 20 m: the camera sees 10 m
+# down it and the drone need not fly there and back). With distance alone the drone took the east
+# branch 0.6 m nearer before the chamber tunnel (796 voxels against 470) and reached the chamber when
+# the battery had to take it home. Measured, semantic, 5 seeds, medians, worth 0 / 0.05 / 0.1 m per
+# voxel: problem-2 coverage 0.76 / 0.83 / 0.83, problem-3 0.56 / 0.71 / 0.71, problem-4 0.35 / 0.35 /
+# 0.35, problem-1 time 208 / 224 / 204 s.
+FRONTIER_WORTH_M_PER_VOXEL = 0.1
 
 
 class ExploreResult(Enum):
@@ -156,6 +164,19 @@ def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> lis
         if any(np.linalg.norm(centroid - b) < BANNED_GOAL_RADIUS_M for b in ctx.banned_goals):
             continue
         out.append(c)
+    return out
+
+
+def frontier_worth_m(ctx: MissionContext) -> dict[str, float]:
+    """Region id -> what its usable frontier is worth, metres of flight (FRONTIER_WORTH_M_PER_VOXEL per
+    voxel), for the regions that have any: the worth/2 facts phi2 ranks neighbours with."""
+    out: dict[str, float] = {}
+    for rid in ctx.regions.regions:
+        if rid in ctx.explored:
+            continue
+        voxels = sum(c.size for c in usable_clusters(ctx, ctx.regions.frontiers_of(rid)))
+        if voxels:
+            out[rid] = FRONTIER_WORTH_M_PER_VOXEL * voxels
     return out
 
 

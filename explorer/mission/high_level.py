@@ -23,6 +23,7 @@ from explorer.mission.explore import (
     ExploreResult,
     ProgressWatch,
     explore,
+    frontier_worth_m,
     mark_seen_regions,
     note_failure,
     note_visit,
@@ -48,6 +49,8 @@ def decide(ctx: MissionContext, home: bool = False) -> Generator[Event, None, De
     if not home:
         yield from mark_seen_regions(ctx)
     costs = region_costs(ctx)
+    if not home:
+        costs.frontier_worth_m = frontier_worth_m(ctx)
     decision = (ctx.reasoner.best_region_home(ctx.graph, costs) if home
                 else ctx.reasoner.next_best_region(ctx.graph, costs))
     ctx.graph.set_derived(decision.derived)

@@ -43,6 +43,22 @@ def test_phi2_picks_the_nearest_neighbour_and_explains_the_others(reasoner):
     assert d.explanation["rgn4"] == ["beaten(rgn4,cost(2000))"]
 
 
+def test_phi2_weighs_a_neighbours_distance_against_what_its_frontier_is_worth(reasoner):
+    """Two neighbours 0.6 m apart: without worth facts the nearer wins (the paper's phi2); the farther
+    one opening onto a chamber wins when the frontiers are weighed; far enough, distance wins again."""
+    graph = make_graph([("rgn1", "rgn2"), ("rgn1", "rgn3")], {"rgn1"}, "rgn1")
+    c = costs(dist_m={"rgn2": 2.5, "rgn3": 3.1})
+    assert reasoner.next_best_region(graph, c).chosen == "rgn2"
+    c.frontier_worth_m = {"rgn2": 47.0, "rgn3": 79.6}
+    d = reasoner.next_best_region(graph, c)
+    assert (d.formula, d.chosen, d.cost_m) == ("phi2", "rgn3", pytest.approx(3.1))
+    assert set(d.explanation["rgn3"]) == {"chosen(rgn3,cost(310))", "chosen(rgn3,worth(7960))"}
+    assert set(d.explanation["rgn2"]) == {"beaten(rgn2,cost(250))", "beaten(rgn2,worth(4700))"}
+    assert "frontier counts as 79.60 m" in d.sentences["rgn3"]
+    c.robot_to_region_m = {"rgn2": 2.5, "rgn3": 40.0}
+    assert reasoner.next_best_region(graph, c).chosen == "rgn2"
+
+
 def test_phi2_without_robot_distances_uses_edge_costs(reasoner):
     graph = make_graph([("rgn1", "rgn2"), ("rgn1", "rgn3")], {"rgn1"}, "rgn1")
     d = reasoner.next_best_region(graph, costs(edge_m={("rgn1", "rgn2"): 3.0, ("rgn3", "rgn1"): 8.0}))

@@ -10,7 +10,7 @@ const state = {
 };
 
 const FORMULAS = {
-  phi2: "φ2 · best: the nearest candidate region",
+  phi2: "φ2 · best: the nearest neighbouring candidate, less what its frontier is worth",
   phi3: "φ3 · bestNeigh: through visited regions to the nearest candidate",
   phi4: "φ4 · bestHome: the cheapest way home",
   none: "nothing left that φ1 allows",
