@@ -167,17 +167,19 @@ def usable_clusters(ctx: MissionContext, clusters: list[FrontierCluster]) -> lis
     return out
 
 
-def frontier_worth_m(ctx: MissionContext) -> dict[str, float]:
+def usable_by_region(ctx: MissionContext) -> dict[str, list[FrontierCluster]]:
+    """Region id -> its usable frontier clusters, for every region not explored yet (one pass serves
+    both what a decision needs: which regions were seen completely, and what the others are worth)."""
+    return {rid: usable_clusters(ctx, ctx.regions.frontiers_of(rid))
+            for rid in ctx.regions.regions if rid not in ctx.explored}
+
+
+def frontier_worth_m(ctx: MissionContext, usable: dict[str, list[FrontierCluster]]) -> dict[str, float]:
     """Region id -> what its usable frontier is worth, metres of flight (FRONTIER_WORTH_M_PER_VOXEL per
-    voxel), for the regions that have any: the worth/2 facts phi2 ranks neighbours with."""
-    out: dict[str, float] = {}
-    for rid in ctx.regions.regions:
-        if rid in ctx.explored:
-            continue
-        voxels = sum(c.size for c in usable_clusters(ctx, ctx.regions.frontiers_of(rid)))
-        if voxels:
-            out[rid] = FRONTIER_WORTH_M_PER_VOXEL * voxels
-    return out
+    voxel), for the regions of `usable` (usable_by_region) not explored and with any: the worth/2
+    facts phi2 ranks neighbours with."""
+    return {rid: FRONTIER_WORTH_M_PER_VOXEL * sum(c.size for c in clusters)
+            for rid, clusters in usable.items() if clusters and rid not in ctx.explored}
 
 
 def seen_close_up(ctx: MissionContext, point: np.ndarray, radius_m: float = SEEN_CLOSE_M) -> bool:
@@ -308,17 +310,18 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
     return ExploreResult.EXPLORED
 
 
-def mark_seen_regions(ctx: MissionContext) -> Generator[Event, None, None]:
+def mark_seen_regions(ctx: MissionContext,
+                      usable: dict[str, list[FrontierCluster]]) -> Generator[Event, None, None]:
     """RegionExplored for the known regions that have no usable frontier left: the sensor saw all of
     them from elsewhere (a 10 m camera sees a short dead end or a chamber's far side from its
     entrance), so there is nothing to fly there for. Regions with a sensed hazard keep that as their
-    reason (phi1 rejects them for it)."""
+    reason (phi1 rejects them for it). `usable`: usable_by_region(ctx), as it is now."""
     if ctx.graph is None:
         return
     for rid, node in ctx.graph.regions.items():
         region = ctx.regions.regions.get(rid)
         if (node.explored or region is None or not region.known or rid in ctx.explored
-                or sensed_hazardous(ctx, rid) or usable_clusters(ctx, ctx.regions.frontiers_of(rid))):
+                or sensed_hazardous(ctx, rid) or usable.get(rid)):
             continue
         yield from mark_explored(ctx, rid)
 

@@ -27,6 +27,7 @@ from explorer.mission.explore import (
     mark_seen_regions,
     note_failure,
     note_visit,
+    usable_by_region,
     usable_clusters,
 )
 from explorer.mission.knowledge_sync import region_anchor_points, region_costs, update_regions
@@ -46,11 +47,12 @@ def decide(ctx: MissionContext, home: bool = False) -> Generator[Event, None, De
     """NextBestRgn (or BestRgnHome when `home`) on the graph as it is now; yields the DecisionEvent."""
     t0 = compute_time()
     assert ctx.graph is not None
+    usable = usable_by_region(ctx) if not home else {}
     if not home:
-        yield from mark_seen_regions(ctx)
+        yield from mark_seen_regions(ctx, usable)
     costs = region_costs(ctx)
     if not home:
-        costs.frontier_worth_m = frontier_worth_m(ctx)
+        costs.frontier_worth_m = frontier_worth_m(ctx, usable)
     decision = (ctx.reasoner.best_region_home(ctx.graph, costs) if home
                 else ctx.reasoner.next_best_region(ctx.graph, costs))
     ctx.graph.set_derived(decision.derived)
