@@ -2,8 +2,8 @@
 exploration time / wall time) and the thinking share (frontier + reasoning + planning time over the
 simulated time) of the semantic strategy, for the code of git commit `--before` and the working tree.
 
-Each mission runs in its own fresh process (OMPL's random generator is process-wide, so missions are
-deterministic per seed only in a fresh process), old and new alternating run by run so that the load
+Each mission runs in its own fresh process (start-up, numba's cache load and the ground-truth cache
+count as a user would meet them), old and new alternating run by run so that the load
 of a shared machine hits both alike. The old code is `git archive`d into /tmp once (kept, so numba's
 compiled-kernel cache survives between runs); `--warmup` runs one mission of each first, unrecorded
 (numba compiles, the ground-truth disk cache is filled). Prints per job the medians and the ratios

@@ -56,8 +56,8 @@ def run_bench(spec: BenchSpec, jobs: int = 1, progress: Callable[[Metrics], None
                 progress(m)
 
     if len(todo) > 1:
-        # One fresh process per mission, even with one job: OMPL's random generator is seeded once per
-        # process, so a second mission in the same process would not be the mission its seed names.
+        # One fresh process per mission, even with one job: each mission's wall time then includes
+        # the start-up a user's `explorer run` pays, and no mission inherits another's memory.
         with multiprocessing.get_context("spawn").Pool(max(1, jobs), maxtasksperchild=1) as pool:
             collect(pool.imap(fly_one, todo))
     else:
