@@ -151,7 +151,8 @@ def test_console_shows_api_errors_clearly(console_url, new_page):
 
 def test_a_mission_started_elsewhere_brings_its_scene_into_the_panel(console_url, new_page):
     """A mission started through the API on another scene than the selected one: the console follows
-    it, and the Scene panel turns to that scene (its facts and endurance belong to the mission)."""
+    it, the Scene panel turns to that scene (its facts and endurance belong to the mission) and the
+    Mission form to its strategy and budget."""
     page = new_page(1400, 900)
     expect = playwright_api.expect
     page.goto(console_url["console"])
@@ -164,6 +165,9 @@ def test_a_mission_started_elsewhere_brings_its_scene_into_the_panel(console_url
     page.reload()
     expect(page.locator("#mission-id")).to_have_text(mission_id, timeout=20_000)
     expect(page.locator("#scene-select")).to_have_value("corridor", timeout=20_000)
+    expect(page.locator("#strategy")).to_have_value("nearest")  # the form would fly it again
+    expect(page.locator("#preset")).to_have_value("__custom")
+    expect(page.locator("#budget")).to_have_value("20")
     expect(page.locator("#scene-facts")).to_contain_text("reachable free", timeout=30_000)
     expect(page.locator("#history tbody tr").first).to_contain_text("corridor", timeout=30_000)
     expect(page.locator("#mission-badge")).to_contain_text("no mission", timeout=90_000)  # it ends

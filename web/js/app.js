@@ -233,7 +233,7 @@ async function poll() {
     if (id !== state.followed) return;
     state.detail = d;
     running = d.state === "running";
-    if (!state.sceneShown) { state.sceneShown = true; await showMissionScene(d.scene); }
+    if (!state.sceneShown) { state.sceneShown = true; await showMission(d); }
     renderStatus(d);
     renderDecision(d.last_decision);
     drawCoverage($("coverage-chart"), d.coverage_curve);
@@ -252,12 +252,21 @@ async function poll() {
 
 // A mission followed from the history or started elsewhere (the API, another console) may fly another
 // scene than the one selected: the Scene panel turns to it once, so its facts, the graph's floor plan
-// and the battery bar (the scene's endurance) belong to the mission on screen.
-async function showMissionScene(name) {
+// and the battery bar (the scene's endurance) belong to the mission on screen; the Mission form takes
+// its strategy, preset (or budget) and seed, so that Start flies it again unless the user changes them.
+async function showMission(d) {
   const sel = $("scene-select");
-  if (!name || sel.value === name || !state.scenes.some((s) => s.name === name)) return;
-  sel.value = name;
-  await selectScene(name);
+  if (d.scene && sel.value !== d.scene && state.scenes.some((s) => s.name === d.scene)) {
+    sel.value = d.scene;
+    await selectScene(d.scene);
+  }
+  if (d.strategy) $("strategy").value = d.strategy;
+  if (d.seed != null) $("seed").value = d.seed;
+  const presets = [...$("preset").options].map((o) => o.value);
+  if (d.preset && presets.includes(d.preset)) $("preset").value = d.preset;
+  else if (d.budget_s) { $("preset").value = "__custom"; $("budget").value = d.budget_s; }
+  else $("preset").value = "";
+  $("budget-row").classList.toggle("hidden", $("preset").value !== "__custom");
 }
 
 function drawGraph() {
