@@ -34,6 +34,8 @@ class RegionCosts:
     `battery_pct`: remaining battery in percent, for operator rules (``battery_pct(N)``).
     `frontier_worth_m`: what each region's open frontier is worth, metres of flight (``worth/2``);
     phi2 ranks the robot's neighbours by fMinDist less it. Empty = the paper's phi2, distance alone.
+    `flown_regions`: regions the drone has been inside (``flown/1``); BestRgnHome may route through
+    them even when they are not explored.
     `extra_facts`: further facts in clingo syntax for operator rules (e.g. ``"dusty_season."``).
     """
 
@@ -41,6 +43,7 @@ class RegionCosts:
     edge_cost_m: dict[tuple[str, str], float] = field(default_factory=dict)
     battery_pct: float | None = None
     frontier_worth_m: dict[str, float] = field(default_factory=dict)
+    flown_regions: list[str] = field(default_factory=list)
     extra_facts: list[str] = field(default_factory=list)
 
     def edge_cost(self, graph: SemanticGraph, a: str, b: str) -> float:

@@ -31,7 +31,7 @@ FactRows = dict[str, list[str]]
 
 # Every predicate the reasoner feeds, with its program part (route facts come after the base part).
 _BASE_INPUT = (("fdim", 2), ("loc", 2), ("region", 6), ("home", 1), ("conn", 2), ("cost", 3), ("dist", 2),
-               ("unreachable", 1), ("battery_pct", 1), ("worth", 2), ("query", 1))
+               ("unreachable", 1), ("battery_pct", 1), ("worth", 2), ("flown", 1), ("query", 1))
 _ROUTE_INPUT = (("route_cost", 2), ("route_parent", 2))
 
 
@@ -74,7 +74,7 @@ def edge_costs_cm(graph: SemanticGraph, costs: RegionCosts,
 def cost_rows(graph: SemanticGraph, costs: RegionCosts, edge_cm: dict[tuple[str, str], int]) -> FactRows:
     """cost/3 (once per conn pair), dist/2 and unreachable/1 for the regions of
     `costs.robot_to_region_m` that are in `graph`, battery_pct/1, and worth/2 (the positive ones of
-    `costs.frontier_worth_m` in `graph`)."""
+    `costs.frontier_worth_m` in `graph`), flown/1 (`costs.flown_regions` in `graph`)."""
     dist, unreachable = [], []
     for region_id, metres in costs.robot_to_region_m.items():
         if region_id not in graph.regions:
@@ -87,7 +87,8 @@ def cost_rows(graph: SemanticGraph, costs: RegionCosts, edge_cm: dict[tuple[str,
     worth = [f"{rid},{metres_to_cm(m)}" for rid, m in costs.frontier_worth_m.items()
              if rid in graph.regions and metres_to_cm(m) > 0]
     return {"cost/3": [f"{a},{b},{cm}" for (a, b), cm in edge_cm.items()], "dist/2": dist,
-            "unreachable/1": unreachable, "battery_pct/1": battery, "worth/2": worth}
+            "unreachable/1": unreachable, "battery_pct/1": battery, "worth/2": worth,
+            "flown/1": [rid for rid in costs.flown_regions if rid in graph.regions]}
 
 
 def render_facts(rows: FactRows) -> str:

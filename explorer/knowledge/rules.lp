@@ -13,6 +13,7 @@
 %   cost(X, Y, C)    once per conn pair: cost of moving between X and Y (fMinNeigh / fMinCost).
 %   dist(R, C)       fMinDist: path cost from the robot to R.   unreachable(R): no known path.
 %   battery_pct(N)   remaining battery, percent (for operator rules).
+%   flown(R)         the drone has been inside R (BestRgnHome may route through it, explored or not).
 %   worth(R, W)      what R's open frontier is worth, in cm of flight (the mission's estimate of what
 %                    the camera will see through it); phi2 ranks neighbours by fMinDist less it.
 %   query(next)      NextBestRgn (phi2, else phi3)      query(home)  BestRgnHome (phi4).
@@ -24,7 +25,7 @@
 
 #defined region/6.  #defined dist/2.   #defined unreachable/1.  #defined battery_pct/1.  #defined avoid/2.
 #defined avoid_route/2.  #defined penalty/2.  #defined home/1.  #defined loc/2.  #defined conn/2.
-#defined cost/3.  #defined query/1.  #defined fdim/2.  #defined worth/2.
+#defined cost/3.  #defined query/1.  #defined fdim/2.  #defined worth/2.  #defined flown/1.
 
 % ---- the semantic network's predicates --------------------------------------------------------
 region(R) :- region(R, _, _, _, _, _).
@@ -82,6 +83,9 @@ phi2 :- best(_, _).
 need_routes :- query(home).
 need_routes :- query(next), not phi2.
 trav(X) :- need_routes, exp(X, explored), not avoid_route(X, _).
+% The way home may also pass regions the drone has flown through without exploring them (one left
+% because a hazard was sensed at its far end): it came that way.
+trav(X) :- query(home), flown(X), not avoid_route(X, _).
 trav(Y) :- need_routes, here(Y).
 trav(H) :- need_routes, home(H), not avoid_route(H, _).
 reach(Y) :- here(Y), need_routes.

@@ -118,6 +118,7 @@ class MissionContext:
     reasoning_time_s: float = 0.0
     region_time_s: float = 0.0
     unreachable: set[str] = field(default_factory=set)
+    flown_regions: set[str] = field(default_factory=set)  # regions the drone has been in (routes home)
     battery_refusals: int = 0  # goals CheckPower refused: what is left may be out of reach, not done
     left_hazardous: set[str] = field(default_factory=set)  # Explore ended on a hazard sensed inside
     inspections: Counter = field(default_factory=Counter)

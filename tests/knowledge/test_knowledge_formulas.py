@@ -100,6 +100,17 @@ def test_loop_route_takes_the_cheaper_side(reasoner):
     assert d.route == ["rgn1", "rgn2", "rgn3", "rgn5"]
 
 
+def test_phi4_routes_through_a_region_the_drone_flew_through_without_exploring_it(reasoner):
+    """rgn2 was left unexplored (a hazard sensed at its far end), but the drone came through it: the
+    way home may pass it. It is no route for phi3 (exploring next), and without flown/1 no way home."""
+    graph = make_graph([("rgn1", "rgn2"), ("rgn2", "rgn3")], {"rgn1", "rgn3"}, "rgn3")
+    c = costs(edge_m={("rgn1", "rgn2"): 10.0, ("rgn2", "rgn3"): 5.0})
+    assert reasoner.best_region_home(graph, c).chosen is None  # no chain of explored regions home
+    c.flown_regions = ["rgn2", "rgn3"]
+    home = reasoner.best_region_home(graph, c)
+    assert (home.chosen, home.route, home.cost_m) == ("rgn1", ["rgn3", "rgn2", "rgn1"], pytest.approx(15.0))
+
+
 def test_phi3_competitors_are_explained(reasoner):
     graph = make_graph([("rgn1", "rgn2"), ("rgn2", "rgn3"), ("rgn1", "rgn4"), ("rgn3", "rgn5")],
                        {"rgn1", "rgn2", "rgn3"}, "rgn2")
