@@ -174,12 +174,12 @@ def usable_by_region(ctx: MissionContext) -> dict[str, list[FrontierCluster]]:
             for rid in ctx.regions.regions if rid not in ctx.explored}
 
 
-def frontier_worth_m(ctx: MissionContext, usable: dict[str, list[FrontierCluster]]) -> dict[str, float]:
+def frontier_worth_m(usable: dict[str, list[FrontierCluster]]) -> dict[str, float]:
     """Region id -> what its usable frontier is worth, metres of flight (FRONTIER_WORTH_M_PER_VOXEL per
-    voxel), for the regions of `usable` (usable_by_region) not explored and with any: the worth/2
-    facts phi2 ranks neighbours with."""
+    voxel), for the regions of `usable` (usable_by_region) that have any: the worth/2 facts phi2 ranks
+    neighbours with. (A region marked explored since has none: that is why it was marked.)"""
     return {rid: FRONTIER_WORTH_M_PER_VOXEL * sum(c.size for c in clusters)
-            for rid, clusters in usable.items() if clusters and rid not in ctx.explored}
+            for rid, clusters in usable.items() if clusters}
 
 
 def seen_close_up(ctx: MissionContext, point: np.ndarray, radius_m: float = SEEN_CLOSE_M) -> bool:

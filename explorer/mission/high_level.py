@@ -37,7 +37,6 @@ from explorer.planning.navigate import expand_map
 log = get_logger(__name__)
 
 
-
 def initial_scans(ctx: MissionContext) -> Generator[Event, None, None]:
     """FusePC + GetInitMap: scan at the start (the camera sees 360 degrees at once)."""
     yield from expand_map(ctx.nav)
@@ -52,7 +51,7 @@ def decide(ctx: MissionContext, home: bool = False) -> Generator[Event, None, De
         yield from mark_seen_regions(ctx, usable)
     costs = region_costs(ctx)
     if not home:
-        costs.frontier_worth_m = frontier_worth_m(ctx, usable)
+        costs.frontier_worth_m = frontier_worth_m(usable)
     decision = (ctx.reasoner.best_region_home(ctx.graph, costs) if home
                 else ctx.reasoner.next_best_region(ctx.graph, costs))
     ctx.graph.set_derived(decision.derived)

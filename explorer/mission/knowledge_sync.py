@@ -200,7 +200,7 @@ def region_costs(ctx: MissionContext) -> RegionCosts:
     # a later reading near its entrance is clean (the gas sits deeper in).
     left = [f"avoid({rid}, hazard_sensed)." for rid in sorted(ctx.left_hazardous) if rid in graph.regions]
     return RegionCosts(robot_to_region_m=robot_to_region, edge_cost_m=edges, battery_pct=battery_pct,
-                       flown_regions=sorted(r for r in ctx.flown_regions if r in graph.regions), extra_facts=left)
+                       flown_regions=sorted(ctx.flown_regions), extra_facts=left)
 
 
 def update_regions(ctx: MissionContext, charge: bool = True) -> list[RegionEvent]:

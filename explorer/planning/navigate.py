@@ -372,9 +372,9 @@ def _execute(ctx: NavContext, path: np.ndarray, stats: NavStats, flown: list) ->
         if ctx.should_abort():
             return "abort"
         remaining = np.vstack([ctx.drone.position[None], configurations[k:]])
-        bad = validity.first_invalid(remaining, step)
-        if bad is not None:
-            where = densify(remaining, step)[bad]
+        conflict = validity.first_conflict(remaining, step)
+        if conflict is not None:
+            bad, where = conflict
             keep = _valid_prefix(remaining, bad, step) if ctx.params.check_power else 0
             if keep and np.linalg.norm(where - configurations[-1]) <= STOP_SHORT_M:
                 log.info("CheckCollision: conflict at %s next to the goal; the flight ends short of it",

@@ -156,9 +156,14 @@ class ValidityChecker:
 
         step_m defaults to a quarter voxel: finer than the map, so no voxel is stepped over.
         """
+        conflict = self.first_conflict(path, step_m)
+        return None if conflict is None else conflict[0]
+
+    def first_conflict(self, path: np.ndarray, step_m: float | None = None) -> tuple[int, np.ndarray] | None:
+        """`first_invalid` and that sample's (3,) position, from the one densified path."""
         samples = densify(path, step_m or 0.25 * self.resolution_m)
         bad = np.flatnonzero(~self.is_valid(samples))
-        return int(bad[0]) if len(bad) else None
+        return (int(bad[0]), samples[bad[0]]) if len(bad) else None
 
     def path_is_valid(self, path: np.ndarray, step_m: float | None = None) -> bool:
         """True when every point along the (k, 3) polyline, sampled finer than a voxel, is valid."""
