@@ -18,7 +18,7 @@ from explorer.log import get_logger
 from explorer.mapping import FrontierCluster
 from explorer.mission.context import MissionContext, MissionStop
 from explorer.mission.events import Event, RegionEvent, StatusEvent
-from explorer.mission.knowledge_sync import region_dict, update_regions
+from explorer.mission.knowledge_sync import region_dict, sensed_hazardous, update_regions
 from explorer.planning import NavGoal, NavOutcome, NavResult, navigate
 
 log = get_logger(__name__)
@@ -82,15 +82,6 @@ class ExploreResult(Enum):
     BATTERY_LIMIT = "battery_limit"
     UNREACHABLE = "unreachable"  # none of its frontiers could be reached and the drone is not in it
     HAZARDOUS = "hazardous"  # the sensors found flammable gas or degraded vision in it: not marked explored
-
-
-def sensed_hazardous(ctx: MissionContext, region_id: str) -> bool:
-    """Whether the graph now says `region_id` holds flammable gas or degraded vision (a reading at its
-    entrance can be clean while the gas sits deeper in). The home region never counts: the drone
-    starts in it and every way home ends in it; its hazards are no-fly zones like any other."""
-    node = ctx.graph.regions.get(region_id) if ctx.graph is not None else None
-    return node is not None and not node.home and (
-        node.gas.value == "flammable" or node.vision.value not in ("clear", "unknown"))
 
 
 def known_volume_m3(ctx: MissionContext) -> float:
@@ -301,7 +292,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
             return ExploreResult.BATTERY_LIMIT
     if sensed_hazardous(ctx, region_id):  # phi1 rejects it from now on, for what the sensors found
         log.info("%s: hazard sensed in it; not marked explored", region_id)
-        ctx.left_hazardous.add(region_id)  # rejected from now on, whatever later readings say
+        ctx.left_hazardous.add(region_id)  # never explored again; see knowledge_sync.left_reason
         return ExploreResult.HAZARDOUS
     if not reached and region_id in ctx.regions.regions:
         ctx.unreachable.add(region_id)

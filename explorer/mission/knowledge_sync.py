@@ -196,11 +196,26 @@ def region_costs(ctx: MissionContext) -> RegionCosts:
             e = np.asarray(shared[0])
             edges[(a, b)] = float(np.linalg.norm(ra.centroid - e) + np.linalg.norm(e - rb.centroid))
     battery_pct = 100.0 * ctx.drone.battery_remaining_s / max(ctx.drone.spec.endurance_s, 1e-9)
-    # A region whose Explore ended on a hazard sensed inside it stays rejected, with that reason, even when
-    # a later reading near its entrance is clean (the gas sits deeper in).
-    left = [f"avoid({rid}, hazard_sensed)." for rid in sorted(ctx.left_hazardous) if rid in graph.regions]
+    left = [f"avoid({rid}, {left_reason(ctx, rid)})." for rid in sorted(ctx.left_hazardous) if rid in graph.regions]
     return RegionCosts(robot_to_region_m=robot_to_region, edge_cost_m=edges, battery_pct=battery_pct,
                        flown_regions=sorted(ctx.flown_regions), extra_facts=left)
+
+
+def sensed_hazardous(ctx: MissionContext, region_id: str) -> bool:
+    """Whether the graph now says `region_id` holds flammable gas or degraded vision (a reading at its
+    entrance can be clean while the gas sits deeper in). The home region never counts: the drone
+    starts in it and every way home ends in it; its hazards are no-fly zones like any other."""
+    node = ctx.graph.regions.get(region_id) if ctx.graph is not None else None
+    return node is not None and not node.home and (
+        node.gas.value == "flammable" or node.vision.value not in ("clear", "unknown"))
+
+
+def left_reason(ctx: MissionContext, region_id: str) -> str:
+    """Why a region whose Explore ended on a hazard stays no candidate (it is never explored twice):
+    `hazard_sensed` while the hazard is still placed in it; `hazard_beyond` once re-segmentation
+    placed it in a region of its own (the branch behind the hazard was cut off from the tunnel whose
+    end it first looked like), so the explanation does not call a clean region hazardous."""
+    return "hazard_sensed" if sensed_hazardous(ctx, region_id) else "hazard_beyond"
 
 
 def update_regions(ctx: MissionContext, charge: bool = True) -> list[RegionEvent]:
