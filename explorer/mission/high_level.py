@@ -203,10 +203,32 @@ def inspect_unknown_hazards(ctx: MissionContext, decision: Decision) -> Generato
     return "budget" if outcome.result is NavResult.BATTERY_LIMIT else "inspected"
 
 
+def fly_affordable_part(ctx: MissionContext) -> Generator[Event, None, None]:
+    """The end of a budget, for every strategy: CheckPower refused the last flights whole, but the
+    battery may still afford part of one with the way home and the reserve. Fly the part that ends
+    nearest its goal (its frontier comes within the camera's range), planned and power-checked anew
+    like any flight; then the drone goes home."""
+    here = np.asarray(ctx.drone.position, dtype=np.float64)
+    parts = [p for p in ctx.nav.affordable_parts if np.linalg.norm(p.start - here) < 0.1]
+    ctx.nav.affordable_parts.clear()
+    if not parts or ctx.abort_event.is_set() or ctx.recall_event.is_set():
+        return
+    part = min(parts, key=lambda p: p.short_of_goal_m)
+    yield StatusEvent(ctx.clock.time_s, phase="navigating",
+                      message=f"battery left for {part.flown_m:.1f} m towards a goal {part.short_of_goal_m:.1f} m "
+                              f"beyond its reach: flying that far before going home",
+                      current_region=ctx.current_region)
+    outcome = yield from navigate(ctx.nav, NavGoal.point(part.point))
+    ctx.nav.affordable_parts.clear()
+    log.info("affordable part of a refused flight: %s", outcome.result.name)
+
+
 def go_home(ctx: MissionContext, reason: str) -> Generator[Event, None, bool]:
     """BestRgnHome + GoHome: the cheapest chain of regions home, flown with the motion planner. Falls
     back to the entrances of that chain one by one, then to the flown trajectory in reverse (space
     the drone has already flown through). Returns whether the drone is home."""
+    if reason == "budget":
+        yield from fly_affordable_part(ctx)
     ctx.returning = True
     ctx.phase = "returning"
     yield StatusEvent(ctx.clock.time_s, phase="returning", message=f"going home ({reason})",

@@ -122,6 +122,12 @@ class SimClock:
 # the same frontier, and the re-plan would cost a planner call (5 of 14 re-plans in a problem-1 mission).
 # Not on the way home (CheckPower off): home is where the drone must end.
 STOP_SHORT_M = 1.0
+# The part of a refused flight that the battery still affords (see AffordablePart): sampled every
+# PART_STEP_M; worth flying from MIN_PART_M; PART_MARGIN_S kept back because the flight there is planned
+# anew (its path may be a little longer than that stretch of the refused one).
+PART_STEP_M = 0.5
+MIN_PART_M = 2.0
+PART_MARGIN_S = 2.0
 
 
 @dataclass
@@ -153,6 +159,19 @@ class NavParams:
     frontiers_event_min_wall_s: float = 0.25
 
 
+@dataclass(frozen=True)
+class AffordablePart:
+    """How far along a path CheckPower refused the drone could fly and still come home with the
+    reserve: `point` (3,), `flown_m` along the path from `start` (3,), `short_of_goal_m` left to the
+    goal. Why: under a budget the strategies' last goals are refused whole, and the drone came home with
+    its margin unspent; flying part of the way still brings the goal's frontier into the camera's range."""
+
+    start: np.ndarray
+    point: np.ndarray
+    flown_m: float
+    short_of_goal_m: float
+
+
 @dataclass
 class NavContext:
     """What Navigate works with. vmap: VoxelMap; drone: explorer.sim.Drone; sensor: explorer.sim.ToFSensor;
@@ -175,6 +194,7 @@ class NavContext:
     last_frontiers_event_s: float = -np.inf
     last_frontiers_event_wall_s: float = -np.inf
     frontiers_stale: bool = False
+    affordable_parts: list[AffordablePart] = field(default_factory=list)  # of flights refused from here
 
 
 NavGen = Generator[Event, None, NavOutcome]
@@ -227,6 +247,7 @@ def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -
         if home_field is not None:
             ok, message = _check_power(ctx, plan, home_field)
             if not ok:
+                _note_affordable_part(ctx, plan, home_field)
                 return _outcome(ctx, NavResult.BATTERY_LIMIT, goal, message)
         how = yield from _execute(ctx, plan.path, stats, flown)
         if how == "done":
@@ -334,6 +355,35 @@ def _check_power(ctx: NavContext, plan: PlanResult, home_field: GeodesicField) -
     if not est.ok:
         log.info("CheckPower refused: %s", message)
     return est.ok, message
+
+
+def affordable_part(path: np.ndarray, home_m: np.ndarray, battery_s: float, params: NavParams,
+                    speed_mps: float) -> AffordablePart | None:
+    """The farthest point of `path` (k, 3) whose length along the path plus `home_m` (k,) (the way home
+    from each point) CheckPower would accept with PART_MARGIN_S less battery; None when that point is
+    nearer than MIN_PART_M along the path."""
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    best = None
+    for i in range(len(path)):
+        est = estimate_power(battery_s - PART_MARGIN_S, float(along[i]), float(home_m[i]), speed_mps,
+                             params.reserve_s, params.reserve_fraction, params.allowance_s)
+        if est.ok and along[i] >= MIN_PART_M:
+            best = i
+    if best is None:
+        return None
+    return AffordablePart(start=path[0].copy(), point=path[best].copy(), flown_m=float(along[best]),
+                          short_of_goal_m=float(along[-1] - along[best]))
+
+
+def _note_affordable_part(ctx: NavContext, plan: PlanResult, home_field: GeodesicField) -> None:
+    """Keep the affordable part of a refused flight, with the others refused from the same place."""
+    points = densify(plan.path, PART_STEP_M)
+    part = affordable_part(points, home_field.distance_at(points), ctx.drone.battery_remaining_s, ctx.params,
+                           ctx.drone.max_speed_mps)
+    here = np.asarray(ctx.drone.position, dtype=np.float64)
+    ctx.affordable_parts[:] = [p for p in ctx.affordable_parts if np.linalg.norm(p.start - here) < 0.1]
+    if part is not None:
+        ctx.affordable_parts.append(part)
 
 
 def _recover_start(ctx: NavContext, goal: Goal, stats: NavStats, flown: list) -> Generator[Event, None, bool]:

@@ -68,6 +68,15 @@ def test_a_budget_forces_an_early_safe_return(fly):
     assert m.volume_free_m3 < full.metrics().volume_free_m3
 
 
+def test_at_the_end_of_a_budget_the_drone_flies_what_the_battery_still_affords_and_keeps_its_reserve(fly):
+    mission, events = fly("tjunction", budget_s=30.0, reserve_s=5.0)
+    m = mission.metrics()
+    parts = [e for e in events if e.kind == "status" and e.message.startswith("battery left for")]
+    assert len(parts) == 1  # the last goals were refused whole; part of one was flown, then home
+    assert m.returned_home and m.end_reason == "budget"
+    assert m.battery_left_s >= 5.0  # the reserve is still there when it lands
+
+
 def test_the_same_seed_flies_the_same_mission_again_in_the_same_process(crossroads_mission, fly):
     """A server or a bench worker runs many missions in one process: the second run of a seed must
     not inherit random state from the first (OMPL's seed generator is process-wide)."""

@@ -91,6 +91,11 @@ def test_check_power_refuses_path_it_could_not_return_from(corridor):
     _, out = run(navigate(ctx, goal))
     assert out.result is NavResult.BATTERY_LIMIT and "home" in out.message
     assert ctx.drone.path_length_m == 0.0  # nothing flown
+    part, = ctx.affordable_parts  # 25 s: about 11 m out and back along the refused path, less the margin
+    assert np.allclose(part.start, START) and 8.0 <= part.flown_m <= 12.5 and part.short_of_goal_m > 2.0
+    _, out = run(navigate(ctx, part.point))  # what the mission flies at the end of a budget
+    assert out.result is NavResult.EXECUTED
+    assert ctx.drone.battery_remaining_s >= part.flown_m  # still enough to fly back
     ctx = make_ctx(vmap, sensor, endurance_s=60.0, reserve_s=5.0)
     _, out = run(navigate(ctx, goal))
     assert out.result is NavResult.EXECUTED
