@@ -32,7 +32,7 @@ from explorer.mission.explore import (
 )
 from explorer.mission.knowledge_sync import region_anchor_points, region_costs, update_regions
 from explorer.planning import NavGoal, NavParams, NavResult, navigate
-from explorer.planning.navigate import expand_map
+from explorer.planning.navigate import expand_map, parts_from_here
 
 log = get_logger(__name__)
 
@@ -208,8 +208,7 @@ def fly_affordable_part(ctx: MissionContext) -> Generator[Event, None, None]:
     battery may still afford part of one with the way home and the reserve. Fly the part that ends
     nearest its goal (its frontier comes within the camera's range), planned and power-checked anew
     like any flight; then the drone goes home."""
-    here = np.asarray(ctx.drone.position, dtype=np.float64)
-    parts = [p for p in ctx.nav.affordable_parts if np.linalg.norm(p.start - here) < 0.1]
+    parts = parts_from_here(ctx.nav)
     ctx.nav.affordable_parts.clear()
     if not parts or ctx.abort_event.is_set() or ctx.recall_event.is_set():
         return

@@ -247,7 +247,7 @@ def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -
         if home_field is not None:
             ok, message = _check_power(ctx, plan, home_field)
             if not ok:
-                _note_affordable_part(ctx, plan, home_field)
+                yield from _note_affordable_part(ctx, plan, home_field, stats)
                 return _outcome(ctx, NavResult.BATTERY_LIMIT, goal, message)
         how = yield from _execute(ctx, plan.path, stats, flown)
         if how == "done":
@@ -375,15 +375,25 @@ def affordable_part(path: np.ndarray, home_m: np.ndarray, battery_s: float, para
                           short_of_goal_m=float(along[-1] - along[best]))
 
 
-def _note_affordable_part(ctx: NavContext, plan: PlanResult, home_field: GeodesicField) -> None:
-    """Keep the affordable part of a refused flight, with the others refused from the same place."""
+def parts_from_here(ctx: NavContext) -> list[AffordablePart]:
+    """The affordable parts of the flights refused where the drone is now (older ones start elsewhere)."""
+    here = np.asarray(ctx.drone.position, dtype=np.float64)
+    return [p for p in ctx.affordable_parts if np.linalg.norm(p.start - here) < 0.1]
+
+
+def _note_affordable_part(ctx: NavContext, plan: PlanResult, home_field: GeodesicField,
+                          stats: NavStats) -> Generator[Event, None, None]:
+    """Keep the affordable part of a refused flight, with the others refused from the same place; the
+    way home along it is read from CheckPower's field (thinking time, like the field)."""
+    t0 = compute_time()
     points = densify(plan.path, PART_STEP_M)
     part = affordable_part(points, home_field.distance_at(points), ctx.drone.battery_remaining_s, ctx.params,
                            ctx.drone.max_speed_mps)
-    here = np.asarray(ctx.drone.position, dtype=np.float64)
-    ctx.affordable_parts[:] = [p for p in ctx.affordable_parts if np.linalg.norm(p.start - here) < 0.1]
-    if part is not None:
-        ctx.affordable_parts.append(part)
+    ctx.affordable_parts[:] = parts_from_here(ctx) + ([part] if part is not None else [])
+    elapsed = compute_time() - t0
+    stats.geodesic_time_s += elapsed
+    if ctx.params.think_time_s is None:
+        yield from _think(ctx, stats, elapsed)
 
 
 def _recover_start(ctx: NavContext, goal: Goal, stats: NavStats, flown: list) -> Generator[Event, None, bool]:
