@@ -52,7 +52,6 @@ BANNED_GOAL_RADIUS_M = 1.5
 # A small frontier patch facing straight up or down is a pocket of floor or ceiling the camera's
 # vertical field of view has not covered yet (right under a hover point); it is seen as soon as the
 # drone flies on, and chasing it costs a flight for a few litres of volume.
-LOCAL_RADIUS_M = 6.0
 POCKET_MAX_VOXELS = 40
 POCKET_MIN_VERTICAL = 0.8
 # Any frontier patch smaller than this (0.16 m2 at 0.2 m) is a speck between wall returns, not an opening.
@@ -190,15 +189,6 @@ def seen_close_up(ctx: MissionContext, point: np.ndarray, radius_m: float = SEEN
     return bool(np.any(np.abs(offsets[:, 2]) <= np.tan(half_fov) * horizontal))
 
 
-def local_first(ctx: MissionContext, clusters: list[FrontierCluster]) -> list[FrontierCluster]:
-    """The region's frontiers within LOCAL_RADIUS_M of the drone when there are any, else all of them:
-    SetGoal's "as far as possible" then sweeps what is around the drone before it crosses the region,
-    instead of flying back and forth between the region's two ends."""
-    p = ctx.drone.position
-    near = [c for c in clusters if np.linalg.norm(np.asarray(c.centroid) - p) <= LOCAL_RADIUS_M]
-    return near or clusters
-
-
 def goal_key(target: np.ndarray) -> tuple[int, int, int]:
     """Goals are counted per cell of BANNED_GOAL_RADIUS_M, so that a frontier that persists in the
     same place counts as the same goal."""
@@ -268,7 +258,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
             break
         region = ctx.regions.regions[region_id]
         outcome = yield from navigate(ctx.nav, NavGoal(region_type=region.type, region_id=region_id,
-                                                       clusters=local_first(ctx, frontier_clusters)))
+                                                       clusters=frontier_clusters))
         if outcome.result is NavResult.EXECUTED:
             reached = True
             note_visit(ctx, outcome)
