@@ -8,8 +8,10 @@ import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
+from types import FrameType
 from typing import Any
 
+import uvicorn
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
@@ -102,3 +104,18 @@ def _warm(catalog: SceneCatalog, name: str) -> None:
         catalog.preview_png(name)
     except Exception:
         log.warning("could not prepare scene %s in advance", name, exc_info=True)
+
+
+class StoppingServer(uvicorn.Server):
+    """uvicorn's server that, on Ctrl+C / SIGTERM, first tells the console it is stopping. Why: a page
+    following a mission holds that mission's event stream open, and uvicorn waits for open requests
+    before the app's shutdown aborts the mission: without this, Ctrl+C hung for as long as the mission
+    flew. `stopping`: the Console's event (live streams end when it is set)."""
+
+    def __init__(self, config: uvicorn.Config, stopping: threading.Event) -> None:
+        super().__init__(config)
+        self.stopping = stopping
+
+    def handle_exit(self, sig: int, frame: FrameType | None) -> None:
+        self.stopping.set()
+        super().handle_exit(sig, frame)

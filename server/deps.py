@@ -4,7 +4,8 @@ use to reach them (and to check the token on mutating endpoints)."""
 from __future__ import annotations
 
 import secrets
-from dataclasses import dataclass
+import threading
+from dataclasses import dataclass, field
 from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Request
@@ -22,6 +23,8 @@ class Console:
     catalog: SceneCatalog
     runner: MissionRunner
     scene3d: Any | None = None  # server.scene3d.Scene3D when the 3D view runs
+    # set when the server is asked to stop: live event streams end, so shutdown does not wait on them
+    stopping: threading.Event = field(default_factory=threading.Event)
 
 
 def get_console(request: Request) -> Console:

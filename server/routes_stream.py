@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import threading
 from collections.abc import AsyncIterator
 from pathlib import Path
 
@@ -31,11 +32,13 @@ def _message(item: dict) -> str:
     return f"id: {item['seq']}\nevent: {item['kind']}\ndata: {json.dumps(item, separators=(',', ':'))}\n\n"
 
 
-async def _follow(live: LiveMission, since: int, request: Request) -> AsyncIterator[str]:
+async def _follow(live: LiveMission, since: int, request: Request, stopping: threading.Event) -> AsyncIterator[str]:
+    """The live events from `since` on, until the mission ends ("close"), the client goes, or the server
+    stops (`stopping`: the stream just ends, and the page's EventSource reconnects when it is back)."""
     seq = since
     idle = 0.0
     yield "retry: 2000\n\n"
-    while True:
+    while not stopping.is_set():
         items = live.events_since(seq)[:BATCH]
         if items:
             idle = 0.0
@@ -84,7 +87,7 @@ async def mission_events(mission_id: str, request: Request, console: ConsoleDep,
     since = max(0, since)
     live = console.runner.live(mission_id)
     if live is not None:
-        stream = _follow(live, since, request)
+        stream = _follow(live, since, request, console.stopping)
     else:
         record = console.records.get(mission_id)
         if record is None:

@@ -10,6 +10,8 @@ from pathlib import Path
 
 from explorer.errors import UserError
 
+SHUTDOWN_GRACE_S = 3  # how long open requests (live event streams) may finish after Ctrl+C / SIGTERM
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("serve", help="run the browser mission console (REST API, live 3D view)",
@@ -31,7 +33,7 @@ def run_serve(args: argparse.Namespace) -> int:
     import viser
     from pydantic import ValidationError
 
-    from server.app import create_app
+    from server.app import StoppingServer, create_app
     from server.scene3d import Scene3D
     from server.scene_catalog import SceneCatalog
     from server.settings import make_settings
@@ -66,7 +68,10 @@ def run_serve(args: argparse.Namespace) -> int:
         print(f"API token (mutating endpoints): {settings.token}")
     print("Press Ctrl+C to stop.", flush=True)
     try:
-        uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning")
+        config = uvicorn.Config(app, host=settings.host, port=settings.port, log_level="warning",
+                                timeout_graceful_shutdown=SHUTDOWN_GRACE_S)
+        StoppingServer(config, app.state.console.stopping).run()
     finally:
         viser_server.stop()
     return 0
+

@@ -3,10 +3,13 @@ answers the API and serves the page; bad arguments are one clear line and exit c
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -58,6 +61,64 @@ def test_serve_starts_the_console(tmp_path: Path):
     finally:
         proc.terminate()
         proc.wait(20)
+
+
+def _wait_for_api(port: int) -> None:
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=2)
+            return
+        except httpx.TransportError:
+            assert time.monotonic() < deadline, "the API never answered"
+            time.sleep(0.2)
+
+
+def test_ctrl_c_stops_the_server_while_a_page_follows_a_mission(tmp_path: Path):
+    """A live event stream used to keep uvicorn waiting for as long as the mission flew (SIGTERM and
+    Ctrl+C did nothing for minutes): the stream ends when the server stops, the mission is aborted and
+    recorded, and the process exits."""
+    port, viser_port = free_port(), free_port()
+    data = tmp_path / "data"
+    proc = _explorer("serve", "--port", str(port), "--viser-port", str(viser_port), "--scene", "tjunction",
+                     "--data-dir", str(data), stderr=subprocess.PIPE)
+    try:
+        _lines_until(proc, "Mine Explorer console:")
+        _wait_for_api(port)
+        base = f"http://127.0.0.1:{port}/api/missions"
+        started = httpx.post(base, json={"scene": "tjunction", "speed": 1}, timeout=10).json()
+        lines: list[str] = []
+
+        def follow() -> None:  # as the page's EventSource does: read everything as it comes
+            with contextlib.suppress(httpx.HTTPError), httpx.stream(
+                    "GET", f"{base}/{started['id']}/events", timeout=30) as stream:
+                lines.extend(stream.iter_lines())
+
+        reader = threading.Thread(target=follow, daemon=True)
+        reader.start()
+        deadline = time.monotonic() + 20
+        while not any(line.startswith("event: move") for line in lines):
+            assert time.monotonic() < deadline, "the mission never moved"
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(15)
+        assert proc.returncode in (0, -signal.SIGTERM)  # uvicorn re-raises the signal once it has stopped
+        err = proc.stderr.read()
+        assert "Traceback" not in err and "ERROR" not in err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+    restarted = _explorer("serve", "--port", str(port), "--viser-port", str(viser_port), "--scene",
+                          "tjunction", "--data-dir", str(data), stderr=subprocess.DEVNULL)
+    try:
+        _lines_until(restarted, "Mine Explorer console:")
+        _wait_for_api(port)
+        record = httpx.get(f"http://127.0.0.1:{port}/api/missions/{started['id']}", timeout=5).json()
+        assert record["state"] in ("aborted", "interrupted")  # kept, with what it had flown
+    finally:
+        restarted.terminate()
+        restarted.wait(20)
 
 
 def test_serve_off_loopback_prints_a_token(tmp_path: Path):
