@@ -218,7 +218,6 @@ def fly_affordable_part(ctx: MissionContext) -> Generator[Event, None, None]:
                               f"beyond its reach: flying that far before going home",
                       current_region=ctx.current_region)
     outcome = yield from navigate(ctx.nav, NavGoal.point(part.point))
-    ctx.nav.affordable_parts.clear()
     log.info("affordable part of a refused flight: %s", outcome.result.name)
 
 
