@@ -184,14 +184,16 @@ class Mission:
         if graph is not None:
             discovered = len(graph.regions)
             for rid, node in graph.regions.items():
-                region = ctx.regions.regions.get(rid)
-                if rid not in explored and region is not None and region.known and not usable_clusters(
-                        ctx, ctx.regions.frontiers_of(rid)):
-                    explored.add(rid)
+                if rid in explored:
+                    continue
                 hazardous = node.gas.value == "flammable" or node.vision.value not in ("clear", "unknown")
                 narrow = 0 < node.entrance_width_m <= graph.robot_diameter_m
-                if rid not in explored and (hazardous or narrow):
+                if hazardous or narrow:  # infeasible, even when the camera saw all of it from outside
                     infeasible += 1
+                    continue
+                region = ctx.regions.regions.get(rid)
+                if region is not None and region.known and not usable_clusters(ctx, ctx.regions.frontiers_of(rid)):
+                    explored.add(rid)  # seen whole from where the drone flew: nothing left to explore
         wall = self._wall_s
         return Metrics(
             scene=self.scene.name, strategy=self.config.strategy, preset=self.preset, budget_s=self.config.budget_s,

@@ -39,6 +39,7 @@ import numpy as np
 from numba import njit
 
 from explorer.scene.model import Hazard
+from explorer.sim.draws import WindowDraws
 from explorer.sim.scan import HazardObservation
 
 
@@ -195,7 +196,7 @@ def apply_vision(
     t_surface: np.ndarray,
     range_m: float,
     boxes: Sequence[Hazard],
-    rng: np.random.Generator,
+    rng: np.random.Generator | WindowDraws,
 ) -> VisionEffect:
     """Degrade rays that cross obscurant boxes. `inv_dirs` (3, n) float32: the rays' inverse directions
     (finite: near-zero components clamped), axis-major, as for `slab_intersect`; `t_surface` (n,)

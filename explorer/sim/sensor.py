@@ -16,6 +16,7 @@ from numba import njit
 
 from explorer.log import get_logger
 from explorer.scene.model import Scene, SensorSpec
+from explorer.sim.draws import WindowDraws
 from explorer.sim.hazards import (
     DEFAULT_GAS_RANGE_M,
     apply_vision,
@@ -131,8 +132,8 @@ class ToFSensor:
 
     scene:       the walls (`vertices`, `faces`) and `hazards`; `scene.sensor` is the default spec.
     spec:        field of view, resolution, range and noise; None = `scene.sensor`.
-    seed:        noise seed; scan k of a sensor draws from `default_rng((seed, k))`, so the same seed and
-                 the same sequence of scans give the same scans.
+    seed:        noise seed; scan k of a sensor draws from `default_rng((seed, k))` (through
+                 `WindowDraws`), so the same seed and the same sequence of scans give the same scans.
     gas_range_m: how far (metres) the gas detector's beams read.
 
     Not thread-safe: scans share one ray buffer.
@@ -173,7 +174,7 @@ class ToFSensor:
         if self._vision_boxes:  # load the compiled obscurant pass now, not in the first scan
             one_ray = np.ascontiguousarray(self._inv_dirs[:, :1])
             apply_vision(np.zeros(3), one_ray, np.ones(1, np.float32), self.spec.range_m,
-                         self._vision_boxes[:1], np.random.default_rng(0))
+                         self._vision_boxes[:1], WindowDraws(np.random.default_rng(0)))
         log.debug("ToF sensor: %d rays, range %.1f m, %d triangles", len(d), self.spec.range_m, len(faces))
 
     @property
@@ -196,19 +197,24 @@ class ToFSensor:
         _set_origins(self._rays, origin.astype(np.float32))
         return self._raycaster.cast_rays(self._rays_tensor)["t_hit"].numpy()
 
+    def draws_for_next_scan(self) -> WindowDraws:
+        """The random numbers of the next scan (counts it taken): noise, then the obscurants' draws."""
+        draws = WindowDraws(np.random.default_rng((self.seed, self.scans_taken)))
+        self.scans_taken += 1
+        return draws
+
     def scan(self, origin: np.ndarray, time_s: float = 0.0) -> Scan:
         """One snapshot from `origin` (3,) metres, world frame, at simulated time `time_s`."""
         origin = np.asarray(origin, dtype=np.float64).reshape(3)
         if not np.all(np.isfinite(origin)):
             raise ValueError(f"scan origin must be finite, got {origin}")
-        rng = np.random.default_rng((self.seed, self.scans_taken))
-        self.scans_taken += 1
+        rng = self.draws_for_next_scan()
         range_m = np.float32(self.spec.range_m)
         t_hit = self._cast(origin)
         n = t_hit.shape[0]
         noise: np.ndarray = _NO_NOISE
         if self.spec.noise_std_m > 0:  # drawn first, as before the hazards' draws: same stream
-            noise = np.asarray(rng.standard_normal(n, dtype=np.float32))
+            noise = rng.standard_normal(n, dtype=np.float32)
         hit, t_surface, t = np.empty(n, np.bool_), np.empty(n, np.float32), np.empty(n, np.float32)
         _ranges_kernel(t_hit, noise, np.float32(self.spec.noise_std_m), range_m, hit, t_surface, t)
 

@@ -16,8 +16,7 @@ from explorer.sim.hazards import apply_vision, gas_observations, vision_observat
 def reference_scan(sensor: ToFSensor, origin: np.ndarray, time_s: float = 0.0) -> Scan:
     """The numpy implementation of `ToFSensor.scan` before the compiled kernels (same draws, same order)."""
     origin = np.asarray(origin, dtype=np.float64).reshape(3)
-    rng = np.random.default_rng((sensor.seed, sensor.scans_taken))
-    sensor.scans_taken += 1
+    rng = sensor.draws_for_next_scan()
     range_m = np.float32(sensor.spec.range_m)
     t_hit = sensor._cast(origin)
     hit = t_hit <= range_m
