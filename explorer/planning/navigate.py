@@ -140,9 +140,10 @@ class NavParams:
     frontiers_event_period_s: simulated seconds between two FrontiersEvents while flying (the frontier
     tracker is lazy: reading its clusters for the event is what costs; 0 = every scan).
     frontiers_event_min_wall_s: and at least this much wall-clock time between two while flying, unless
-    the think time is fixed (deterministic runs keep their event stream): a console shows a few updates
+    the think time is fixed (deterministic runs keep their event stream): a console shows two updates
     a second, while a mission simulated at 20x real time would read the clusters 20 times a second for
-    it. The frontiers at the end of each flight always go out."""
+    it (at 0.25 s, 63 reads cost 0.7 s of a 14.6 s problem-1 mission). The frontiers at the end of each
+    flight always go out."""
 
     max_replans: int = 5
     scan_spacing_m: float | None = None
@@ -156,7 +157,7 @@ class NavParams:
     max_recovery_m: float = 1.5
     display_points: int = 2000
     frontiers_event_period_s: float = 1.0
-    frontiers_event_min_wall_s: float = 0.25
+    frontiers_event_min_wall_s: float = 0.5
 
 
 @dataclass(frozen=True)
