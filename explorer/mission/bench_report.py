@@ -1,6 +1,6 @@
 """Writes a benchmark's results: `table.md` (Table I, one block per strategy, and the strategies side by
-side), `results.csv`, and PNG plots like the paper's Figures 7 (time per problem) and 8 (volume per
-problem), plus coverage curves."""
+side), `results.csv`, `coverage_curves.csv`, and PNG plots like the paper's Figures 7 (time per
+problem) and 8 (volume per problem), plus coverage curves."""
 
 from __future__ import annotations
 
@@ -78,7 +78,33 @@ def write_csv(path: Path, results: list[Metrics]) -> None:
             writer.writerow({k: row[k] for k in CSV_FIELDS})
 
 
+def write_curves_csv(path: Path, results: list[Metrics]) -> None:
+    """Every mission's coverage curve, one row per sample: the raw data behind the coverage plots."""
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(("scene", "preset", "strategy", "seed", "time_s", "coverage"))
+        for m in results:
+            for t, c in m.coverage_curve:
+                writer.writerow((m.scene, m.preset or "", m.strategy, m.seed, f"{t:.2f}", f"{c:.4f}"))
+
+
+def median_curve(curves: list[list[tuple[float, float]]], step_s: float = 1.0) -> tuple[list[float], list[float]]:
+    """The median over missions of coverage against time, on a grid of `step_s` up to the longest
+    mission; a mission that has ended counts with its final coverage (it is home, nothing changes)."""
+    import numpy as np
+
+    curves = [c for c in curves if c]
+    if not curves:
+        return [], []
+    end = max(c[-1][0] for c in curves)
+    grid = np.arange(0.0, end + step_s, step_s)
+    sampled = [np.interp(grid, [t for t, _ in c], [v for _, v in c]) for c in curves]
+    return grid.tolist(), np.median(np.stack(sampled), axis=0).tolist()
+
+
 def write_plots(out: Path, results: list[Metrics]) -> None:
+    """Figures 7 and 8 (median time and volume per problem and strategy, whiskers from the least to the
+    most over the seeds) and one coverage plot per problem (every seed thin, their median bold)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -87,15 +113,22 @@ def write_plots(out: Path, results: list[Metrics]) -> None:
     summary = summarise(results)
     strategies = sorted({k[0] for k in summary}, key=["semantic", "frontier", "nearest"].index)
     problems = sorted({k[1] for k in summary})
+    seeds = len({m.seed for m in results})
+    colours = {s: f"C{i}" for i, s in enumerate(strategies)}
     width = 0.8 / max(1, len(strategies))
     for key, title, name in (("exploration_time_s", "Exploration time (s)", "fig7_time.png"),
                              ("volume_free_m3", "Explored free volume (m3)", "fig8_volume.png")):
         fig, ax = plt.subplots(figsize=(7, 4))
         for i, s in enumerate(strategies):
-            values = [getattr(summary[(s, p)], key) if (s, p) in summary else 0 for p in problems]
-            ax.bar([j + i * width for j in range(len(problems))], values, width, label=s)
+            runs = [[getattr(m, key) for m in results if m.strategy == s and (m.preset or "") == p] for p in problems]
+            values = [statistics.median(r) if r else 0 for r in runs]
+            low = [v - min(r) if r else 0 for v, r in zip(values, runs, strict=True)]
+            high = [max(r) - v if r else 0 for v, r in zip(values, runs, strict=True)]
+            ax.bar([j + i * width for j in range(len(problems))], values, width, label=s, color=colours[s],
+                   yerr=[low, high], capsize=3, error_kw={"elinewidth": 0.8, "alpha": 0.7})
         ax.set_xticks([j + width * (len(strategies) - 1) / 2 for j in range(len(problems))], problems)
         ax.set_ylabel(title)
+        ax.set_title(f"median over {seeds} seed(s), whiskers: least to most", fontsize=9)
         ax.legend()
         ax.grid(axis="y", alpha=0.3)
         fig.tight_layout()
@@ -104,13 +137,17 @@ def write_plots(out: Path, results: list[Metrics]) -> None:
     for p in problems:
         fig, ax = plt.subplots(figsize=(7, 4))
         for s in strategies:
-            for m in results:
-                if m.strategy == s and m.preset == p and m.seed == 0 and m.coverage_curve:
-                    t, c = zip(*m.coverage_curve, strict=True)
-                    ax.plot(t, c, label=s)
+            curves = [m.coverage_curve for m in results if m.strategy == s and (m.preset or "") == p]
+            for curve in curves:
+                if curve:
+                    t, c = zip(*curve, strict=True)
+                    ax.plot(t, c, color=colours[s], alpha=0.2, linewidth=0.8)
+            grid, med = median_curve(curves)
+            if grid:
+                ax.plot(grid, med, color=colours[s], linewidth=2.0, label=f"{s} (median of {len(curves)})")
         ax.set_xlabel("simulated time (s)")
         ax.set_ylabel("coverage of feasible free space")
-        ax.set_title(p)
+        ax.set_title(f"{p}: every seed (thin) and their median (bold)")
         ax.set_ylim(0, 1.02)
         ax.legend()
         ax.grid(alpha=0.3)
@@ -123,4 +160,5 @@ def write_bench_outputs(out: Path, results: list[Metrics]) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "table.md").write_text(table_markdown(results))
     write_csv(out / "results.csv", results)
+    write_curves_csv(out / "coverage_curves.csv", results)
     write_plots(out, results)

@@ -45,3 +45,20 @@ def test_bench_writes_table_csv_and_plots(tmp_path, monkeypatch):
     rows = list(csv.DictReader((tmp_path / "results.csv").open()))
     assert {r["strategy"] for r in rows} == {"semantic", "nearest"}
     assert (tmp_path / "fig7_time.png").stat().st_size > 0 and (tmp_path / "fig8_volume.png").stat().st_size > 0
+    assert (tmp_path / "coverage_unlimited.png").stat().st_size > 0
+    curves = list(csv.DictReader((tmp_path / "coverage_curves.csv").open()))
+    assert {r["strategy"] for r in curves} == {"semantic", "nearest"}
+    per_mission = [[float(r["coverage"]) for r in curves if r["strategy"] == s] for s in ("semantic", "nearest")]
+    assert all(c == sorted(c) or max(c) - c[-1] < 0.05 for c in per_mission)  # coverage grows over a mission
+    final = {r["strategy"]: float(r["coverage"]) for r in rows}
+    assert all(abs(c[-1] - final[s]) < 0.02 for c, s in zip(per_mission, ("semantic", "nearest"), strict=True))
+
+
+def test_the_median_curve_holds_an_ended_mission_at_its_final_coverage():
+    from explorer.mission.bench_report import median_curve
+
+    grid, med = median_curve([[(0.0, 0.0), (10.0, 1.0)], [(0.0, 0.0), (4.0, 0.4)], [(0.0, 0.0), (10.0, 0.5)]],
+                             step_s=2.0)
+    assert grid == [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
+    assert med[0] == 0.0 and med[2] == 0.4 and med[-1] == 0.5  # the short mission stays at 0.4
+    assert median_curve([]) == ([], [])
