@@ -1,5 +1,5 @@
 """`explorer run` (one mission, a progress line, a Table-I row) and `explorer bench` (Problems 1-5 with
-every strategy: table.md, results.csv, Figure 7/8-like plots)."""
+every strategy: table.md, results.csv, coverage_curves.csv, Figure 7/8-like plots)."""
 
 from __future__ import annotations
 
@@ -102,5 +102,5 @@ def bench_command(args: argparse.Namespace) -> int:
         f"{m.exploration_time_s:.0f}s, home={m.returned_home}", file=sys.stderr, flush=True))
     out = Path(args.out)
     write_bench_outputs(out, results)
-    print(f"wrote {out / 'table.md'}, {out / 'results.csv'} and plots in {out}")
+    print(f"wrote {out / 'table.md'}, {out / 'results.csv'}, {out / 'coverage_curves.csv'} and plots in {out}")
     return 0
