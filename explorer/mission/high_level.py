@@ -30,7 +30,7 @@ from explorer.mission.explore import (
     usable_by_region,
     usable_clusters,
 )
-from explorer.mission.knowledge_sync import region_anchor_points, region_costs, update_regions
+from explorer.mission.knowledge_sync import locate_robot, region_anchor_points, region_costs, update_regions
 from explorer.planning import NavGoal, NavParams, NavResult, navigate
 from explorer.planning.navigate import expand_map, parts_from_here
 
@@ -259,7 +259,9 @@ def go_home(ctx: MissionContext, reason: str) -> Generator[Event, None, bool]:
         ctx.nav.params = saved
     home = ctx.drone.at_home(0.5)
     ctx.phase = "home" if home else "stranded"
-    yield StatusEvent(ctx.clock.time_s, phase=ctx.phase, message="home" if home else "could not reach home")
+    locate_robot(ctx)
+    yield StatusEvent(ctx.clock.time_s, phase=ctx.phase, message="home" if home else "could not reach home",
+                      current_region=ctx.current_region)
     return home
 
 

@@ -126,14 +126,26 @@ def sync_graph(ctx: MissionContext, merged: list[tuple[str, str]] | None = None)
         a, b = sorted(pair)
         if a in graph.regions and b in graph.regions and pair not in graph.connections:
             graph.add_edge(a, b)
-    here = tracker.region_at(ctx.drone.position)
+    locate_robot(ctx, home_id)
+    return events
+
+
+def locate_robot(ctx: MissionContext, home_id: str | None = None) -> None:
+    """The region the drone is in now, by the last segmentation (no re-segmenting): the graph's robot
+    location, the regions flown through and `ctx.current_region`. Called after each segmentation and
+    when the drone lands, so that a mission that ends at home says so (it named the region the flight
+    home started from)."""
+    graph = ctx.graph
+    if graph is None:
+        return
+    home_id = home_id if home_id is not None else graph.home_region
+    here = ctx.regions.region_at(ctx.drone.position)
     if here is not None and here in graph.regions:
         graph.set_robot_location(here)
         ctx.flown_regions.add(here)
     elif graph.robot_region not in graph.regions and home_id in graph.regions:
         graph.set_robot_location(home_id)
     ctx.current_region = graph.robot_region
-    return events
 
 
 def _sync_node(ctx: MissionContext, graph: SemanticGraph, node: RegionNode) -> RegionEvent | None:

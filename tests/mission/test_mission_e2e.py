@@ -84,3 +84,15 @@ def test_the_same_seed_flies_the_same_mission_again_in_the_same_process(crossroa
     again, _ = fly(Path(__file__).parent / "scenes" / "crossroads")
     assert first.ctx.planner.planner_calls == again.ctx.planner.planner_calls
     assert np.array_equal(first.trajectory, again.trajectory)
+
+
+def test_a_mission_that_ends_at_home_places_the_drone_in_the_home_region(tjunction_mission):
+    """The console's status and the graph's current node follow the drone home: they named the region
+    the flight home started from."""
+    mission, events = tjunction_mission
+    home_region = mission.ctx.regions.region_at(mission.scene.start)
+    assert home_region is not None
+    last_status = [e for e in events if e.kind == "status"][-1]
+    assert last_status.phase == "home" and last_status.current_region == home_region
+    assert mission.graph.robot_region == home_region
+    assert mission.state.current_region == home_region
