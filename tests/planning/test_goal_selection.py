@@ -107,8 +107,12 @@ def test_floor_and_ceiling_frontiers_come_last(room):
     ceiling.direction = np.array([0.0, 0.0, 1.0])
     sideways = cluster_at(8, vmap, (4.0, 4.0, 1.5), obstacle_distance_m=0.5)
     sideways.direction = np.array([1.0, 0.0, 0.0])
-    for kind in ("branch", "void", None):
+    for kind in ("branch", "void", None, "entry"):
         assert set_goal(kind, [ceiling, sideways], vmap, ROBOT, RADIUS).cluster_id == 8
+    floor = cluster_at(7, vmap, (ROBOT[0], ROBOT[1], 0.3), obstacle_distance_m=0.2)  # right under the robot
+    floor.direction = np.array([0.0, 0.0, -1.0])
+    assert set_goal("entry", [floor, sideways], vmap, ROBOT, RADIUS).cluster_id == 8  # the opening, not the pocket
+    assert set_goal("entry", [floor], vmap, ROBOT, RADIUS).cluster_id == 7
     assert set_goal("branch", [ceiling], vmap, ROBOT, RADIUS).cluster_id == 9  # still taken when alone
 
 
