@@ -110,7 +110,9 @@ def test_console_start_watch_inspect_abort(console_url, new_page):
     expect(page.locator("#mission-badge")).to_contain_text("flying", timeout=20_000)
     expect(page.locator("#abort")).to_be_enabled()
 
-    first_time = _wait_for_text(page, "#st-time", lambda t: t not in ("–", "0:00"))
+    # in a fresh clone the mission's server compiles numba's kernels first (a minute and more on a busy
+    # 2-core machine); after that the clock moves within a second
+    first_time = _wait_for_text(page, "#st-time", lambda t: t not in ("–", "0:00"), timeout_s=240.0)
     _wait_for_text(page, "#st-time", lambda t: t != first_time)  # the simulated clock moves on
     expect(page.locator("#st-phase")).not_to_have_text("–")
     expect(page.locator("#graph-map [data-region]").first).to_be_visible(timeout=60_000)
