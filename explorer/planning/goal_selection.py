@@ -142,8 +142,7 @@ def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, 
         # hover point, seen as soon as the drone moves on) is taken only when nothing else is left, as
         # for every other region type. Nearest first, it sent the drone from the start into the pockets
         # under and over it (two flights, 1.5 s) before the tunnel.
-        d_robot = np.linalg.norm(targets - robot, axis=1)
-        i = min(range(len(clusters)), key=lambda j: (_is_floor_or_ceiling(clusters[j], max_vertical), d_robot[j]))
+        i = _ordered_candidates(None, clusters, targets, robot, wall_tolerance_m, max_vertical)[0][0]
         targets[i] = np.asarray(clusters[i].centroid, dtype=np.float64)
         candidates = [(i, "entry: middle of the opening (frontier mean)")]
     else:
