@@ -1,6 +1,8 @@
 """Time scans of the default ToF sensor (360 x 90 at 1 degree, about 32,000 rays) inside a mine tunnel.
 
-Prints, side by side: the raw open3d `cast_rays` call, a full scan in clear air (noise, endpoints), a
+Prints, side by side: the raw ray cast, open3d's `cast_rays` and Embree's coherent packets
+(`explorer/sim/embree_cast.py`, what the sensor uses when embreex's library loads; CPU ms shows the
+cores each takes), a full scan in clear air (noise, endpoints), a
 full scan with the scene's own hazards, and a worst case with fog, dust and gas right next to the
 sensor (slab tests, range budget, backscatter, drops, observations): median and p90 milliseconds per
 scan, and rays per second. The scans cycle over the tunnel network's nodes (junctions, dead ends, the
@@ -32,7 +34,7 @@ import numpy as np
 import trimesh
 
 from explorer.scene.model import Box, Hazard, Scene
-from explorer.sim import ToFSensor
+from explorer.sim import ToFSensor, embree_cast
 
 
 def rough_tunnel(length_m: float = 60.0, seed: int = 0) -> Scene:
@@ -150,17 +152,22 @@ def main() -> None:
           f" sensor {n_rays} rays, range {clear.spec.range_m} m;"
           f" {args.scans} scans over {len(points)} positions;"
           f" load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    # open3d's sensor is made last: once its thread pool exists, its workers keep the other core busy,
+    # which would show in the CPU column of whatever is timed after
     rows = [
-        ("open3d cast_rays only", time_ms(clear.distances, points, args.scans)),
+        ("Embree packets only" if embree_cast.available() else "(no Embree: open3d again)",
+         time_ms(clear.distances, points, args.scans)),
         ("scan, clear air", time_ms(clear.scan, points, args.scans)),
         ("scan, the scene's hazards", time_ms(own.scan, points, args.scans)),
         ("scan, fog+dust+gas at 2 m", time_ms(nearby.scan, origin[None, :], args.scans)),
+        ("open3d cast_rays only", time_ms(ToFSensor(clear_scene, ray_caster="open3d").distances, points,
+                                          args.scans)),
     ]
     sample = nearby.scan(origin)
     print(f"  (worst case: vision {sample.vision}, gas {sample.gas},"
           f" {len(sample.observations)} observations, {len(sample.hit)} rays kept)")
-    base = np.median(rows[0][1][0])
-    header = ("median ms", "p90 ms", "min ms", "cpu ms", "Mrays/s", "x cast")
+    base = np.median(rows[-1][1][0])
+    header = ("median ms", "p90 ms", "min ms", "cpu ms", "Mrays/s", "x open3d")
     print(f"{'':28s} " + " ".join(f"{h:>{max(7, len(h))}s}" for h in header))
     for label, (ms, cpu_ms) in rows:
         median = float(np.median(ms))

@@ -141,6 +141,7 @@ class Mission:
                 self._returned_home = yield from self._observe(go_home(ctx, reason), t0)
             except MissionStop as stop:
                 reason = "aborted" if stop.kind == "abort" else reason
+        ctx.sensor.close()  # no scan after this: its look-ahead thread ends now
         self._returned_home = ctx.drone.at_home(0.5)
         if not self._returned_home and reason not in ("aborted",):
             reason = f"{reason}_not_home"

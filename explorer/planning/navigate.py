@@ -444,7 +444,8 @@ def _execute(ctx: NavContext, path: np.ndarray, stats: NavStats, flown: list) ->
                 continue
             log.info("CheckCollision: remaining path conflicts with the map at %s", where.round(2).tolist())
             return f"conflict at {where.round(2).tolist()}"
-        yield from _move_and_scan(ctx, configurations[k], stats, flown)
+        following = configurations[k + 1] if k + 1 < len(configurations) else None
+        yield from _move_and_scan(ctx, configurations[k], stats, flown, following)
         k += 1
     return "done"
 
@@ -460,11 +461,12 @@ def _valid_prefix(remaining: np.ndarray, bad: int, step_m: float) -> int:
 
 
 def _move_and_scan(ctx: NavContext, q: np.ndarray, stats: NavStats,
-                   flown: list) -> Generator[Event, None, None]:
-    """MoveToConf(q) then ExpandMap; yields the events."""
+                   flown: list, following: np.ndarray | None = None) -> Generator[Event, None, None]:
+    """MoveToConf(q) then ExpandMap; yields the events. `following`: the configuration after q, where
+    the sensor may start the next scan's ray cast while this one is fused (see ToFSensor.scan)."""
     yield from move_to_conf(ctx, q, stats)
     flown.append(np.asarray(ctx.drone.position, dtype=np.float64).copy())
-    yield from expand_map(ctx, stats)
+    yield from expand_map(ctx, stats, next_origin=following)
 
 
 def move_to_conf(ctx: NavContext, q: np.ndarray, stats: NavStats | None = None) -> Generator[Event, None, float]:
@@ -478,16 +480,20 @@ def move_to_conf(ctx: NavContext, q: np.ndarray, stats: NavStats | None = None) 
     return seconds
 
 
-def expand_map(ctx: NavContext, stats: NavStats | None = None,
-               emit_frontiers: bool = False) -> Generator[Event, None, Any]:
+def expand_map(ctx: NavContext, stats: NavStats | None = None, emit_frontiers: bool = False,
+               next_origin: np.ndarray | None = None) -> Generator[Event, None, Any]:
     """ExpandMap: one scan at the drone's position, fused into the map (the planner's validity is told
     what changed), the change noted by the frontier tracker, `on_map_update` called. Yields Scan and
     MapUpdate events (and the callback's), and a FrontiersEvent at most once per
     `params.frontiers_event_period_s` of simulated time (always with `emit_frontiers`), returns the
     MapUpdate. Use it for scans outside Navigate too (the first scan at the start), so that the
-    planner's snapshot stays in step with the map."""
+    planner's snapshot stays in step with the map. `next_origin`: where the next scan is expected
+    (passed on to the sensor, which may start that scan's ray cast in the background)."""
     stats = stats or ctx.stats
-    scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s)
+    if next_origin is None:
+        scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s)
+    else:
+        scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s, next_origin=next_origin)
     update = ctx.vmap.insert_scan(scan)
     ctx.planner.validity.note_update(update)
     stats.scans += 1

@@ -1,8 +1,9 @@
 """The simulated 360 degree time-of-flight camera (the paper's Dragonfly) and its gas detector.
 
-One `ToFSensor` per scene: the wall mesh goes into an open3d `RaycastingScene` once, and the ray
-direction table is built once from the `SensorSpec`, so a scan is one `cast_rays` call plus vectorised
-numpy (about 32,000 rays in a few milliseconds). Hazard degradation lives in `explorer.sim.hazards`.
+One `ToFSensor` per scene: the wall mesh goes into a ray caster once (Embree traced in coherent packets,
+`explorer.sim.embree_cast`, or open3d's `RaycastingScene`), and the ray direction table is built once
+from the `SensorSpec`, so a scan is one cast plus compiled post-processing (about 32,000 rays in a few
+milliseconds). Hazard degradation lives in `explorer.sim.hazards`.
 
 What the drone gets is a `Scan` (see `explorer.sim.scan`): only what the rays really met. A hazard
 behind a wall is never reported, and a hazard value is known only once a ray reached its box.
@@ -10,13 +11,17 @@ behind a wall is never reported, and a hazard value is known only once a ray rea
 
 from __future__ import annotations
 
+from concurrent.futures import Future, ThreadPoolExecutor
+
 import numpy as np
 import open3d as o3d
 from numba import njit
 
 from explorer.log import get_logger
 from explorer.scene.model import Scene, SensorSpec
+from explorer.sim import embree_cast
 from explorer.sim.draws import WindowDraws
+from explorer.sim.embree_cast import PacketCaster, packet_order
 from explorer.sim.hazards import (
     DEFAULT_GAS_RANGE_M,
     apply_vision,
@@ -103,12 +108,8 @@ def _set_origins(rays, origin):  # pragma: no cover - compiled
         rays[i, 2] = oz
 
 
-def ray_directions(spec: SensorSpec) -> np.ndarray:
-    """(n, 3) float32 unit vectors, sensor frame = world frame axes (the drone does not rotate its
-    camera): azimuths every `h_res_deg` over `h_fov_deg` (a full circle without a duplicate at 360,
-    else centred on +x, both ends included), elevations every `v_res_deg` over `v_fov_deg` centred on
-    the horizontal, both ends included (so the horizontal ray is always there).
-    Default spec: 360 x 91 = 32,760 rays. Row-major: elevation outer, azimuth inner."""
+def _grid_angles(spec: SensorSpec) -> tuple[np.ndarray, np.ndarray]:
+    """(azimuths, elevations) in degrees of the sensor's direction grid (see `ray_directions`)."""
     if spec.h_res_deg <= 0 or spec.v_res_deg <= 0 or spec.h_fov_deg <= 0 or spec.v_fov_deg < 0:
         raise ValueError(f"sensor field of view and resolution must be positive, got {spec}")
     if spec.h_fov_deg >= 360.0:
@@ -120,6 +121,22 @@ def ray_directions(spec: SensorSpec) -> np.ndarray:
     half_v = min(spec.v_fov_deg, 180.0) / 2
     n_v = int(round(2 * half_v / spec.v_res_deg))
     elevation = np.linspace(-half_v, half_v, n_v + 1) if n_v > 0 else np.zeros(1)
+    return azimuth, elevation
+
+
+def direction_grid_shape(spec: SensorSpec) -> tuple[int, int]:
+    """(elevations, azimuths): the shape of the row-major grid `ray_directions` returns."""
+    azimuth, elevation = _grid_angles(spec)
+    return len(elevation), len(azimuth)
+
+
+def ray_directions(spec: SensorSpec) -> np.ndarray:
+    """(n, 3) float32 unit vectors, sensor frame = world frame axes (the drone does not rotate its
+    camera): azimuths every `h_res_deg` over `h_fov_deg` (a full circle without a duplicate at 360,
+    else centred on +x, both ends included), elevations every `v_res_deg` over `v_fov_deg` centred on
+    the horizontal, both ends included (so the horizontal ray is always there).
+    Default spec: 360 x 91 = 32,760 rays. Row-major: elevation outer, azimuth inner."""
+    azimuth, elevation = _grid_angles(spec)
     az, el = np.meshgrid(np.radians(azimuth), np.radians(elevation))
     dirs = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1).reshape(-1, 3)
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
@@ -135,6 +152,9 @@ class ToFSensor:
     seed:        noise seed; scan k of a sensor draws from `default_rng((seed, k))` (through
                  `WindowDraws`), so the same seed and the same sequence of scans give the same scans.
     gas_range_m: how far (metres) the gas detector's beams read.
+    ray_caster:  "auto" (Embree's coherent packets when the library loads, else open3d), "embree" or
+                 "open3d". Both give the same distances (to 1e-5 m); the packets take half the time on
+                 one core instead of two.
 
     Not thread-safe: scans share one ray buffer.
     """
@@ -145,32 +165,48 @@ class ToFSensor:
         spec: SensorSpec | None = None,
         seed: int = 0,
         gas_range_m: float = DEFAULT_GAS_RANGE_M,
+        ray_caster: str = "auto",
     ) -> None:
         self.spec = spec if spec is not None else scene.sensor
         if self.spec.range_m <= 0 or self.spec.noise_std_m < 0:
             raise ValueError(f"sensor range must be > 0 and noise >= 0, got {self.spec}")
         if gas_range_m < 0:
             raise ValueError(f"gas_range_m must be >= 0, got {gas_range_m}")
+        if ray_caster not in ("auto", "embree", "open3d"):
+            raise ValueError(f"ray_caster must be auto, embree or open3d, got {ray_caster!r}")
+        if ray_caster == "embree" and not embree_cast.available():
+            raise RuntimeError("ray_caster='embree' but the Embree library of embreex cannot be loaded")
         self.seed = int(seed)
         self.gas_range_m = float(gas_range_m)
         self.scans_taken = 0
-        self._raycaster = o3d.t.geometry.RaycastingScene()
         vertices = np.ascontiguousarray(scene.vertices, dtype=np.float32)
         faces = np.ascontiguousarray(scene.faces, dtype=np.uint32)
-        if len(faces):
-            self._raycaster.add_triangles(o3d.core.Tensor.from_numpy(vertices), o3d.core.Tensor.from_numpy(faces))
-        # open3d builds its BVH on the first query: pay for it here, not in the first scan
-        self._raycaster.cast_rays(o3d.core.Tensor.from_numpy(np.array([[0, 0, 0, 0, 0, 1]], dtype=np.float32)))
+        self.directions = ray_directions(self.spec)
+        self._packets: PacketCaster | None = None
+        self._ahead_pool: ThreadPoolExecutor | None = None
+        self._ahead: tuple[np.ndarray, Future] | None = None
+        self._raycaster: o3d.t.geometry.RaycastingScene | None = None
+        if ray_caster != "open3d" and embree_cast.available():
+            rows, columns = direction_grid_shape(self.spec)
+            # lane 0: the scan's own cast; lane 1: the next scan's, cast ahead in a thread (`scan`)
+            self._packets = PacketCaster(vertices, faces, self.directions, packet_order(rows, columns), lanes=2)
+            self._packets.cast(np.zeros(3))  # load the compiled loop now, not in a scan or a thread
+            self._ahead_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="scan-ahead")
+        else:
+            self._raycaster = o3d.t.geometry.RaycastingScene()
+            if len(faces):
+                self._raycaster.add_triangles(o3d.core.Tensor.from_numpy(vertices), o3d.core.Tensor.from_numpy(faces))
+            # open3d builds its BVH on the first query: pay for it here, not in the first scan
+            self._raycaster.cast_rays(o3d.core.Tensor.from_numpy(np.array([[0, 0, 0, 0, 0, 1]], dtype=np.float32)))
+            self._rays = np.zeros((len(self.directions), 6), dtype=np.float32)
+            self._rays[:, 3:] = self.directions
+            self._rays_tensor = o3d.core.Tensor.from_numpy(self._rays)  # shares memory with self._rays
         self._vision_boxes = vision_hazards(scene.hazards)
         self._gas_boxes = gas_hazards(scene.hazards)
-        self.directions = ray_directions(self.spec)
         d = self.directions
         self._dirs64 = d.astype(np.float64)
         safe = np.where(np.abs(d) < _MIN_DIR_COMPONENT, np.copysign(_MIN_DIR_COMPONENT, d), d)
         self._inv_dirs = np.ascontiguousarray((1.0 / safe).T, dtype=np.float32)  # (3, n)
-        self._rays = np.zeros((len(d), 6), dtype=np.float32)
-        self._rays[:, 3:] = d
-        self._rays_tensor = o3d.core.Tensor.from_numpy(self._rays)  # shares memory with self._rays
         if self._vision_boxes:  # load the compiled obscurant pass now, not in the first scan
             one_ray = np.ascontiguousarray(self._inv_dirs[:, :1])
             apply_vision(np.zeros(3), one_ray, np.ones(1, np.float32), self.spec.range_m,
@@ -193,9 +229,43 @@ class ToFSensor:
         return self._cast(np.asarray(origin, dtype=np.float64)).copy()
 
     def _cast(self, origin: np.ndarray) -> np.ndarray:
-        """(n,) float32 wall distances from `origin` (inf = none); one `cast_rays` over the shared buffer."""
+        """(n,) float32 wall distances from `origin` (inf = none), valid until the next cast: Embree's
+        coherent packets (`explorer.sim.embree_cast`), or one open3d `cast_rays` over the shared buffer."""
+        if self._packets is not None:
+            return self._packets.cast(origin)
+        assert self._raycaster is not None
         _set_origins(self._rays, origin.astype(np.float32))
         return self._raycaster.cast_rays(self._rays_tensor)["t_hit"].numpy()
+
+    def _cast_for_scan(self, origin: np.ndarray, next_origin: np.ndarray | None) -> np.ndarray:
+        """`_cast(origin)`, taken from the cast started ahead when it was for this very origin (a flight
+        that went on as planned); then the cast of `next_origin` starts in the background, where it
+        runs on the other core while this scan is fused into the map (the compiled loop releases the
+        GIL). The distances depend on the origin alone, so a scan is the same either way."""
+        t_hit = None
+        if self._ahead is not None:
+            ahead_origin, pending = self._ahead
+            self._ahead = None
+            distances = pending.result()  # always waited for: lane 1 is free again after this
+            if np.array_equal(ahead_origin, origin):
+                assert self._packets is not None
+                t_hit = self._packets.lane_output(0)
+                np.copyto(t_hit, distances)
+        if t_hit is None:
+            t_hit = self._cast(origin)
+        if next_origin is not None and self._ahead_pool is not None:
+            ahead = np.array(next_origin, dtype=np.float64).reshape(3)
+            self._ahead = (ahead, self._ahead_pool.submit(self._packets.cast, ahead, 1))  # type: ignore[union-attr]
+        return t_hit
+
+    def close(self) -> None:
+        """Stop the look-ahead thread (it also ends when the sensor is garbage-collected)."""
+        if self._ahead is not None:
+            self._ahead[1].result()
+            self._ahead = None
+        if self._ahead_pool is not None:
+            self._ahead_pool.shutdown(wait=True)
+            self._ahead_pool = None
 
     def draws_for_next_scan(self) -> WindowDraws:
         """The random numbers of the next scan (counts it taken): noise, then the obscurants' draws."""
@@ -203,14 +273,18 @@ class ToFSensor:
         self.scans_taken += 1
         return draws
 
-    def scan(self, origin: np.ndarray, time_s: float = 0.0) -> Scan:
-        """One snapshot from `origin` (3,) metres, world frame, at simulated time `time_s`."""
+    def scan(self, origin: np.ndarray, time_s: float = 0.0, next_origin: np.ndarray | None = None) -> Scan:
+        """One snapshot from `origin` (3,) metres, world frame, at simulated time `time_s`.
+        next_origin: where the next scan is expected to be taken (the next configuration of a flight):
+        its ray cast starts in the background now; a scan elsewhere simply casts anew."""
         origin = np.asarray(origin, dtype=np.float64).reshape(3)
         if not np.all(np.isfinite(origin)):
             raise ValueError(f"scan origin must be finite, got {origin}")
+        if next_origin is not None and not np.all(np.isfinite(next_origin)):
+            raise ValueError(f"next scan origin must be finite, got {next_origin}")
         rng = self.draws_for_next_scan()
         range_m = np.float32(self.spec.range_m)
-        t_hit = self._cast(origin)
+        t_hit = self._cast_for_scan(origin, next_origin)
         n = t_hit.shape[0]
         noise: np.ndarray = _NO_NOISE
         if self.spec.noise_std_m > 0:  # drawn first, as before the hazards' draws: same stream
