@@ -13,7 +13,7 @@
 %   cost(X, Y, C)    once per conn pair: cost of moving between X and Y (fMinNeigh / fMinCost).
 %   dist(R, C)       fMinDist: path cost from the robot to R.   unreachable(R): no known path.
 %   battery_pct(N)   remaining battery, percent (for operator rules).
-%   flown(R)         the drone has been inside R (BestRgnHome may route through it, explored or not).
+%   flown(R)         the drone has been inside R (routes, phi3 and phi4, may pass it, explored or not).
 %   worth(R, W)      what R's open frontier is worth, in cm of flight (the mission's estimate of what
 %                    the camera will see through it); phi2 ranks neighbours by fMinDist less it.
 %   query(next)      NextBestRgn (phi2, else phi3)      query(home)  BestRgnHome (phi4).
@@ -83,9 +83,11 @@ phi2 :- best(_, _).
 need_routes :- query(home).
 need_routes :- query(next), not phi2.
 trav(X) :- need_routes, exp(X, explored), not avoid_route(X, _).
-% The way home may also pass regions the drone has flown through without exploring them (one left
-% because a hazard was sensed at its far end): it came that way.
-trav(X) :- query(home), flown(X), not avoid_route(X, _).
+% Routes may also pass regions the drone has flown through without exploring them (one left because a
+% hazard was sensed at its far end): it came that way. The paper's phi3 goes through the "visited"
+% regions; without this, a drone beyond such a region saw no way to the candidates behind it and went
+% home with a third of its battery left.
+trav(X) :- need_routes, flown(X), not avoid_route(X, _).
 trav(Y) :- need_routes, here(Y).
 trav(H) :- need_routes, home(H), not avoid_route(H, _).
 reach(Y) :- here(Y), need_routes.

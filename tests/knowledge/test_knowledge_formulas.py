@@ -100,15 +100,22 @@ def test_loop_route_takes_the_cheaper_side(reasoner):
     assert d.route == ["rgn1", "rgn2", "rgn3", "rgn5"]
 
 
-def test_phi4_routes_through_a_region_the_drone_flew_through_without_exploring_it(reasoner):
+def test_routes_pass_a_region_the_drone_flew_through_without_exploring_it(reasoner):
     """rgn2 was left unexplored (a hazard sensed at its far end), but the drone came through it: the
-    way home may pass it. It is no route for phi3 (exploring next), and without flown/1 no way home."""
-    graph = make_graph([("rgn1", "rgn2"), ("rgn2", "rgn3")], {"rgn1", "rgn3"}, "rgn3")
-    c = costs(edge_m={("rgn1", "rgn2"): 10.0, ("rgn2", "rgn3"): 5.0})
+    way home may pass it (phi4), and so may the way to a candidate behind it (phi3: the paper's
+    "visited" regions). Without flown/1 there is neither."""
+    graph = make_graph([("rgn1", "rgn2"), ("rgn2", "rgn3"), ("rgn1", "rgn4")], {"rgn1", "rgn3"}, "rgn3")
+    c = costs(edge_m={("rgn1", "rgn2"): 10.0, ("rgn2", "rgn3"): 5.0, ("rgn1", "rgn4"): 2.0})
+    c.extra_facts = ["avoid(rgn2, hazard_sensed)."]  # as the mission says of a region it left so
     assert reasoner.best_region_home(graph, c).chosen is None  # no chain of explored regions home
+    nothing = reasoner.next_best_region(graph, c)
+    assert nothing.chosen is None and "beaten(rgn4,no_known_route)" in nothing.explanation["rgn4"]
     c.flown_regions = ["rgn2", "rgn3"]
     home = reasoner.best_region_home(graph, c)
     assert (home.chosen, home.route, home.cost_m) == ("rgn1", ["rgn3", "rgn2", "rgn1"], pytest.approx(15.0))
+    ahead = reasoner.next_best_region(graph, c)
+    assert (ahead.formula, ahead.chosen, ahead.route) == ("phi3", "rgn4", ["rgn3", "rgn2", "rgn1", "rgn4"])
+    assert ahead.cost_m == pytest.approx(17.0)
 
 
 def test_phi3_competitors_are_explained(reasoner):
