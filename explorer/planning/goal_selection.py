@@ -5,7 +5,9 @@
           one nearest the robot;
 - branch: the best frontier as far as possible from the robot and from the obstacles
           (score = distance to the robot + the frontier's distance to obstacles, both metres);
-- entry:  the middle of the entrance (its position; without one, the mean of the opening's frontier).
+- entry:  the middle of the entrance (its position; without one, the mean of the region's opening:
+          its largest frontier, where the region runs on into unknown space; a small patch is a niche
+          in the wall, not the way on).
 - None:   the frontier nearest the robot (classic frontier exploration; the paper's App2 baseline).
 
 Frontiers that face the floor or the ceiling (the sensor's blind cones above and below the drone)
@@ -98,6 +100,10 @@ def _ordered_candidates(kind: str | None, clusters: Sequence, targets: np.ndarra
         order = sorted(range(len(clusters)), key=lambda i: (vertical[i], -score[i]))
         return [(i, f"branch: frontier farthest from robot and obstacles ({d_robot[i]:.2f} m + "
                  f"{d_obst[i]:.2f} m)") for i in order]
+    if kind == "entry":
+        size = [int(getattr(c, "size", 0)) for c in clusters]
+        order = sorted(range(len(clusters)), key=lambda i: (vertical[i], -size[i], d_robot[i]))
+        return [(i, f"entry: middle of the opening (the largest frontier, {size[i]} voxels)") for i in order]
     order = sorted(range(len(clusters)), key=lambda i: (vertical[i], d_robot[i]))
     return [(i, f"{kind or 'nearest'}: frontier nearest the robot ({d_robot[i]:.2f} m)") for i in order]
 
@@ -137,16 +143,9 @@ def set_goal(region_type, clusters: Sequence, vmap, robot_position: np.ndarray, 
         log.info("SetGoal: no frontier clusters for a %s region", kind)
         return None
     targets = np.stack([cluster_target(c, vmap) for c in clusters])
-    if kind == "entry":  # no entrance given: the mean of the opening the robot faces
-        # an opening faces sideways: a floor or ceiling patch (the camera's blind cone under or over a
-        # hover point, seen as soon as the drone moves on) is taken only when nothing else is left, as
-        # for every other region type. Nearest first, it sent the drone from the start into the pockets
-        # under and over it (two flights, 1.5 s) before the tunnel.
-        i = _ordered_candidates(None, clusters, targets, robot, wall_tolerance_m, max_vertical)[0][0]
-        targets[i] = np.asarray(clusters[i].centroid, dtype=np.float64)
-        candidates = [(i, "entry: middle of the opening (frontier mean)")]
-    else:
-        candidates = _ordered_candidates(kind, clusters, targets, robot, wall_tolerance_m, max_vertical)
+    candidates = _ordered_candidates(kind, clusters, targets, robot, wall_tolerance_m, max_vertical)
+    if kind == "entry":  # no entrance given: the middle (frontier mean) of the region's opening
+        targets = np.stack([np.asarray(c.centroid, dtype=np.float64) for c in clusters])
     for i, reason in candidates:
         accept = None
         if sensor_v_fov_deg is not None and _is_floor_or_ceiling(clusters[i], max_vertical):

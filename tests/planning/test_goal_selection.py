@@ -67,7 +67,11 @@ def test_entry_goes_to_middle_of_entrance(room):
     _check_valid(vmap, goal)
     assert np.linalg.norm(goal.position - entrance.position) < 1.0
     without = set_goal("entry", clusters, vmap, ROBOT, RADIUS)
-    assert without.cluster_id == 3  # the opening the robot faces
+    assert without.cluster_id == 3  # all the same size: the nearest
+    clusters[0].size, clusters[2].size = 120, 15  # the far wall is where the region opens up
+    opening = set_goal("entry", clusters, vmap, ROBOT, RADIUS)
+    assert opening.cluster_id == 1 and "largest frontier, 120 voxels" in opening.reason
+    _check_valid(vmap, opening)
 
 
 def test_frontier_at_unknown_border_moves_into_known_free_space():
