@@ -94,14 +94,22 @@ def region_node(ctx: MissionContext, region: Region, hazards: dict[str, str], ho
                       vision=Vision(vision), gas=Gas(gas))
 
 
+def forget_merged(ctx: MissionContext, merged: list[tuple[str, str]]) -> None:
+    """(old, kept) pairs of a segmentation: `old` turned out to be the same space as `kept` and is gone.
+    The kept region keeps its own explored mark: an explored region absorbed into one not explored yet
+    does not make it explored, or the kept region's open frontier would never be flown to (traced in
+    mine-loops seed 7: the east tunnel rgn8, the target just reached, absorbed the explored rgn13 on
+    arrival and the mission went home at 0.85 coverage). A kept region with nothing left to see is
+    marked explored at the next decision (`mark_seen_regions`), without a flight."""
+    for old, _kept in merged:
+        ctx.explored.discard(old)
+
+
 def sync_graph(ctx: MissionContext, merged: list[tuple[str, str]] | None = None) -> list[RegionEvent]:
     """Bring the semantic graph up to date; returns the region events for what changed."""
     tracker = ctx.regions
     now = ctx.clock.time_s
-    for old, kept in merged or []:
-        if old in ctx.explored:
-            ctx.explored.discard(old)
-            ctx.explored.add(kept)
+    forget_merged(ctx, merged or [])
     note_sensing(ctx)
     home_id = tracker.region_at(ctx.home)
     if ctx.graph is not None and ctx.graph.home_region in tracker.regions:

@@ -38,3 +38,14 @@ def test_a_region_left_at_a_hazard_placed_beyond_it_is_passed_over_and_the_sente
     assert "since placed in a region of its own" in decision.sentences["rgn2"]
     assert "operator rule" not in decision.sentences["rgn2"]
     assert "vision is dust" in decision.sentences["rgn3"]
+
+
+def test_an_explored_region_merged_into_an_unexplored_one_does_not_make_it_explored():
+    """mine-loops seed 7: the target rgn8 (the east tunnel, its frontier open) absorbed the explored
+    rgn13 on arrival; marked explored with it, its frontier was never flown to and the mission went
+    home at 0.85 coverage."""
+    from explorer.mission.knowledge_sync import forget_merged
+
+    ctx = SimpleNamespace(explored={"rgn3", "rgn13", "rgn19"})
+    forget_merged(ctx, [("rgn13", "rgn8"), ("rgn19", "rgn3")])
+    assert ctx.explored == {"rgn3"}
