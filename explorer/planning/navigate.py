@@ -490,10 +490,7 @@ def expand_map(ctx: NavContext, stats: NavStats | None = None, emit_frontiers: b
     planner's snapshot stays in step with the map. `next_origin`: where the next scan is expected
     (passed on to the sensor, which may start that scan's ray cast in the background)."""
     stats = stats or ctx.stats
-    if next_origin is None:
-        scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s)
-    else:
-        scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s, next_origin=next_origin)
+    scan = ctx.sensor.scan(ctx.drone.position, time_s=ctx.clock.time_s, next_origin=next_origin)
     update = ctx.vmap.insert_scan(scan)
     ctx.planner.validity.note_update(update)
     stats.scans += 1

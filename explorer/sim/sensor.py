@@ -253,9 +253,10 @@ class ToFSensor:
                 np.copyto(t_hit, distances)
         if t_hit is None:
             t_hit = self._cast(origin)
-        if next_origin is not None and self._ahead_pool is not None:
+        packets = self._packets
+        if next_origin is not None and self._ahead_pool is not None and packets is not None:
             ahead = np.array(next_origin, dtype=np.float64).reshape(3)
-            self._ahead = (ahead, self._ahead_pool.submit(self._packets.cast, ahead, 1))  # type: ignore[union-attr]
+            self._ahead = (ahead, self._ahead_pool.submit(packets.cast, ahead, 1))
         return t_hit
 
     def close(self) -> None:
