@@ -8,25 +8,14 @@ import os
 
 import numpy as np
 import pytest
-import trimesh
+from sim_fixtures import rough_tunnel
 
 from explorer.scene import load_scene
-from explorer.scene.model import Scene
 from explorer.sim import ToFSensor, embree_cast
 from explorer.sim.embree_cast import PacketCaster, packet_order
 from explorer.sim.sensor import direction_grid_shape, ray_directions
 
 pytestmark = pytest.mark.skipif(not embree_cast.available(), reason="embreex's Embree library not loadable")
-
-
-def rough_tunnel() -> Scene:
-    mesh = trimesh.creation.box(extents=[24.0, 3.0, 2.6])
-    mesh.apply_translation([12.0, 0.0, 1.3])
-    mesh = mesh.subdivide_to_size(0.5)
-    vertices = mesh.vertices + np.random.default_rng(1).normal(0.0, 0.04, mesh.vertices.shape)
-    return Scene(name="rough", description="", vertices=vertices, faces=np.asarray(mesh.faces),
-                 start=np.array([1.0, 0.0, 1.3]), bounds_min=np.array([0.0, -1.5, 0.0]),
-                 bounds_max=np.array([24.0, 1.5, 2.6]))
 
 
 def assert_same_distances(a: np.ndarray, b: np.ndarray) -> None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import trimesh
+from sim_fixtures import rough_tunnel
 
 from explorer.scene.model import Box, Hazard, Scene
 from explorer.sim import Scan, ToFSensor
@@ -50,18 +50,11 @@ def reference_scan(sensor: ToFSensor, origin: np.ndarray, time_s: float = 0.0) -
 
 def tunnel_with_hazards() -> Scene:
     """A rough 24 m x 3 m x 2.6 m tunnel along x with fog, dust (overlapping) and a gas box in it."""
-    mesh = trimesh.creation.box(extents=[24.0, 3.0, 2.6])
-    mesh.apply_translation([12.0, 0.0, 1.3])
-    mesh = mesh.subdivide_to_size(0.5)
-    vertices = mesh.vertices + np.random.default_rng(1).normal(0.0, 0.04, mesh.vertices.shape)
-    hazards = (
+    return rough_tunnel(name="hazard-tunnel", hazards=(
         Hazard("fog", Box(np.array([6.0, -1.5, 0.0]), np.array([10.0, 1.5, 2.6])), vision="fog"),
         Hazard("dust", Box(np.array([9.0, -1.5, 0.0]), np.array([13.0, 1.5, 2.6])), vision="dust"),
         Hazard("gas", Box(np.array([16.0, -1.5, 0.0]), np.array([19.0, 1.5, 2.6])), gas="flammable"),
-    )
-    return Scene(name="hazard-tunnel", description="", vertices=vertices, faces=np.asarray(mesh.faces),
-                 start=np.array([1.0, 0.0, 1.3]), bounds_min=np.array([0.0, -1.5, 0.0]),
-                 bounds_max=np.array([24.0, 1.5, 2.6]), hazards=hazards)
+    ))
 
 
 def assert_same_scan(a: Scan, b: Scan) -> None:
