@@ -243,6 +243,7 @@ class ValidityChecker:
         roomy_margin_m: float = 0.0,
     ) -> np.ndarray | None:
         """The valid voxel centre nearest to `point` reached through known free space, or None.
+        Valid as `is_valid` and the planner's snapshot say (with a subclass's extra conditions).
 
         The search walks outward from `point` over FREE voxels only (so it never crosses a wall into
         another tunnel) up to `max_radius_m`, and picks the valid voxel minimising the walked distance
@@ -268,8 +269,9 @@ class ValidityChecker:
         free = states == FREE
         if not free.any():
             return None
-        clearance = np.asarray(self.vmap.dense_clearance(lo, hi))
-        valid = free & (clearance >= self.required_clearance_m)
+        # valid_box, not the clearance alone: a subclass's extra conditions (the no-fly zones around
+        # sensed hazards) hold for the chosen state too, or the planner, which checks them, refuses it
+        valid = free & self.valid_box(lo, hi)
         if not valid.any():
             return None
         free_idx = np.argwhere(free)
@@ -284,6 +286,7 @@ class ValidityChecker:
             return None
         cost = dist[cand[:, 0], cand[:, 1], cand[:, 2]]
         if roomy_margin_m > 0:
+            clearance = np.asarray(self.vmap.dense_clearance(lo, hi))
             room = clearance[cand[:, 0], cand[:, 1], cand[:, 2]]
             cost = cost + ROOMY_PENALTY_M * (room < self.required_clearance_m + roomy_margin_m)
         cand_world = np.asarray(self.vmap.index_to_world(cand + lo), dtype=np.float64)
