@@ -128,6 +128,11 @@ STOP_SHORT_M = 1.0
 PART_STEP_M = 0.5
 MIN_PART_M = 2.0
 PART_MARGIN_S = 2.0
+# How much longer than a path the way-home field's grid distance between two of its points can be (26-
+# neighbour steps: at most ~8 % off a straight line, plus the cells the points are read in), for the
+# bound in _refusal_needs_no_plan: generous, so that a part that could win is always planned.
+GRID_STRETCH = 1.15
+GRID_SLACK_M = 1.0
 
 
 @dataclass
@@ -242,6 +247,9 @@ def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -
             if not _connected(home_field, ctx.drone.position, goal.position):
                 return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, "no way through known free space to the "
                                 "goal (the way-home grid connects the drone but not the goal)")
+            if _refusal_needs_no_plan(ctx, goal, home_field):
+                return _outcome(ctx, NavResult.BATTERY_LIMIT, goal, "CheckPower would refuse even a straight "
+                                "flight there, and a part of it would not beat the part kept (not planned)")
         plan = yield from _call_mp(ctx, goal, stats)
         if not plan.ok:
             return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, f"{plan.status.name}: {plan.message}")
@@ -342,6 +350,36 @@ def _connected(home_field: GeodesicField, position: np.ndarray, goal: np.ndarray
     does not reach the drone either (a start snapped off the grid), the planner is asked anyway."""
     at_drone, at_goal = home_field.distance_at(np.stack([position, goal]))
     return not (np.isfinite(at_drone) and not np.isfinite(at_goal))
+
+
+def _refusal_needs_no_plan(ctx: NavContext, goal: Goal, home_field: GeodesicField) -> bool:
+    """Whether planning this goal could change nothing: CheckPower must refuse any path to it, and no
+    affordable part of such a path could end nearer its goal than a part already kept from here (the
+    one fly_affordable_part would fly). The end of a budget, where every strategy planned two or three
+    more flights only to have them refused.
+
+    CheckPower: no path is shorter than the straight line, and the way home is read where CheckPower
+    reads it (at the goal; from here plus the path when the goal is off the field). The part: a point
+    p of a path of length L, `along` from here and s = L - along short of the goal, is affordable when
+    along + home(p) <= B (the metres the battery affords, as `affordable_part` counts them); the way
+    home from p is at least home(goal) - d(p, goal) with the field's grid distance d at most
+    GRID_STRETCH times the path's s plus GRID_SLACK_M, so s >= (L + home(goal) - B - slack) / (1 +
+    stretch), L >= the straight line."""
+    kept = parts_from_here(ctx)
+    if not kept:
+        return False
+    here = np.asarray(ctx.drone.position, dtype=np.float64)
+    straight_m = float(np.linalg.norm(goal.position - here))
+    home_goal, home_here = home_field.distance_at(np.stack([goal.position, here]))
+    if not np.isfinite(home_goal):
+        return False  # its part is bounded by nothing we know: plan it
+    p, speed, battery = ctx.params, ctx.drone.max_speed_mps, ctx.drone.battery_remaining_s
+    if estimate_power(battery, straight_m, home_goal, speed, p.reserve_s, p.reserve_fraction, p.allowance_s).ok:
+        return False
+    afford_m = estimate_power(battery - PART_MARGIN_S, 0.0, 0.0, speed, p.reserve_s, p.reserve_fraction,
+                              p.allowance_s).margin_s * speed
+    short_at_least = (straight_m + float(home_goal) - afford_m - GRID_SLACK_M) / (1.0 + GRID_STRETCH)
+    return min(k.short_of_goal_m for k in kept) <= short_at_least
 
 
 def _check_power(ctx: NavContext, plan: PlanResult, home_field: GeodesicField) -> tuple[bool, str]:

@@ -101,6 +101,32 @@ def test_check_power_refuses_path_it_could_not_return_from(corridor):
     assert out.result is NavResult.EXECUTED
 
 
+
+def test_a_refusal_planning_could_not_change_costs_no_planner_call(corridor):
+    """The end of a budget: the first refused flight is planned (its path gives the affordable part);
+    a further goal that CheckPower must refuse even in a straight line, and whose part could not end
+    nearer its goal than the part kept, is refused without a planner call. Without a kept part, or
+    when its part might be better, the goal is planned."""
+    _, vmap, sensor = corridor
+    ctx = make_ctx(vmap, sensor, endurance_s=9.0, reserve_s=0.0)
+    _, out = run(navigate(ctx, np.array([6.0, 1.0, 1.2])))  # 5 m out and 5 back: 10 s of the 9
+    assert out.result is NavResult.BATTERY_LIMIT and out.stats.planner_calls == 1
+    kept, = ctx.affordable_parts
+    assert kept.short_of_goal_m < 3.0
+    far = np.array([11.0, 8.0, 1.2])  # round the corner: no part of any path there ends within 3 m
+    events, out = run(navigate(ctx, far))
+    assert out.result is NavResult.BATTERY_LIMIT and "not planned" in out.message
+    assert out.stats.planner_calls == 0 and not any(isinstance(e, PlanEvent) for e in events)
+    assert ctx.affordable_parts == [kept]  # what fly_affordable_part will fly
+    _, out = run(navigate(ctx, np.array([6.5, 1.0, 1.2])))  # refused too, but its part might be better
+    assert out.result is NavResult.BATTERY_LIMIT and out.stats.planner_calls == 1
+    _, out = run(navigate(ctx, np.array([3.0, 1.0, 1.2])))  # affordable: planned and flown as ever
+    assert out.result is NavResult.EXECUTED and out.stats.planner_calls == 1
+    fresh = make_ctx(vmap, sensor, endurance_s=9.0, reserve_s=0.0)
+    _, out = run(navigate(fresh, far))  # nothing kept: planned, for its part
+    assert out.result is NavResult.BATTERY_LIMIT and out.stats.planner_calls == 1
+
+
 def _wall_world(wall_y_max: float):
     """A straight 16 x 4 x 2.4 m tunnel mapped without its wall at x = 8 (y from 0 to wall_y_max)."""
     tunnel = boxes_mesh([((0, 0, 0), (16, 4, 2.4))])
