@@ -17,11 +17,19 @@ _FORMULA_WORDS = {"phi2": "the nearest candidate next to the robot, less its fro
                   "phi3": "the cheapest route through explored regions (φ3)",
                   "phi4": "the cheapest way home (φ4)"}
 
-# avoid/2 reasons the mission itself adds (explorer.mission.knowledge_sync.left_reason); any other
-# reason comes from an operator's rules
+# avoid/2 reasons the mission itself adds (explorer.mission.knowledge_sync: left_reason, and
+# beyond_battery(Need, Have) in centimetres); any other reason comes from an operator's rules
 _AVOID_WORDS = {"hazard_sensed": "exploring it ended on a hazard sensed in it; it is not entered again",
                 "hazard_beyond": "exploring it ended on a hazard since placed in a region of its own; "
                                  "no region is explored twice"}
+
+
+def _avoid_words(why: clingo.Symbol) -> str:
+    if why.name == "beyond_battery" and len(why.arguments) == 2:
+        need, have = why.arguments
+        return (f"out of the battery's reach: there and home is about {_m(need)}, the battery affords "
+                f"{_m(have)} beyond the reserve")
+    return _AVOID_WORDS.get(str(why), f"avoided by an operator rule ({why})")
 
 
 def _m(cm: clingo.Symbol) -> str:
@@ -46,7 +54,7 @@ def _phrase(atom: clingo.Symbol, decision: Decision) -> str:
         ("rejected", "too_narrow"): lambda: f"entrance {_m(args[0])} is not wider than the robot ({_m(args[1])})",
         ("rejected", "not_connected"): lambda: "not connected to any known region",
         ("rejected", "unreachable"): lambda: "no path through known free space",
-        ("rejected", "avoid"): lambda: _AVOID_WORDS.get(str(args[0]), f"avoided by an operator rule ({args[0]})"),
+        ("rejected", "avoid"): lambda: _avoid_words(args[0]),
         ("chosen", "cost"): lambda: f"chosen: {_FORMULA_WORDS.get(decision.formula, 'chosen')}, cost {_m(args[0])}",
         ("beaten", "cost"): lambda: f"candidate, but its cost {_m(args[0])} (less its frontier's worth) is "
                                     f"higher than the chosen {decision.chosen}'s",

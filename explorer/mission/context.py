@@ -121,6 +121,7 @@ class MissionContext:
     flown_regions: set[str] = field(default_factory=set)  # regions the drone has been in (routes home)
     battery_refusals: int = 0  # goals CheckPower refused: what is left may be out of reach, not done
     left_hazardous: set[str] = field(default_factory=set)  # Explore ended on a hazard sensed inside
+    beyond_battery: dict[str, tuple[float, float]] = field(default_factory=dict)  # see knowledge_sync
     inspections: Counter = field(default_factory=Counter)
     decisions: int = 0
     last_decision: dict[str, Any] | None = None

@@ -20,8 +20,17 @@ from explorer.mapping.region_types import Region, RegionType
 from explorer.mission.context import MissionContext
 from explorer.mission.events import RegionEvent
 from explorer.planning import GeodesicField
+from explorer.planning.navigate import GRID_SLACK_M, GRID_STRETCH
+from explorer.planning.power import estimate_power
 
 ATTRIBUTION_RADIUS_M = 3.0
+# A region is out of the battery's reach (avoid(R, beyond_battery(Need, Have))) only when the way there
+# and home, by the grid fields, is this much more than the battery affords beyond the reserve even
+# after shrinking it by SURE_FRACTION and SURE_SLACK_M: the planner's paths are a little shorter than
+# the grid's, and a region the drone might still afford is for CheckPower to refuse, with a plan whose
+# affordable part can then be flown.
+SURE_FRACTION = 0.85
+SURE_SLACK_M = 1.0
 
 
 def region_anchor_points(ctx: MissionContext, region: Region) -> np.ndarray:
@@ -197,11 +206,16 @@ def region_costs(ctx: MissionContext) -> RegionCosts:
     assert graph is not None
     field = GeodesicField(ctx.planner.validity, ctx.drone.position, coarsen=2, snap_radius_m=1.5)
     robot_to_region: dict[str, float] = {}
+    to_anchors: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for rid, region in ctx.regions.regions.items():
         if rid not in graph.regions:
             continue
-        d = field.distance_at(region_anchor_points(ctx, region))
+        anchors = region_anchor_points(ctx, region)
+        d = field.distance_at(anchors)
         robot_to_region[rid] = float(np.min(d)) if len(d) and rid not in ctx.unreachable else math.inf
+        if len(d) and rid not in ctx.explored and rid != graph.home_region:
+            to_anchors[rid] = (anchors, d)
+    ctx.beyond_battery = beyond_battery(ctx, to_anchors)
     here = graph.robot_region
     if here in robot_to_region:
         robot_to_region[here] = 0.0
@@ -217,8 +231,40 @@ def region_costs(ctx: MissionContext) -> RegionCosts:
             edges[(a, b)] = float(np.linalg.norm(ra.centroid - e) + np.linalg.norm(e - rb.centroid))
     battery_pct = 100.0 * ctx.drone.battery_remaining_s / max(ctx.drone.spec.endurance_s, 1e-9)
     left = [f"avoid({rid}, {left_reason(ctx, rid)})." for rid in sorted(ctx.left_hazardous) if rid in graph.regions]
+    left += [f"avoid({rid}, beyond_battery({round(100 * need)}, {round(100 * have)}))."
+             for rid, (need, have) in sorted(ctx.beyond_battery.items())]
     return RegionCosts(robot_to_region_m=robot_to_region, edge_cost_m=edges, battery_pct=battery_pct,
                        flown_regions=sorted(ctx.flown_regions), extra_facts=left)
+
+
+def beyond_battery(ctx: MissionContext,
+                   to_anchors: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, tuple[float, float]]:
+    """The candidate regions that the battery surely cannot take the drone to and back home from:
+    {region: (metres there and home, metres the battery affords beyond the reserve)}. CheckPower would
+    refuse every flight there; the rules reject them instead (a planner call less each, at the end of
+    a budget) and say why. `to_anchors`: per region not explored (the home region left out), its anchor
+    points (k, 3) and the way to each from the drone (k,), by the grid field from the drone.
+
+    The way home from the anchors needs a second field (~5 ms); it is computed only when a region could
+    be out of reach at all: the way there and home is at most twice the way there plus the way home
+    from here, and that is at most the path flown (by the grid, GRID_STRETCH longer at most)."""
+    p = ctx.nav.params
+    if not p.check_power or not to_anchors:
+        return {}
+    speed = ctx.drone.max_speed_mps
+    have = max(estimate_power(ctx.drone.battery_remaining_s, 0.0, 0.0, speed, p.reserve_s, p.reserve_fraction,
+                              p.allowance_s).margin_s * speed, 0.0)
+    farthest = max((float(np.min(d)) for _, d in to_anchors.values() if np.isfinite(np.min(d))), default=0.0)
+    most = 2.0 * farthest + GRID_STRETCH * ctx.drone.path_length_m + GRID_SLACK_M
+    if SURE_FRACTION * most - SURE_SLACK_M <= have:
+        return {}
+    home_field = GeodesicField(ctx.planner.validity, ctx.home, coarsen=2, snap_radius_m=1.5)
+    out = {}
+    for rid, (anchors, d) in to_anchors.items():
+        need = float(np.min(d + home_field.distance_at(anchors)))
+        if math.isfinite(need) and SURE_FRACTION * need - SURE_SLACK_M > have:
+            out[rid] = (need, have)
+    return out
 
 
 def sensed_hazardous(ctx: MissionContext, region_id: str) -> bool:

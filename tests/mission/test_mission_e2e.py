@@ -64,6 +64,10 @@ def test_a_budget_forces_an_early_safe_return(fly):
     assert m.exploration_time_s <= 25.0
     assert m.battery_left_s >= 0.0
     assert m.end_reason == "budget"  # what it left was out of the battery's reach, not explored
+    # the reasoner was told which regions the battery cannot reach and back, and says so
+    said = [r["sentence"] for e in events if e.kind == "decision" for r in e.explanation.get("regions", {}).values()
+            if "beyond_battery" in str(r["reasons"])]
+    assert said and all("out of the battery's reach" in s for s in said)
     full, _ = fly("corridor")
     assert m.volume_free_m3 < full.metrics().volume_free_m3
 
