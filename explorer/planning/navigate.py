@@ -359,7 +359,7 @@ def _refusal_needs_no_plan(ctx: NavContext, goal: Goal, home_field: GeodesicFiel
     more flights only to have them refused.
 
     CheckPower: no path is shorter than the straight line, and the way home is read where CheckPower
-    reads it (at the goal; from here plus the path when the goal is off the field). The part: a point
+    reads it, at the goal (a goal off the field is planned: nothing bounds its part). The part: a point
     p of a path of length L, `along` from here and s = L - along short of the goal, is affordable when
     along + home(p) <= B (the metres the battery affords, as `affordable_part` counts them); the way
     home from p is at least home(goal) - d(p, goal) with the field's grid distance d at most
@@ -370,15 +370,15 @@ def _refusal_needs_no_plan(ctx: NavContext, goal: Goal, home_field: GeodesicFiel
         return False
     here = np.asarray(ctx.drone.position, dtype=np.float64)
     straight_m = float(np.linalg.norm(goal.position - here))
-    home_goal, home_here = home_field.distance_at(np.stack([goal.position, here]))
+    home_goal = float(home_field.distance_at(goal.position[None])[0])
     if not np.isfinite(home_goal):
-        return False  # its part is bounded by nothing we know: plan it
+        return False
     p, speed, battery = ctx.params, ctx.drone.max_speed_mps, ctx.drone.battery_remaining_s
     if estimate_power(battery, straight_m, home_goal, speed, p.reserve_s, p.reserve_fraction, p.allowance_s).ok:
         return False
     afford_m = estimate_power(battery - PART_MARGIN_S, 0.0, 0.0, speed, p.reserve_s, p.reserve_fraction,
                               p.allowance_s).margin_s * speed
-    short_at_least = (straight_m + float(home_goal) - afford_m - GRID_SLACK_M) / (1.0 + GRID_STRETCH)
+    short_at_least = (straight_m + home_goal - afford_m - GRID_SLACK_M) / (1.0 + GRID_STRETCH)
     return min(k.short_of_goal_m for k in kept) <= short_at_least
 
 
