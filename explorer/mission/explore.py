@@ -242,6 +242,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
     yield StatusEvent(ctx.clock.time_s, phase="exploring", message=f"exploring {region_id}",
                       current_region=region_id)
     reached = ctx.regions.region_at(ctx.drone.position) == region_id
+    attempts = 0  # flights asked for in this Explore
     refused = 0
     watch = ProgressWatch(ctx, window_rate_m3_s=REGION_WINDOW_RATE_M3_S)
     openings_only = False
@@ -257,6 +258,7 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         if not frontier_clusters:
             break
         region = ctx.regions.regions[region_id]
+        attempts += 1
         outcome = yield from navigate(ctx.nav, NavGoal(region_type=region.type, region_id=region_id,
                                                        clusters=frontier_clusters))
         if outcome.result is NavResult.EXECUTED:
@@ -284,7 +286,11 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
         log.info("%s: hazard sensed in it; not marked explored", region_id)
         ctx.left_hazardous.add(region_id)  # never explored again; see knowledge_sync.left_reason
         return ExploreResult.HAZARDOUS
-    if not reached and region_id in ctx.regions.regions:
+    # Not reached: unreachable when its frontiers were tried and none could be flown to. A known region
+    # with no usable frontier from the start was seen whole from its entrance (the camera sees 10 m):
+    # explored, as mark_seen_regions would mark it at the next decision (it was reported "given up").
+    seen_whole = attempts == 0 and region_id in ctx.regions.regions and ctx.regions.regions[region_id].known
+    if not reached and not seen_whole and region_id in ctx.regions.regions:
         ctx.unreachable.add(region_id)
         return ExploreResult.UNREACHABLE
     yield from mark_explored(ctx, region_id)

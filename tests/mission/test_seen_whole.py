@@ -1,0 +1,31 @@
+"""A region the drone reaches only at its entrance, with nothing usable left to fly to in it, was seen
+whole by the camera: Explore reports it explored, not "no frontier of it can be reached; given up"."""
+
+from __future__ import annotations
+
+from explorer.mission.explore import ExploreResult, explore
+
+
+def _run(gen):
+    events = []
+    while True:
+        try:
+            events.append(next(gen))
+        except StopIteration as stop:
+            return events, stop.value
+
+
+def test_a_region_seen_whole_from_outside_is_explored_not_unreachable(fly):
+    mission, _ = fly("tjunction")
+    ctx = mission.ctx
+    here = ctx.regions.region_at(ctx.drone.position)
+    others = [rid for rid, r in ctx.regions.regions.items() if r.known and rid != here]
+    assert others, "the T has regions besides the one the drone landed in"
+    rid = others[0]
+    ctx.explored.discard(rid)  # as if the camera had just seen it whole from its entrance
+    calls = ctx.planner.planner_calls
+    events, result = _run(explore(ctx, rid))
+    assert result is ExploreResult.EXPLORED
+    assert rid in ctx.explored and rid not in ctx.unreachable
+    assert ctx.planner.planner_calls == calls  # nothing to fly to
+    assert not any(e.kind == "status" and "given up" in e.message for e in events)
