@@ -6,15 +6,6 @@ from __future__ import annotations
 from explorer.mission.explore import ExploreResult, explore
 
 
-def _run(gen):
-    events = []
-    while True:
-        try:
-            events.append(next(gen))
-        except StopIteration as stop:
-            return events, stop.value
-
-
 def test_a_region_seen_whole_from_outside_is_explored_not_unreachable(fly):
     mission, _ = fly("tjunction")
     ctx = mission.ctx
@@ -24,7 +15,13 @@ def test_a_region_seen_whole_from_outside_is_explored_not_unreachable(fly):
     rid = others[0]
     ctx.explored.discard(rid)  # as if the camera had just seen it whole from its entrance
     calls = ctx.planner.planner_calls
-    events, result = _run(explore(ctx, rid))
+    results = []
+
+    def explore_once():
+        results.append((yield from explore(ctx, rid)))
+
+    events = list(explore_once())
+    result, = results
     assert result is ExploreResult.EXPLORED
     assert rid in ctx.explored and rid not in ctx.unreachable
     assert ctx.planner.planner_calls == calls  # nothing to fly to
