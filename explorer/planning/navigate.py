@@ -133,6 +133,9 @@ PART_MARGIN_S = 2.0
 # bound in _refusal_needs_no_plan: generous, so that a part that could win is always planned.
 GRID_STRETCH = 1.15
 GRID_SLACK_M = 1.0
+# A plan longer than ROUND_FACTOR times the valid voxels' way plus ROUND_SLACK_M went round (see _goes_round).
+ROUND_FACTOR = 2.0
+ROUND_SLACK_M = 8.0
 
 
 @dataclass
@@ -250,7 +253,7 @@ def _navigate(ctx: NavContext, request: NavGoal, stats: NavStats, flown: list) -
             if _refusal_needs_no_plan(ctx, goal, home_field):
                 return _outcome(ctx, NavResult.BATTERY_LIMIT, goal, "CheckPower would refuse even a straight "
                                 "flight there, and a part of it would not beat the part kept (not planned)")
-        plan = yield from _call_mp(ctx, goal, stats)
+        plan = yield from _plan(ctx, goal, stats)
         if not plan.ok:
             return _outcome(ctx, NavResult.PATH_NOT_FOUND, goal, f"{plan.status.name}: {plan.message}")
         if home_field is not None:
@@ -350,6 +353,33 @@ def _connected(home_field: GeodesicField, position: np.ndarray, goal: np.ndarray
     does not reach the drone either (a start snapped off the grid), the planner is asked anyway."""
     at_drone, at_goal = home_field.distance_at(np.stack([position, goal]))
     return not (np.isfinite(at_drone) and not np.isfinite(at_goal))
+
+
+def _plan(ctx: NavContext, goal: Goal, stats: NavStats) -> Generator[Event, None, PlanResult]:
+    """CallMP, and once more when the plan went round (see _goes_round); the shorter plan is kept."""
+    plan = yield from _call_mp(ctx, goal, stats)
+    if plan.ok and _goes_round(ctx, plan):
+        again = yield from _call_mp(ctx, goal, stats)
+        log.info("the plan went round (%.1f m); asked again: %s", plan.length_m,
+                 f"{again.length_m:.1f} m" if again.ok else again.status.name)
+        if again.ok and again.length_m < plan.length_m:
+            return again
+    return plan
+
+
+def _goes_round(ctx: NavContext, plan: PlanResult) -> bool:
+    """Whether the plan took the long way: more than ROUND_FACTOR times the way the valid voxels know
+    plus ROUND_SLACK_M. RRT-Connect returns the first path its trees find and smoothing keeps its
+    course, so in a loop it can go round (mine-loops seed 1: 41 m flown to a goal 6.9 m away by the
+    valid voxels, 5 m in a straight line); a second query usually takes the short way. The way is a
+    Dijkstra over the valid voxels from the drone, cut off at the length that would make it a detour
+    (a few milliseconds), run only when the plan is that much longer than the straight line."""
+    start, goal = plan.path[0], plan.path[-1]
+    limit = (plan.length_m - ROUND_SLACK_M) / ROUND_FACTOR
+    if limit <= float(np.linalg.norm(goal - start)):
+        return False
+    way = GeodesicField(ctx.planner.validity, start, coarsen=1, max_distance_m=limit).distance_at(goal[None])[0]
+    return bool(way < limit)
 
 
 def _refusal_needs_no_plan(ctx: NavContext, goal: Goal, home_field: GeodesicField) -> bool:

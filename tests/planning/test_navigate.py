@@ -30,6 +30,9 @@ from explorer.planning import (
     densify,
     navigate,
 )
+from explorer.planning.motion_planner import PlanResult, PlanStatus
+from explorer.planning.navigate import _goes_round
+from explorer.planning.validity import path_length
 from explorer.scene.model import RobotSpec
 from explorer.sim.drone import Drone
 from explorer.sim.sensor import ToFSensor
@@ -126,6 +129,23 @@ def test_a_refusal_planning_could_not_change_costs_no_planner_call(corridor):
     _, out = run(navigate(fresh, far))  # nothing kept: planned, for its part
     assert out.result is NavResult.BATTERY_LIMIT and out.stats.planner_calls == 1
 
+
+
+def test_a_plan_round_a_loop_is_told_from_one_along_the_short_way():
+    """RRT-Connect can return a path round a loop when the valid voxels know a way a tenth as long;
+    Navigate then asks once more (navigate._plan). The ring: four 1.4 m corridors round a 12 m square."""
+    g = np.full((60, 60, 10), OCCUPIED, np.int8)
+    for xs, ys in ((slice(1, 59), slice(1, 8)), (slice(1, 59), slice(52, 59)),
+                   (slice(1, 8), slice(1, 59)), (slice(52, 59), slice(1, 59))):
+        g[xs, ys, 1:9] = FREE
+    ctx = make_ctx(GridMap(g), None, start=(0.9, 0.9, 1.0))
+    round_the_loop = np.array([[0.9, 0.9, 1.0], [0.9, 11.1, 1.0], [11.1, 11.1, 1.0], [11.1, 0.9, 1.0],
+                               [4.0, 0.9, 1.0]])
+    assert ctx.planner.validity.path_is_valid(round_the_loop)
+    long_plan = PlanResult(PlanStatus.EXACT, round_the_loop, length_m=path_length(round_the_loop))
+    assert _goes_round(ctx, long_plan)
+    short = round_the_loop[[0, -1]]
+    assert not _goes_round(ctx, PlanResult(PlanStatus.EXACT, short, length_m=path_length(short)))
 
 def _wall_world(wall_y_max: float):
     """A straight 16 x 4 x 2.4 m tunnel mapped without its wall at x = 8 (y from 0 to wall_y_max)."""
