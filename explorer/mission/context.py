@@ -56,11 +56,11 @@ class HazardAwareValidity(ValidityChecker):
         """Snapshots stay valid until a new hazard cell is sensed (cells are only ever added)."""
         return ("hazard-cells", self.hazards.cell_count)
 
-    def valid_box(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        mask = super().valid_box(lo, hi)
+    def restrict(self, lo: np.ndarray, hi: np.ndarray, clear: np.ndarray) -> np.ndarray:
+        """`clear` less the voxels within the margin of a sensed hazard cell (in place)."""
+        mask = clear
         if self.hazards.empty:
             return mask
-        lo, hi = self._clip(lo, hi)
         cells, _ = self.hazards.cells()
         res = self.resolution_m
         reach = int(np.ceil((self.hazards.margin_m + self.hazards.cell_m) / res))

@@ -289,8 +289,8 @@ def explore(ctx: MissionContext, region_id: str) -> Generator[Event, None, Explo
     # Not reached: unreachable when its frontiers were tried and none could be flown to. A known region
     # with no usable frontier from the start was seen whole from its entrance (the camera sees 10 m):
     # explored, as mark_seen_regions would mark it at the next decision (it was reported "given up").
-    seen_whole = attempts == 0 and region_id in ctx.regions.regions and ctx.regions.regions[region_id].known
-    if not reached and not seen_whole and region_id in ctx.regions.regions:
+    region_now = ctx.regions.regions.get(region_id)
+    if not reached and region_now is not None and (attempts or not region_now.known):
         ctx.unreachable.add(region_id)
         return ExploreResult.UNREACHABLE
     yield from mark_explored(ctx, region_id)

@@ -132,7 +132,7 @@ def semantic_strategy(ctx: MissionContext) -> Generator[Event, None, str]:
             if inspected == "inspected":
                 region_id = None
                 continue
-            return "budget" if ctx.beyond_battery else "explored"  # what is left is beyond the battery
+            return "explored"
         target = decision.chosen
         result = yield from go_to_region(ctx, target)
         if result is NavResult.ABORTED:

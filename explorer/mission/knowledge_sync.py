@@ -21,7 +21,6 @@ from explorer.mission.context import MissionContext
 from explorer.mission.events import RegionEvent
 from explorer.planning import GeodesicField
 from explorer.planning.navigate import GRID_SLACK_M, GRID_STRETCH
-from explorer.planning.power import estimate_power
 
 ATTRIBUTION_RADIUS_M = 3.0
 # A region is out of the battery's reach (avoid(R, beyond_battery(Need, Have))) only when the way there
@@ -251,9 +250,7 @@ def beyond_battery(ctx: MissionContext,
     p = ctx.nav.params
     if not p.check_power or not to_anchors:
         return {}
-    speed = ctx.drone.max_speed_mps
-    have = max(estimate_power(ctx.drone.battery_remaining_s, 0.0, 0.0, speed, p.reserve_s, p.reserve_fraction,
-                              p.allowance_s).margin_s * speed, 0.0)
+    have = p.affordable_m(ctx.drone.battery_remaining_s, ctx.drone.max_speed_mps)
     farthest = max((float(np.min(d)) for _, d in to_anchors.values() if np.isfinite(np.min(d))), default=0.0)
     most = 2.0 * farthest + GRID_STRETCH * ctx.drone.path_length_m + GRID_SLACK_M
     if SURE_FRACTION * most - SURE_SLACK_M <= have:

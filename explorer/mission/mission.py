@@ -131,7 +131,7 @@ class Mission:
         stopped = None
         try:
             reason = yield from self._observe(STRATEGY_FUNCTIONS[self.config.strategy](ctx), t0)
-            if reason == "explored" and ctx.battery_refusals:
+            if reason == "explored" and (ctx.battery_refusals or ctx.beyond_battery):
                 reason = "budget"  # nothing left within the battery's reach; what is beyond it is not done
         except MissionStop as stop:
             stopped = stop.kind

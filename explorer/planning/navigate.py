@@ -38,7 +38,7 @@ from explorer.mission.events import (
 from explorer.planning.geodesic import GeodesicField
 from explorer.planning.goal_selection import Goal, set_goal
 from explorer.planning.motion_planner import MotionPlanner, PlanResult, set_mp_query
-from explorer.planning.power import estimate_power
+from explorer.planning.power import PowerEstimate, estimate_power
 from explorer.planning.validity import FREE, densify, segment_samples
 
 log = get_logger(__name__)
@@ -166,6 +166,15 @@ class NavParams:
     display_points: int = 2000
     frontiers_event_period_s: float = 1.0
     frontiers_event_min_wall_s: float = 0.5
+
+    def power(self, battery_s: float, path_m: float, home_m: float, speed_mps: float) -> PowerEstimate:
+        """CheckPower's estimate with these reserves: `path_m` then `home_m` at `speed_mps`."""
+        return estimate_power(battery_s, path_m, home_m, speed_mps, self.reserve_s, self.reserve_fraction,
+                              self.allowance_s)
+
+    def affordable_m(self, battery_s: float, speed_mps: float) -> float:
+        """Metres of flight (out and home together) the battery affords beyond the reserves, >= 0."""
+        return max(self.power(battery_s, 0.0, 0.0, speed_mps).margin_s * speed_mps, 0.0)
 
 
 @dataclass(frozen=True)
@@ -404,10 +413,9 @@ def _refusal_needs_no_plan(ctx: NavContext, goal: Goal, home_field: GeodesicFiel
     if not np.isfinite(home_goal):
         return False
     p, speed, battery = ctx.params, ctx.drone.max_speed_mps, ctx.drone.battery_remaining_s
-    if estimate_power(battery, straight_m, home_goal, speed, p.reserve_s, p.reserve_fraction, p.allowance_s).ok:
+    if p.power(battery, straight_m, home_goal, speed).ok:
         return False
-    afford_m = estimate_power(battery - PART_MARGIN_S, 0.0, 0.0, speed, p.reserve_s, p.reserve_fraction,
-                              p.allowance_s).margin_s * speed
+    afford_m = p.affordable_m(battery - PART_MARGIN_S, speed)
     short_at_least = (straight_m + home_goal - afford_m - GRID_SLACK_M) / (1.0 + GRID_STRETCH)
     return min(k.short_of_goal_m for k in kept) <= short_at_least
 
@@ -416,9 +424,7 @@ def _check_power(ctx: NavContext, plan: PlanResult, home_field: GeodesicField) -
     """CheckPower with the way home estimated through known free space from the path's end."""
     home_end, home_start = home_field.distance_at(np.stack([plan.path[-1], plan.path[0]]))
     home_cost = home_end if np.isfinite(home_end) else home_start + plan.length_m
-    p = ctx.params
-    est = estimate_power(ctx.drone.battery_remaining_s, plan.length_m, home_cost, ctx.drone.max_speed_mps,
-                         p.reserve_s, p.reserve_fraction, p.allowance_s)
+    est = ctx.params.power(ctx.drone.battery_remaining_s, plan.length_m, home_cost, ctx.drone.max_speed_mps)
     message = (f"battery {est.available_s:.1f} s, need {est.required_s:.1f} s (path {est.path_s:.1f} + home "
                f"{est.home_s:.1f} + reserve {est.reserve_s:.1f} + allowance {est.allowance_s:.1f})")
     if not est.ok:
@@ -434,8 +440,7 @@ def affordable_part(path: np.ndarray, home_m: np.ndarray, battery_s: float, para
     along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
     best = None
     for i in range(len(path)):
-        est = estimate_power(battery_s - PART_MARGIN_S, float(along[i]), float(home_m[i]), speed_mps,
-                             params.reserve_s, params.reserve_fraction, params.allowance_s)
+        est = params.power(battery_s - PART_MARGIN_S, float(along[i]), float(home_m[i]), speed_mps)
         if est.ok and along[i] >= MIN_PART_M:
             best = i
     if best is None:

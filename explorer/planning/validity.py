@@ -175,7 +175,13 @@ class ValidityChecker:
         The map's clearance is 0 wherever a voxel is not free (the contract), so one array suffices.
         """
         lo, hi = self._clip(lo, hi)
-        return np.asarray(self.vmap.dense_clearance(lo, hi)) >= self.required_clearance_m
+        return self.restrict(lo, hi, np.asarray(self.vmap.dense_clearance(lo, hi)) >= self.required_clearance_m)
+
+    def restrict(self, lo: np.ndarray, hi: np.ndarray, clear: np.ndarray) -> np.ndarray:
+        """The valid voxels among `clear` (the voxels of the clipped box lo..hi with enough clearance):
+        all of them here; a subclass with extra conditions (no-fly zones) overrides this, and its
+        conditions then hold wherever validity is asked (snapshots, `nearest_valid_state`)."""
+        return clear
 
     def note_update(self, update) -> None:
         """Tell the checker what a map insertion changed (a MapUpdate with inclusive `lo`, `hi`
@@ -192,7 +198,7 @@ class ValidityChecker:
         """Something that changes whenever validity changes for a reason other than the map (e.g. new
         no-fly zones). A subclass that adds conditions in `valid_box` should override this (return a
         version number); if it does not, snapshots are rebuilt in full every time, which is safe."""
-        if type(self).valid_box is not ValidityChecker.valid_box:
+        if type(self).valid_box is not ValidityChecker.valid_box or type(self).restrict is not ValidityChecker.restrict:
             return object()  # equal to nothing: never reuse a snapshot of unknown extra conditions
         return None
 
@@ -269,9 +275,10 @@ class ValidityChecker:
         free = states == FREE
         if not free.any():
             return None
-        # valid_box, not the clearance alone: a subclass's extra conditions (the no-fly zones around
+        clearance = np.asarray(self.vmap.dense_clearance(lo, hi))
+        # restricted, not the clearance alone: a subclass's extra conditions (the no-fly zones around
         # sensed hazards) hold for the chosen state too, or the planner, which checks them, refuses it
-        valid = free & self.valid_box(lo, hi)
+        valid = free & self.restrict(lo, hi, clearance >= self.required_clearance_m)
         if not valid.any():
             return None
         free_idx = np.argwhere(free)
@@ -286,7 +293,6 @@ class ValidityChecker:
             return None
         cost = dist[cand[:, 0], cand[:, 1], cand[:, 2]]
         if roomy_margin_m > 0:
-            clearance = np.asarray(self.vmap.dense_clearance(lo, hi))
             room = clearance[cand[:, 0], cand[:, 1], cand[:, 2]]
             cost = cost + ROOMY_PENALTY_M * (room < self.required_clearance_m + roomy_margin_m)
         cand_world = np.asarray(self.vmap.index_to_world(cand + lo), dtype=np.float64)
