@@ -188,7 +188,8 @@ def build_context(scene: Scene, config: MissionConfig) -> MissionContext:
     frontiers = FrontierTracker(vmap)
     regions = RegionTracker(vmap, robot.radius_m, scene.sensor.range_m)
     planner = MotionPlanner(vmap, robot.radius_m, planner=config.planner,
-                            time_limit_s=config.planning_time_limit_s, seed=config.seed)
+                            time_limit_s=config.planning_time_limit_s, seed=config.seed,
+                            deterministic=config.think_time_s is not None)
     hazards = HazardMemory(margin_m=max(0.8, robot.radius_m + 0.5))
     planner.validity = HazardAwareValidity(planner.validity, hazards)
     clock = SimClock()

@@ -42,6 +42,12 @@ _OMPL_RNG_LOCK = threading.Lock()
 # Motion checks every quarter voxel, in OMPL and in the re-check alike: the re-check then samples the
 # same points OMPL checked on its own edges (same segment count) and catches what simplification broke.
 CHECK_STEP_VOXELS = 0.25
+# Deterministic mode bounds a query by validity checks instead of wall-clock seconds: a time limit of t
+# allows t * DETERMINISTIC_CHECKS_PER_S checks. On a loaded machine a timed simplification stopped
+# earlier and the same seed flew another path; a count stops at the same check under any load. The rate
+# is the fastest measured on a quiet 2-core machine (mine problem-1 and mine-loops problem-5 queries:
+# 0.3-1.06 M checks/s), so a counted query never stops before a timed one would there.
+DETERMINISTIC_CHECKS_PER_S = 1_000_000
 
 
 def planner_class(name: str) -> type:
@@ -108,7 +114,7 @@ class MotionPlanner:
 
     def __init__(self, vmap, robot_radius_m: float, safety_margin_m: float = 0.1, planner: str = "RRTConnect",
                  time_limit_s: float = 0.5, seed: int = 0, range_m: float | None = 2.0,
-                 discretisation_allowance_m: float | None = None) -> None:
+                 discretisation_allowance_m: float | None = None, deterministic: bool = False) -> None:
         self.planner_name = planner
         self._planner_cls = planner_class(planner)
         self.vmap = vmap
@@ -116,6 +122,7 @@ class MotionPlanner:
         self.time_limit_s = float(time_limit_s)
         self.range_m = range_m
         self.seed = int(seed)
+        self.deterministic = deterministic  # bound queries by validity checks, not seconds (see above)
         self.planner_calls = 0
         self.validity_checks = 0
 
@@ -168,7 +175,7 @@ class MotionPlanner:
         with _OMPL_RNG_LOCK:
             _seed_ompl(query_seed(self.seed, self.planner_calls))
             ss, space = self._setup(snap, q, counter)
-            status = ss.solve(q.time_limit_s)
+            status = ss.solve(self._termination(q.time_limit_s, counter))
             if not ss.haveExactSolutionPath():
                 timed_out = status.getStatus() in (ob.PlannerStatus.TIMEOUT,
                                                    ob.PlannerStatus.APPROXIMATE_SOLUTION)
@@ -176,7 +183,7 @@ class MotionPlanner:
                                   message=f"OMPL {self.planner_name}: {status.asString()} "
                                   f"within {q.time_limit_s:.2f} s")
             raw = _path_array(ss.getSolutionPath())
-            ss.simplifySolution(q.simplify_time_s)
+            ss.simplifySolution(self._termination(q.simplify_time_s, counter))
             smooth = _path_array(ss.getSolutionPath())
         for path, how in ((smooth, "simplified"), (raw, "unsimplified (smoothing broke validity)")):
             path = _pin_ends(path, q)
@@ -208,6 +215,14 @@ class MotionPlanner:
         ss.setPlanner(planner)
         self._keep = (space, bounds, start, goal, planner)  # OMPL holds references to these
         return ss, space
+
+    def _termination(self, seconds: float, counter: list[int]) -> ob.PlannerTerminationCondition:
+        """OMPL's stop condition for `seconds`: the wall clock, or in deterministic mode a budget of
+        validity checks counted in counter[0] (see DETERMINISTIC_CHECKS_PER_S)."""
+        if not self.deterministic:
+            return ob.timedPlannerTerminationCondition(seconds)
+        stop_at = counter[0] + int(seconds * DETERMINISTIC_CHECKS_PER_S)
+        return ob.PlannerTerminationCondition(lambda: counter[0] >= stop_at)
 
     @staticmethod
     def _dense_ok(snap: ValiditySnapshot, path: np.ndarray, counter: list[int]) -> bool:
