@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from explorer.mission.events import DecisionEvent, Event, ScanEvent
+from explorer.common.events import DecisionEvent, Event, ScanEvent
 from explorer.scene.model import Scene
 
 from . import schemas

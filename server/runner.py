@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
+from explorer.common.events import DecisionEvent, EndEvent, Event, MoveEvent, StatusEvent
 from explorer.log import get_logger
 from explorer.mission.config import MissionConfig
-from explorer.mission.events import DecisionEvent, EndEvent, Event, MoveEvent, StatusEvent
 from explorer.scene.model import Scene
 
 from . import conversions

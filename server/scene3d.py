@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 import viser
 
+from explorer.common.events import Event
 from explorer.log import get_logger
-from explorer.mission.events import Event
 from explorer.scene.model import Hazard, Scene
 
 from . import conversions as conv

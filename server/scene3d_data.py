@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from explorer.mission.events import Event, FrontiersEvent, MoveEvent, PlanEvent, RegionEvent, ScanEvent
+from explorer.common.events import Event, FrontiersEvent, MoveEvent, PlanEvent, RegionEvent, ScanEvent
 from explorer.scene.model import Hazard, Scene
 
 from . import conversions as conv

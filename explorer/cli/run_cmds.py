@@ -10,10 +10,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from explorer.common.events import EndEvent, StatusEvent
 from explorer.errors import UserError
 from explorer.export import write_record
 from explorer.mission import STRATEGIES, Mission, MissionConfig
-from explorer.mission.events import EndEvent, StatusEvent
 from explorer.mission.metrics import Metrics, table_header, table_row
 from explorer.scene import load_scene
 

@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
+from explorer.common.scan import Scan
 from explorer.errors import UserError
 from explorer.scene.model import Scene
-from explorer.sim.scan import Scan
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -39,7 +39,7 @@ from typing import Any
 import clingo
 from clingo import ast
 
-from explorer.compute_clock import compute_time
+from explorer.common.clock import compute_time
 from explorer.knowledge.costs import RegionCosts
 from explorer.knowledge.explain import region_sentences
 from explorer.knowledge.facts import FEEDER_RULES, FactFeed, FactRows, cost_rows, edge_costs_cm, graph_rows, symbol_text

@@ -24,10 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from explorer.common.scan import Scan
 from explorer.log import get_logger
 from explorer.mapping.frontiers import FrontierTracker
 from explorer.mapping.voxel_map import FREE, OCCUPIED, UNKNOWN, OccupancyParams, VoxelMap
-from explorer.sim.scan import Scan
 
 log = get_logger(__name__)
 

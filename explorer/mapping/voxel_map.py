@@ -24,10 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from explorer.common.scan import Scan
 from explorer.log import get_logger
 from explorer.mapping import _kernels as K
 from explorer.mapping.clearance import ClearanceField
-from explorer.sim.scan import Scan
 
 log = get_logger(__name__)
 

@@ -13,10 +13,11 @@ from collections.abc import Callable, Generator
 
 import numpy as np
 
-from explorer.compute_clock import compute_time
+from explorer.common.clock import compute_time
+from explorer.common.events import DecisionEvent, Event, StatusEvent
+from explorer.common.results import NavResult
 from explorer.mapping import FrontierCluster
 from explorer.mission.context import MissionContext, MissionStop
-from explorer.mission.events import DecisionEvent, Event, StatusEvent
 from explorer.mission.explore import (
     MAX_BATTERY_REFUSALS,
     ProgressWatch,
@@ -27,7 +28,7 @@ from explorer.mission.explore import (
 )
 from explorer.mission.high_level import initial_scans
 from explorer.mission.knowledge_sync import update_regions
-from explorer.planning import GeodesicField, NavGoal, NavResult, cluster_target, navigate
+from explorer.planning import GeodesicField, NavGoal, cluster_target, navigate
 
 Ranker = Callable[[MissionContext, list[FrontierCluster]], list[tuple[FrontierCluster, float]]]
 

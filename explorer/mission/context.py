@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
+from explorer.common.clock import SimClock
 from explorer.knowledge import Reasoner, SemanticGraph
 from explorer.log import get_logger
 from explorer.mapping import FrontierTracker, VoxelMap
@@ -20,7 +21,7 @@ from explorer.mapping.frontier_surface import SurfaceMemory
 from explorer.mapping.regions import RegionTracker
 from explorer.mission.config import MissionConfig
 from explorer.mission.hazard_memory import HazardMemory
-from explorer.planning import MotionPlanner, NavContext, NavParams, SimClock
+from explorer.planning import MotionPlanner, NavContext, NavParams
 from explorer.planning.validity import ValidityChecker
 from explorer.scene.model import Scene
 from explorer.sim.drone import Drone

@@ -10,16 +10,16 @@ region explored.
 from __future__ import annotations
 
 from collections.abc import Generator
-from enum import Enum
 
 import numpy as np
 
+from explorer.common.events import Event, RegionEvent, StatusEvent
+from explorer.common.results import ExploreResult, NavResult
 from explorer.log import get_logger
 from explorer.mapping import FrontierCluster
 from explorer.mission.context import MissionContext, MissionStop
-from explorer.mission.events import Event, RegionEvent, StatusEvent
 from explorer.mission.knowledge_sync import region_dict, sensed_hazardous, update_regions
-from explorer.planning import NavGoal, NavOutcome, NavResult, navigate
+from explorer.planning import NavGoal, NavOutcome, navigate
 
 log = get_logger(__name__)
 
@@ -74,13 +74,6 @@ SMALL_SEEN_CLOSE_M = 3.0
 # voxel: problem-2 coverage 0.76 / 0.83 / 0.83, problem-3 0.56 / 0.71 / 0.71, problem-4 0.35 / 0.35 /
 # 0.35, problem-1 time 208 / 224 / 204 s.
 FRONTIER_WORTH_M_PER_VOXEL = 0.1
-
-
-class ExploreResult(Enum):
-    EXPLORED = "explored"
-    BATTERY_LIMIT = "battery_limit"
-    UNREACHABLE = "unreachable"  # none of its frontiers could be reached and the drone is not in it
-    HAZARDOUS = "hazardous"  # the sensors found flammable gas or degraded vision in it: not marked explored
 
 
 def known_volume_m3(ctx: MissionContext) -> float:

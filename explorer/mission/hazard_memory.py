@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from explorer.sim.scan import HazardObservation
+from explorer.common.scan import HazardObservation
 
 
 @dataclass

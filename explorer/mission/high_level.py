@@ -12,15 +12,15 @@ from collections.abc import Generator
 
 import numpy as np
 
-from explorer.compute_clock import compute_time
+from explorer.common.clock import compute_time
+from explorer.common.events import DecisionEvent, Event, StatusEvent
+from explorer.common.results import ExploreResult, NavResult
 from explorer.knowledge import Decision
 from explorer.log import get_logger
 from explorer.mapping.region_types import RegionType
 from explorer.mission.context import MissionContext, MissionStop
-from explorer.mission.events import DecisionEvent, Event, StatusEvent
 from explorer.mission.explore import (
     MAX_BATTERY_REFUSALS,
-    ExploreResult,
     ProgressWatch,
     explore,
     frontier_worth_m,
@@ -31,7 +31,7 @@ from explorer.mission.explore import (
     usable_clusters,
 )
 from explorer.mission.knowledge_sync import locate_robot, region_anchor_points, region_costs, update_regions
-from explorer.planning import NavGoal, NavParams, NavResult, navigate
+from explorer.planning import NavGoal, NavParams, navigate
 from explorer.planning.navigate import expand_map, parts_from_here
 
 log = get_logger(__name__)

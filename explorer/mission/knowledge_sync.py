@@ -14,11 +14,11 @@ import math
 
 import numpy as np
 
-from explorer.compute_clock import compute_time
+from explorer.common.clock import compute_time
+from explorer.common.events import RegionEvent
 from explorer.knowledge import Gas, RegionCosts, RegionNode, SemanticGraph, Vision
 from explorer.mapping.region_types import Region, RegionType
 from explorer.mission.context import MissionContext
-from explorer.mission.events import RegionEvent
 from explorer.planning import GeodesicField
 from explorer.planning.navigate import GRID_SLACK_M, GRID_STRETCH
 

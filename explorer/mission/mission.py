@@ -15,13 +15,13 @@ from typing import Any
 
 import numpy as np
 
+from explorer.common.events import EndEvent, Event, MoveEvent, StatusEvent
 from explorer.knowledge import SemanticGraph
 from explorer.log import get_logger
 from explorer.mapping import VoxelMap
 from explorer.mission.baselines import frontier_strategy, nearest_strategy
 from explorer.mission.config import MissionConfig
 from explorer.mission.context import MissionContext, MissionStop, build_context
-from explorer.mission.events import EndEvent, Event, MoveEvent, StatusEvent
 from explorer.mission.explore import usable_clusters
 from explorer.mission.high_level import go_home, semantic_strategy
 from explorer.mission.metrics import Metrics, time_to_coverage

@@ -17,9 +17,7 @@ from explorer.planning.navigate import (
     NavGoal,
     NavOutcome,
     NavParams,
-    NavResult,
     NavStats,
-    SimClock,
     expand_map,
     move_to_conf,
     navigate,
@@ -29,7 +27,7 @@ from explorer.planning.validity import ValidityChecker, ValiditySnapshot, densif
 
 __all__ = [
     "PLANNERS", "GeodesicField", "Goal", "MPQuery", "MotionPlanner", "NavContext", "NavGoal", "NavOutcome",
-    "NavParams", "NavResult", "NavStats", "PlanResult", "PlanStatus", "PowerEstimate", "SimClock",
+    "NavParams", "NavStats", "PlanResult", "PlanStatus", "PowerEstimate",
     "ValidityChecker", "ValiditySnapshot", "check_power", "cluster_target", "cost_matrix", "densify",
     "estimate_power", "expand_map", "move_to_conf", "navigate", "path_costs", "path_length",
     "planner_class", "region_type_name", "set_goal", "set_mp_query",

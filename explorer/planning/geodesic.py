@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from explorer.compute_clock import compute_time
+from explorer.common.clock import compute_time
 from explorer.log import get_logger
 from explorer.planning.grid_dijkstra import ball_offsets, grid_dijkstra
 from explorer.planning.validity import ValidityChecker

@@ -26,7 +26,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from explorer.compute_clock import compute_time
+from explorer.common.clock import compute_time
 from explorer.errors import UnknownNameError
 from explorer.log import get_logger
 from explorer.planning.validity import ValidityChecker, ValiditySnapshot, densify, path_length

@@ -19,14 +19,12 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field, fields
-from enum import Enum
 from typing import Any
 
 import numpy as np
 
-from explorer.compute_clock import compute_time
-from explorer.log import get_logger
-from explorer.mission.events import (
+from explorer.common.clock import compute_time
+from explorer.common.events import (
     Event,
     FrontiersEvent,
     MapUpdateEvent,
@@ -35,6 +33,8 @@ from explorer.mission.events import (
     ScanEvent,
     StatusEvent,
 )
+from explorer.common.results import NavResult
+from explorer.log import get_logger
 from explorer.planning.geodesic import GeodesicField
 from explorer.planning.goal_selection import Goal, set_goal
 from explorer.planning.motion_planner import MotionPlanner, PlanResult, set_mp_query
@@ -42,15 +42,6 @@ from explorer.planning.power import PowerEstimate, estimate_power
 from explorer.planning.validity import FREE, densify, segment_samples
 
 log = get_logger(__name__)
-
-
-class NavResult(Enum):
-    """The paper's Res values of Navigate (plus ABORTED when the operator stopped the mission)."""
-
-    EXECUTED = "executed"
-    PATH_NOT_FOUND = "path_not_found"
-    BATTERY_LIMIT = "battery_limit"
-    ABORTED = "aborted"
 
 
 @dataclass
@@ -104,17 +95,6 @@ class NavOutcome:
     @property
     def executed(self) -> bool:
         return self.result is NavResult.EXECUTED
-
-
-class SimClock:
-    """The mission's simulated clock (seconds); any object with `time_s` and `advance(dt)` will do."""
-
-    def __init__(self, time_s: float = 0.0) -> None:
-        self.time_s = float(time_s)
-
-    def advance(self, seconds: float) -> float:
-        self.time_s += float(seconds)
-        return self.time_s
 
 
 # A conflict this close to the goal (the map filled in around a frontier viewpoint) ends the flight where

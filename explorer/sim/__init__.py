@@ -1,7 +1,7 @@
 """The simulated world the drone lives in: its body (`Drone`), its 360 degree time-of-flight camera
-and gas detector (`ToFSensor`), how hazards degrade them (`hazards`), and what a snapshot gives
-(`Scan`, `HazardObservation`). `compute_ground_truth` / `GroundTruth` are for scoring only: nothing
-the drone decides may read them."""
+and gas detector (`ToFSensor`) and how hazards degrade them (`hazards`); what a snapshot gives
+(`Scan`, `HazardObservation`) is in `explorer.common`. `compute_ground_truth` / `GroundTruth` are for
+scoring only: nothing the drone decides may read them."""
 
 from explorer.sim.drone import Drone
 from explorer.sim.ground_truth import GroundTruth, compute_ground_truth
@@ -12,7 +12,6 @@ from explorer.sim.hazards import (
     MEDIA,
     Medium,
 )
-from explorer.sim.scan import HazardObservation, Scan
 from explorer.sim.sensor import ToFSensor, ray_directions
 
 __all__ = [
@@ -22,9 +21,7 @@ __all__ = [
     "MEDIA",
     "Drone",
     "GroundTruth",
-    "HazardObservation",
     "Medium",
-    "Scan",
     "ToFSensor",
     "compute_ground_truth",
     "ray_directions",

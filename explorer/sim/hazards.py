@@ -38,9 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from explorer.common.scan import HazardObservation
 from explorer.scene.model import Hazard
 from explorer.sim.draws import WindowDraws
-from explorer.sim.scan import HazardObservation
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ One `ToFSensor` per scene: the wall mesh goes into a ray caster once (Embree tra
 from the `SensorSpec`, so a scan is one cast plus compiled post-processing (about 32,000 rays in a few
 milliseconds). Hazard degradation lives in `explorer.sim.hazards`.
 
-What the drone gets is a `Scan` (see `explorer.sim.scan`): only what the rays really met. A hazard
+What the drone gets is a `Scan` (see `explorer.common.scan`): only what the rays really met. A hazard
 behind a wall is never reported, and a hazard value is known only once a ray reached its box.
 """
 
@@ -17,6 +17,7 @@ import numpy as np
 import open3d as o3d
 from numba import njit
 
+from explorer.common.scan import Scan
 from explorer.log import get_logger
 from explorer.scene.model import Scene, SensorSpec
 from explorer.sim import embree_cast
@@ -31,7 +32,6 @@ from explorer.sim.hazards import (
     vision_hazards,
     vision_observations,
 )
-from explorer.sim.scan import Scan
 
 log = get_logger(__name__)
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from explorer.common.scan import Scan
 from explorer.mapping import FREE, OCCUPIED, UNKNOWN, OccupancyParams, VoxelMap
-from explorer.sim.scan import Scan
 
 TUNNEL_MIN, TUNNEL_MAX = np.array([0.0, 0.0, 0.0]), np.array([14.0, 3.0, 2.6])
 STEP_M = 2.0 / 250  # storage quantum at the default 2 m cap

@@ -9,9 +9,9 @@ import itertools
 import numpy as np
 import pytest
 
+from explorer.common.scan import Scan
 from explorer.mapping import FrontierTracker, OccupancyParams, VoxelMap
 from explorer.mapping.frontiers import _HASH_CELL, frontier_voxels_in_box
-from explorer.sim.scan import Scan
 
 T_MIN, T_MAX = np.array([0.0, 0.0, 0.0]), np.array([30.0, 3.0, 2.4])
 

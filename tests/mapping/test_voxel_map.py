@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from explorer.common.scan import Scan
 from explorer.mapping import FREE, OCCUPIED, UNKNOWN, OccupancyParams, VoxelMap
-from explorer.sim.scan import Scan
 
 BOX_MIN, BOX_MAX = np.array([0.0, 0.0, 0.0]), np.array([6.0, 4.0, 3.0])
 

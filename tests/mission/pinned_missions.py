@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from explorer.common.events import DecisionEvent
 from explorer.mission import Mission, MissionConfig
-from explorer.mission.events import DecisionEvent
 from explorer.scene import load_scene
 from explorer.scene.generator import generate_scene, write_scene
 

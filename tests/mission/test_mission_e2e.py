@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.mission.events import DecisionEvent, EndEvent, MoveEvent
+from explorer.common.events import DecisionEvent, EndEvent, MoveEvent
 
 
 def test_tjunction_is_fully_explored_and_the_drone_comes_home(tjunction_mission):

@@ -2,8 +2,8 @@
 
 import threading
 
+from explorer.common.events import EndEvent, MoveEvent
 from explorer.mission import Mission, MissionConfig
-from explorer.mission.events import EndEvent, MoveEvent
 from explorer.scene import load_scene
 
 

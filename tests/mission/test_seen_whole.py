@@ -3,7 +3,8 @@ whole by the camera: Explore reports it explored, not "no frontier of it can be 
 
 from __future__ import annotations
 
-from explorer.mission.explore import ExploreResult, explore
+from explorer.common.results import ExploreResult
+from explorer.mission.explore import explore
 
 
 def test_a_region_seen_whole_from_outside_is_explored_not_unreachable(fly):

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from plan_fixtures import FAST_SENSOR, map_scene, mesh_distance, network_scan_points
 
+from explorer.common.clock import SimClock
+from explorer.common.results import NavResult
 from explorer.planning import (
     MotionPlanner,
     NavContext,
     NavParams,
-    NavResult,
     PlanStatus,
-    SimClock,
     densify,
     navigate,
 )

@@ -19,14 +19,14 @@ from plan_fixtures import (
     mesh_scene,
 )
 
-from explorer.mission.events import MapUpdateEvent, MoveEvent, PlanEvent, ScanEvent
+from explorer.common.clock import SimClock
+from explorer.common.events import MapUpdateEvent, MoveEvent, PlanEvent, ScanEvent
+from explorer.common.results import NavResult
 from explorer.planning import (
     MotionPlanner,
     NavContext,
     NavGoal,
     NavParams,
-    NavResult,
-    SimClock,
     densify,
     navigate,
 )
@@ -264,8 +264,8 @@ def test_frontiers_are_noted_each_scan_and_sent_once_per_simulated_second(corrid
     """The frontier tracker is lazy: Navigate notes each scan's change and sends a FrontiersEvent at most
     once per simulated second (plus one when the flight ends); the clusters read then are what an
     eager update every scan gives."""
+    from explorer.common.events import FrontiersEvent
     from explorer.mapping import FrontierTracker
-    from explorer.mission.events import FrontiersEvent
 
     _, vmap, sensor = corridor
     ctx = make_ctx(vmap, sensor, scan_spacing_m=None)
@@ -290,8 +290,8 @@ def test_frontier_events_are_rate_limited_in_wall_time_only_with_measured_thinki
     wall-clock time (a viewer sees a few a second); the one at the end of the flight always goes out.
     A fixed think time keeps the simulated-time schedule, so its event stream does not depend on the
     machine."""
+    from explorer.common.events import FrontiersEvent
     from explorer.mapping import FrontierTracker
-    from explorer.mission.events import FrontiersEvent
 
     _, vmap, sensor = corridor
     counts = {}

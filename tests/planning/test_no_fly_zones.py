@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 from plan_fixtures import room_grid
 
+from explorer.common.scan import HazardObservation
 from explorer.mission.context import HazardAwareValidity
 from explorer.mission.hazard_memory import HazardMemory
 from explorer.planning import ValidityChecker
-from explorer.sim.scan import HazardObservation
 
 
 def fog_at(point) -> HazardMemory:

@@ -14,8 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from explorer.knowledge.semantic_graph import RegionNode, SemanticGraph
-from explorer.mission.events import (
+from explorer.common.events import (
     DecisionEvent,
     EndEvent,
     FrontiersEvent,
@@ -26,6 +25,7 @@ from explorer.mission.events import (
     ScanEvent,
     StatusEvent,
 )
+from explorer.knowledge.semantic_graph import RegionNode, SemanticGraph
 
 
 @dataclass

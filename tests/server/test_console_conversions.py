@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from explorer.common.events import MoveEvent, PlanEvent, ScanEvent
 from explorer.knowledge.semantic_graph import RegionNode, SemanticGraph
-from explorer.mission.events import MoveEvent, PlanEvent, ScanEvent
 from explorer.scene.model import Box, Hazard, Scene, SensorSpec
 from server import conversions as conv
 from server.scene3d_data import CLOUD_VOXEL_M, EventData

@@ -12,8 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from explorer.common.scan import Scan
 from explorer.scene.model import Box, Hazard, Scene, SensorSpec
-from explorer.sim import MEDIA, Medium, Scan, ToFSensor, ray_directions
+from explorer.sim import MEDIA, Medium, ToFSensor, ray_directions
 from explorer.sim.hazards import slab_intersect
 
 NOISE = 0.01

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from sim_fixtures import rough_tunnel
 
+from explorer.common.scan import Scan
 from explorer.scene.model import Box, Hazard, Scene
-from explorer.sim import Scan, ToFSensor
+from explorer.sim import ToFSensor
 from explorer.sim.hazards import apply_vision, gas_observations, vision_observations
 
 

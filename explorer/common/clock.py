@@ -1,4 +1,5 @@
-"""The drone's compute clock: the CPU time of the calling thread, in seconds.
+"""The mission's clocks: the simulated clock (`SimClock`) and the drone's compute clock, the CPU time
+of the calling thread, in seconds.
 
 Why not wall-clock time: the simulated clock advances by the drone's thinking (frontier detection,
 reasoning, motion planning), as the paper's exploration time does, and the thinking share is a headline
@@ -15,3 +16,14 @@ from __future__ import annotations
 import time
 
 compute_time = time.thread_time
+
+
+class SimClock:
+    """The mission's simulated clock (seconds); any object with `time_s` and `advance(dt)` will do."""
+
+    def __init__(self, time_s: float = 0.0) -> None:
+        self.time_s = float(time_s)
+
+    def advance(self, seconds: float) -> float:
+        self.time_s += float(seconds)
+        return self.time_s
