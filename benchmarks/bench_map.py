@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from explorer.mapping.map_bench import long_tunnel_memory, run_map_bench
+from explorer.bench.map_bench import long_tunnel_memory, run_map_bench
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from explorer.planning.plan_bench import run_plan_bench
+from explorer.bench.plan_bench import run_plan_bench
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

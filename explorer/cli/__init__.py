@@ -1,9 +1,10 @@
 """The `explorer` command line: a thin shell over the core.
 
 Each command group lives in its own module with a `register(subparsers)` function that adds its
-sub-commands; a sub-command's handler takes the parsed arguments and returns an exit code. Errors the
-user can cause (a bad scene file, a wrong argument) are `UserError`s: printed as one clear line, exit 2,
-never a traceback.
+sub-commands; a sub-command's handler takes the parsed arguments and returns an exit code. Other
+packages add command groups through the `explorer.commands` entry point group: the server provides
+`explorer serve` so, and the core never imports it. Errors the user can cause (a bad scene file, a
+wrong argument) are `UserError`s: printed as one clear line, exit 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -12,7 +13,9 @@ import argparse
 import importlib
 import logging
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from importlib.metadata import entry_points
+from types import ModuleType
 
 from explorer.errors import UserError
 
@@ -23,8 +26,17 @@ COMMAND_MODULES = (
     "explorer.cli.plan_cmds",
     "explorer.cli.reason_cmds",
     "explorer.cli.run_cmds",
-    "explorer.cli.serve_cmd",
+    "explorer.cli.bench_cmds",
 )
+PLUGIN_GROUP = "explorer.commands"
+
+
+def command_modules() -> Iterator[ModuleType]:
+    """The core's command groups, then those other installed packages provide."""
+    for name in COMMAND_MODULES:
+        yield importlib.import_module(name)
+    for entry in sorted(entry_points(group=PLUGIN_GROUP), key=lambda e: e.name):
+        yield entry.load()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -33,13 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:  # that command group is not built yet
-                continue
-            raise
+    for module in command_modules():
         module.register(subparsers)
     return parser
 

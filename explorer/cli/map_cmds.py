@@ -30,7 +30,7 @@ def map_bench_command(args: argparse.Namespace) -> int:
         import pyoctomap  # noqa: F401
     except ImportError:
         raise UserError("map-bench needs the optional benchmark dependency pyoctomap (pip install pyoctomap)") from None
-    from explorer.mapping.map_bench import run_map_bench
+    from explorer.bench.map_bench import run_map_bench
     from explorer.mapping.voxel_map import OccupancyParams
 
     result = run_map_bench(args.scans, args.repeats, OccupancyParams(resolution_m=args.resolution))

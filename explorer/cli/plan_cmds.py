@@ -30,7 +30,7 @@ def planners_command(args: argparse.Namespace) -> int:
 
 
 def plan_bench_command(args: argparse.Namespace) -> int:
-    from explorer.planning.plan_bench import run_plan_bench
+    from explorer.bench.plan_bench import run_plan_bench
 
     planner_class(args.planner)  # UnknownNameError (a UserError) before any work
     result = run_plan_bench(args.scene, max(int(args.queries), 1), args.planner, args.seed)

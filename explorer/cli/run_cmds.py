@@ -1,5 +1,4 @@
-"""`explorer run` (one mission, a progress line, a Table-I row) and `explorer bench` (Problems 1-5 with
-every strategy: table.md, results.csv, coverage_curves.csv, Figure 7/8-like plots)."""
+"""`explorer run`: one mission headless, a progress line, a Table-I row."""
 
 from __future__ import annotations
 
@@ -14,7 +13,7 @@ from explorer.common.events import EndEvent, StatusEvent
 from explorer.errors import UserError
 from explorer.export import write_record
 from explorer.mission import STRATEGIES, Mission, MissionConfig
-from explorer.mission.metrics import Metrics, table_header, table_row
+from explorer.mission.metrics import table_header, table_row
 from explorer.scene import load_scene
 
 
@@ -32,13 +31,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.set_defaults(handler=run_command)
 
-    bench = subparsers.add_parser("bench", help="Problems 1-5 with every strategy: Table I, Figures 7-8")
-    bench.add_argument("--out", default="out/bench", help="output folder")
-    bench.add_argument("--seeds", type=int, default=1, help="seeds per problem and strategy")
-    bench.add_argument("--jobs", type=int, default=1, help="missions in parallel")
-    bench.add_argument("--strategies", default=",".join(STRATEGIES), help="comma-separated subset")
-    bench.add_argument("--problems", default="", help="comma-separated subset, e.g. problem-1,problem-5")
-    bench.set_defaults(handler=bench_command)
 
 
 def resolve_budget(scene: Any, preset: str | None, budget: float | None) -> tuple[str | None, float | None]:
@@ -85,22 +77,3 @@ def run_command(args: argparse.Namespace) -> int:
     if args.record_dir:
         write_record(Path(args.record_dir), mission, events)
     return 0 if metrics.returned_home else 1
-
-
-def bench_command(args: argparse.Namespace) -> int:
-    from explorer.mission.bench import BenchSpec, run_bench
-    from explorer.mission.bench_report import write_bench_outputs
-
-    strategies = [s for s in args.strategies.split(",") if s]
-    for s in strategies:
-        if s not in STRATEGIES:
-            raise UserError(f"--strategies: unknown strategy {s!r}; expected some of {', '.join(STRATEGIES)}")
-    problems = [p for p in args.problems.split(",") if p]
-    spec = BenchSpec(strategies=tuple(strategies), seeds=args.seeds, problems=tuple(problems))
-    results: list[Metrics] = run_bench(spec, jobs=args.jobs, progress=lambda m: print(
-        f"{m.scene}/{m.preset}/{m.strategy}/seed{m.seed}: coverage {m.coverage:.2f}, "
-        f"{m.exploration_time_s:.0f}s, home={m.returned_home}", file=sys.stderr, flush=True))
-    out = Path(args.out)
-    write_bench_outputs(out, results)
-    print(f"wrote {out / 'table.md'}, {out / 'results.csv'}, {out / 'coverage_curves.csv'} and plots in {out}")
-    return 0

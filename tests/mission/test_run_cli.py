@@ -35,7 +35,7 @@ def test_run_rejects_an_unknown_preset(capsys):
 
 
 def test_bench_writes_table_csv_and_plots(tmp_path, monkeypatch):
-    import explorer.mission.bench as bench
+    import explorer.bench.missions as bench
 
     monkeypatch.setattr(bench, "PROBLEMS", (("corridor", "unlimited"),))
     code = main(["bench", "--out", str(tmp_path), "--strategies", "semantic,nearest"])
@@ -55,7 +55,7 @@ def test_bench_writes_table_csv_and_plots(tmp_path, monkeypatch):
 
 
 def test_the_median_curve_holds_an_ended_mission_at_its_final_coverage():
-    from explorer.mission.bench_report import median_curve
+    from explorer.bench.report import median_curve
 
     grid, med = median_curve([[(0.0, 0.0), (10.0, 1.0)], [(0.0, 0.0), (4.0, 0.4)], [(0.0, 0.0), (10.0, 0.5)]],
                              step_s=2.0)

@@ -1,7 +1,8 @@
 """`explorer serve`: the mission console in one process (uvicorn + the viser 3D server + the mission
 runner thread). Both servers bind to loopback by default; on any other address the mutating
-endpoints need a token (printed here, or taken from EXPLORER_TOKEN). The server packages are imported
-only when the command runs: the core never depends on them."""
+endpoints need a token (printed here, or taken from EXPLORER_TOKEN). The server provides this command
+to the `explorer` command line through the `explorer.commands` entry point; the heavy server modules
+are imported only when it runs, so that `explorer --help` stays quick."""
 
 from __future__ import annotations
 
