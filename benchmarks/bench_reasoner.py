@@ -40,7 +40,7 @@ from pathlib import Path
 
 from git_tree import revision_tree  # benchmarks/git_tree.py (this script's folder)
 
-from explorer.knowledge import Reasoner, RegionCosts, SemanticGraph
+from explorer.knowledge import Reasoner, RegionCosts, SemanticGraph, costs_to_facts, graph_to_facts
 from explorer.knowledge.synthetic import move_robot_to_dead_end, random_mine_graph, straight_line_costs
 
 CLOCK = time.perf_counter
@@ -61,7 +61,7 @@ def _fact_tables(graph: SemanticGraph, costs: RegionCosts) -> None:
     try:
         from explorer.knowledge.facts import cost_rows, edge_costs_cm, graph_rows
     except ImportError:  # --before a revision that still parsed the fact text
-        graph.to_facts() + costs.to_facts(graph)
+        graph_to_facts(graph) + costs_to_facts(graph, costs)
         return
     edges = graph.edges()
     graph_rows(graph, edges)

@@ -10,6 +10,8 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from explorer.knowledge import graph_to_facts, graph_to_json, write_graphml
+
 
 def write_record(folder: Path, mission: Any, events: Iterable[dict[str, Any]] = ()) -> list[Path]:
     """Write everything a finished (or stopped) mission has; returns the files written."""
@@ -18,9 +20,9 @@ def write_record(folder: Path, mission: Any, events: Iterable[dict[str, Any]] = 
     mission.map.export_ply(folder / "map.ply")
     written.append(folder / "map.ply")
     graph = mission.graph
-    (folder / "graph.json").write_text(json.dumps(graph.to_json(), indent=1))
-    graph.to_graphml(folder / "graph.graphml")
-    (folder / "graph.lp").write_text(graph.to_facts())
+    (folder / "graph.json").write_text(json.dumps(graph_to_json(graph), indent=1))
+    write_graphml(graph, folder / "graph.graphml")
+    (folder / "graph.lp").write_text(graph_to_facts(graph))
     written += [folder / "graph.json", folder / "graph.graphml", folder / "graph.lp"]
     with (folder / "trajectory.csv").open("w") as f:
         f.write("t_s,x_m,y_m,z_m\n")

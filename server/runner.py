@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from explorer.common.events import DecisionEvent, EndEvent, Event, MoveEvent, StatusEvent
+from explorer.knowledge import graph_to_json
 from explorer.log import get_logger
 from explorer.mission.config import MissionConfig
 from explorer.scene.model import Scene
@@ -310,7 +311,7 @@ class MissionRunner:
             live.status = conversions.state_to_status(mission.state, live.status["message"] if live.status
                                                       else "", live.metrics.get("path_length_m"))
             live.graph_view = conversions.graph_view(mission.graph, live.last_decision, live.status["time_s"])
-            graph_json = mission.graph.to_json()
+            graph_json = graph_to_json(mission.graph)
         except Exception as exc:
             log.exception("mission %s: final snapshot failed", live.id)
             live.error = live.error or f"final snapshot failed: {type(exc).__name__}: {exc}"

@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 
 from explorer.errors import UserError
-from explorer.knowledge import Reasoner, RuleError, SemanticGraph
+from explorer.knowledge import Reasoner, RuleError, SemanticGraph, graph_from_json, read_graphml
 from explorer.knowledge.synthetic import random_mine_graph, straight_line_costs
 
 
@@ -34,8 +34,8 @@ def _load_graph(path_text: str) -> SemanticGraph:
         raise UserError(f"{path}: no such graph file")
     try:
         if path.suffix.lower() == ".graphml":
-            return SemanticGraph.from_graphml(path)
-        return SemanticGraph.from_json(json.loads(path.read_text()))
+            return read_graphml(path)
+        return graph_from_json(json.loads(path.read_text()))
     except (ValueError, KeyError, TypeError) as exc:
         raise UserError(f"{path}: not a semantic graph ({exc})") from None
 

@@ -7,7 +7,9 @@ paper's InitGraph / AddNode / AddEdge / UpdateGraph), the costs the mission hand
 """
 
 from explorer.knowledge.costs import RegionCosts
-from explorer.knowledge.reasoner import RULES_PATH, Decision, Reasoner, RuleError
+from explorer.knowledge.decision import Decision, Rejection, RejectReason
+from explorer.knowledge.facts import costs_to_facts
+from explorer.knowledge.reasoner import RULES_PATH, Reasoner, RuleError
 from explorer.knowledge.semantic_graph import (
     REGION_TYPES,
     ROBOT_ID,
@@ -21,12 +23,20 @@ from explorer.knowledge.semantic_graph import (
     UpdateGraph,
     Vision,
 )
-from explorer.knowledge.serialize import metres_to_cm, read_graphml, write_graphml
+from explorer.knowledge.serialize import (
+    graph_from_json,
+    graph_to_facts,
+    graph_to_json,
+    metres_to_cm,
+    read_graphml,
+    write_graphml,
+)
 
 EXAMPLES_DIR = RULES_PATH.parent / "examples"
 
 __all__ = [
     "AddEdge", "AddNode", "Decision", "EXAMPLES_DIR", "Exploration", "Gas", "InitGraph", "REGION_TYPES",
-    "ROBOT_ID", "RULES_PATH", "Reasoner", "RegionCosts", "RegionNode", "RuleError", "SemanticGraph",
-    "UpdateGraph", "Vision", "metres_to_cm", "read_graphml", "write_graphml",
+    "ROBOT_ID", "RULES_PATH", "Reasoner", "RegionCosts", "RegionNode", "RejectReason", "Rejection", "RuleError",
+    "SemanticGraph", "UpdateGraph", "Vision", "costs_to_facts", "graph_from_json", "graph_to_facts",
+    "graph_to_json", "metres_to_cm", "read_graphml", "write_graphml",
 ]

@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from explorer.knowledge.facts import cost_rows, edge_costs_cm, render_facts
 from explorer.knowledge.semantic_graph import SemanticGraph
 
 
@@ -52,9 +51,3 @@ class RegionCosts:
             ca, cb = graph.regions[a].centroid, graph.regions[b].centroid
             cost = math.dist(ca, cb)
         return float(cost)
-
-    def to_facts(self, graph: SemanticGraph) -> str:
-        """``cost/3`` for every conn edge (once; the rules make it symmetric), ``dist/2`` / ``unreachable/1`` for the
-        regions in `robot_to_region_m`, ``battery_pct/1``, ``worth/2`` and the extra facts."""
-        text = render_facts(cost_rows(graph, self, edge_costs_cm(graph, self)))
-        return text + "".join(fact.strip() + "\n" for fact in self.extra_facts)

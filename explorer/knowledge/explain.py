@@ -6,18 +6,13 @@ them. Costs and widths in the atoms are centimetres.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import clingo
-
-if TYPE_CHECKING:
-    from explorer.knowledge.reasoner import Decision
 
 _FORMULA_WORDS = {"phi2": "the nearest candidate next to the robot, less its frontier's worth (φ2)",
                   "phi3": "the cheapest route through explored regions (φ3)",
                   "phi4": "the cheapest way home (φ4)"}
 
-# avoid/2 reasons the mission itself adds (explorer.mission.knowledge_sync: left_reason, and
+# avoid/2 reasons the mission itself adds (explorer.mission.network: left_reason, and
 # beyond_battery(Need, Have) in centimetres); any other reason comes from an operator's rules
 _AVOID_WORDS = {"hazard_sensed": "exploring it ended on a hazard sensed in it; it is not entered again",
                 "hazard_beyond": "exploring it ended on a hazard since placed in a region of its own; "
@@ -36,10 +31,10 @@ def _m(cm: clingo.Symbol) -> str:
     return f"{cm.number / 100.0:.2f} m"
 
 
-def _phrase(atom: clingo.Symbol, decision: Decision) -> str:
+def _phrase(atom: clingo.Symbol, formula: str, chosen: str | None) -> str:
     kind, what = atom.name, atom.arguments[1] if len(atom.arguments) > 1 else None
     if kind == "on_route":
-        return "on the route" if decision.formula != "phi4" else "on the way home"
+        return "on the route" if formula != "phi4" else "on the way home"
     if kind == "no_way_home":
         return "home, but no chain of known regions leads there"
     assert what is not None
@@ -55,9 +50,9 @@ def _phrase(atom: clingo.Symbol, decision: Decision) -> str:
         ("rejected", "not_connected"): lambda: "not connected to any known region",
         ("rejected", "unreachable"): lambda: "no path through known free space",
         ("rejected", "avoid"): lambda: _avoid_words(args[0]),
-        ("chosen", "cost"): lambda: f"chosen: {_FORMULA_WORDS.get(decision.formula, 'chosen')}, cost {_m(args[0])}",
+        ("chosen", "cost"): lambda: f"chosen: {_FORMULA_WORDS.get(formula, 'chosen')}, cost {_m(args[0])}",
         ("beaten", "cost"): lambda: f"candidate, but its cost {_m(args[0])} (less its frontier's worth) is "
-                                    f"higher than the chosen {decision.chosen}'s",
+                                    f"higher than the chosen {chosen}'s",
         ("chosen", "worth"): lambda: f"its open frontier counts as {_m(args[0])} of flight",
         ("beaten", "worth"): lambda: f"its open frontier counts as {_m(args[0])} of flight",
         ("beaten", "no_known_route"): lambda: "candidate, but no route through explored regions reaches it",
@@ -68,19 +63,21 @@ def _phrase(atom: clingo.Symbol, decision: Decision) -> str:
     return phrase() if phrase else str(atom)
 
 
-def region_sentences(decision: Decision) -> dict[str, str]:
-    """Region id -> one sentence, e.g. ``"rgn5: not a candidate: flammable gas reported."``."""
+def region_sentences(formula: str, chosen: str | None, explanation: dict[str, list[str]],
+                     derived: list[tuple[str, tuple[str, ...]]]) -> dict[str, str]:
+    """Region id -> one sentence, e.g. ``"rgn5: not a candidate: flammable gas reported."``, from a
+    decision's formula, chosen region, explanation atoms and derived links (see Decision)."""
     out: dict[str, str] = {}
-    for region_id, atoms in decision.explanation.items():
+    for region_id, atoms in explanation.items():
         parsed = [clingo.parse_term(text) for text in atoms]
-        rejected = [_phrase(a, decision) for a in parsed if a.name == "rejected"]
-        others = [_phrase(a, decision) for a in parsed if a.name != "rejected"]
+        rejected = [_phrase(a, formula, chosen) for a in parsed if a.name == "rejected"]
+        others = [_phrase(a, formula, chosen) for a in parsed if a.name != "rejected"]
         parts = []
         if rejected:
             parts.append("not a candidate: " + "; ".join(rejected))
         parts += others
         if not parts:
-            parts.append("candidate" if any(n == "succ" and a[0] == region_id for n, a in decision.derived)
+            parts.append("candidate" if any(n == "succ" and a[0] == region_id for n, a in derived)
                          else "not involved in this decision")
         out[region_id] = f"{region_id}: " + "; ".join(parts) + "."
     return out

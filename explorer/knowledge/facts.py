@@ -2,8 +2,8 @@
 
 One table per input predicate: ``"name/arity"`` -> the argument lists of its facts as clingo text
 (``"region/6"`` -> ``["rgn1,entry,explored,clear,notFlammable,123", ...]``; lengths and costs in
-integer centimetres). The same tables give the fact text (``SemanticGraph.to_facts``,
-``RegionCosts.to_facts``, ``Reasoner.program``) and the facts of a decision, so the two cannot
+integer centimetres). The same tables give the fact text (``graph_to_facts``,
+``costs_to_facts``, ``Reasoner.program``) and the facts of a decision, so the two cannot
 drift apart.
 
 Why not hand clingo the text: parsing ~650 fact statements took ~3 ms of a ~10 ms decision on 200
@@ -17,14 +17,11 @@ the rules in rules.lp see exactly what the text would have given them.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import clingo
 
+from explorer.knowledge.costs import RegionCosts
 from explorer.knowledge.semantic_graph import ROBOT_ID, SemanticGraph
-
-if TYPE_CHECKING:
-    from explorer.knowledge.costs import RegionCosts
 
 FactRows = dict[str, list[str]]
 """``"name/arity"`` -> argument lists of that predicate's facts, as clingo text without parentheses."""
@@ -89,6 +86,13 @@ def cost_rows(graph: SemanticGraph, costs: RegionCosts, edge_cm: dict[tuple[str,
     return {"cost/3": [f"{a},{b},{cm}" for (a, b), cm in edge_cm.items()], "dist/2": dist,
             "unreachable/1": unreachable, "battery_pct/1": battery, "worth/2": worth,
             "flown/1": [rid for rid in costs.flown_regions if rid in graph.regions]}
+
+
+def costs_to_facts(graph: SemanticGraph, costs: RegionCosts) -> str:
+    """``cost/3`` for every conn edge (once; the rules make it symmetric), ``dist/2`` / ``unreachable/1``
+    for the regions in `robot_to_region_m`, ``battery_pct/1``, ``worth/2`` and the extra facts."""
+    text = render_facts(cost_rows(graph, costs, edge_costs_cm(graph, costs)))
+    return text + "".join(fact.strip() + "\n" for fact in costs.extra_facts)
 
 
 def render_facts(rows: FactRows) -> str:

@@ -32,7 +32,6 @@ See ``examples/avoid_dust_low_battery.lp``.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -41,10 +40,20 @@ from clingo import ast
 
 from explorer.common.clock import compute_time
 from explorer.knowledge.costs import RegionCosts
-from explorer.knowledge.explain import region_sentences
-from explorer.knowledge.facts import FEEDER_RULES, FactFeed, FactRows, cost_rows, edge_costs_cm, graph_rows, symbol_text
+from explorer.knowledge.decision import Decision, Rejection, parse_rejections
+from explorer.knowledge.facts import (
+    FEEDER_RULES,
+    FactFeed,
+    FactRows,
+    cost_rows,
+    costs_to_facts,
+    edge_costs_cm,
+    graph_rows,
+    symbol_text,
+)
 from explorer.knowledge.routes import route_tree
 from explorer.knowledge.semantic_graph import SemanticGraph
+from explorer.knowledge.serialize import graph_to_facts
 from explorer.log import get_logger
 
 log = get_logger(__name__)
@@ -64,43 +73,6 @@ class RuleError(ValueError):
         self.line = line
         self.source = source
         super().__init__(f"{source}:{line}: {message}" if line else f"{source}: {message}")
-
-
-@dataclass
-class Decision:
-    """What the reasoner concluded.
-
-    `formula`: "phi2" | "phi3" | "none" (NextBestRgn) or "phi4" (BestRgnHome); `chosen`: the region to
-    explore next (or home for φ4), None when nothing holds; `route`: region ids from the robot's
-    region to `chosen` (empty when none); `cost_m`: the rules' cost of the choice, metres.
-    `explanation`: region id -> the rules' atoms about it, e.g. ``rejected(rgn5,gas(flammable))``,
-    ``chosen(rgn7,cost(1234))`` (cm); `sentences`: region id -> one readable sentence;
-    `derived`: the succ/best/bestNeigh/bestHome links as (predicate, args).
-    """
-
-    formula: str
-    chosen: str | None
-    route: list[str] = field(default_factory=list)
-    cost_m: float | None = None
-    explanation: dict[str, list[str]] = field(default_factory=dict)
-    derived: list[tuple[str, tuple[str, ...]]] = field(default_factory=list)
-    solve_time_s: float = 0.0
-    _sentences: dict[str, str] | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def sentences(self) -> dict[str, str]:
-        """Region id -> one readable sentence (phrased on first use: the mission loop rarely needs them)."""
-        if self._sentences is None:
-            self._sentences = region_sentences(self)
-        return self._sentences
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (the `explanation` of a DecisionEvent)."""
-        return {"formula": self.formula, "chosen": self.chosen, "route": list(self.route),
-                "cost_m": self.cost_m, "solve_time_s": self.solve_time_s,
-                "regions": {r: {"reasons": self.explanation.get(r, []), "sentence": self.sentences.get(r, "")}
-                            for r in sorted(set(self.explanation) | set(self.sentences))},
-                "derived": [f"{name}({','.join(args)})" for name, args in self.derived]}
 
 
 class Reasoner:
@@ -164,11 +136,17 @@ class Reasoner:
     NextBestRgn = next_best_region
     BestRgnHome = best_region_home
 
+    def rejections(self, graph: SemanticGraph, costs: RegionCosts | None = None) -> dict[str, list[Rejection]]:
+        """What phi1 says of every region of `graph` now (with `costs`, none by default): region id ->
+        its Rejections (empty for a candidate). Scoring reads infeasibility from here, as the drone's
+        decisions do, rather than working it out again."""
+        return self.next_best_region(graph, costs).rejections
+
     # -- internals -----------------------------------------------------------------------------------
 
     def program(self, graph: SemanticGraph, costs: RegionCosts, query: str) -> str:
         """The whole logic program for one decision: rules, operator rules and facts."""
-        return "\n".join([self._base, *self._operator, graph.to_facts(), costs.to_facts(graph),
+        return "\n".join([self._base, *self._operator, graph_to_facts(graph), costs_to_facts(graph, costs),
                           f"query({query})."])
 
     def _solve(self, graph: SemanticGraph, costs: RegionCosts, query: str) -> tuple[dict[str, Any], float]:
@@ -246,9 +224,10 @@ class Reasoner:
         for region_id in route:
             if region_id != chosen:
                 explanation[region_id].append(f"on_route({region_id})")
+        explanation = {r: sorted(v) for r, v in explanation.items()}
         decision = Decision(formula=formula, chosen=chosen, route=route,
                             cost_m=None if cost_cm is None else cost_cm / 100.0,
-                            explanation={r: sorted(v) for r, v in explanation.items()},
+                            explanation=explanation, rejections=parse_rejections(explanation),
                             derived=sorted(atoms["derived"]), solve_time_s=elapsed)
         log.debug("decision %s -> %s route %s in %.2f ms", formula, chosen, route, elapsed * 1e3)
         return decision

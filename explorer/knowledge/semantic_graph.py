@@ -226,35 +226,6 @@ class SemanticGraph:
         except KeyError:
             raise KeyError(f"unknown region {region_id!r}") from None
 
-    # -- serialisation (see serialize.py) -----------------------------------------------------------
-
-    def to_json(self) -> dict:
-        from explorer.knowledge.serialize import graph_to_json
-
-        return graph_to_json(self)
-
-    @classmethod
-    def from_json(cls, data: dict) -> SemanticGraph:
-        from explorer.knowledge.serialize import graph_from_json
-
-        return graph_from_json(data)
-
-    def to_graphml(self, path) -> None:
-        from explorer.knowledge.serialize import write_graphml
-
-        write_graphml(self, path)
-
-    @classmethod
-    def from_graphml(cls, path) -> SemanticGraph:
-        from explorer.knowledge.serialize import read_graphml
-
-        return read_graphml(path)
-
-    def to_facts(self) -> str:
-        from explorer.knowledge.serialize import graph_to_facts
-
-        return graph_to_facts(self)
-
 
 def InitGraph(home: RegionNode, robot_diameter_m: float) -> SemanticGraph:  # noqa: N802 (paper's name)
     """Algorithm 3, line 3."""

@@ -1,43 +1,51 @@
 """One exploration mission: a generator of events from the start scan to the end at home.
 
 `Mission.run()` runs the chosen strategy (semantic = Algorithms 2-3; frontier; nearest), then, unless
-aborted, BestRgnHome / GoHome, and ends with an EndEvent carrying the metrics. The operator's abort
-(stop now) and recall (go home now) are thread-safe requests taken between steps. Nothing here sleeps
-or knows about threads beyond those two flags: the server's runner paces the events.
+aborted, GoHome, and ends with an EndEvent carrying the metrics. The operator's abort (stop now) and
+recall (go home now) are thread-safe requests taken between steps. Nothing here sleeps or knows about
+threads beyond those requests: the server's runner paces the events.
+
+A mission is three objects and the rules: the world model (what the drone knows), the exploration
+memory (what it decided and tried) and the robot (drone, sensors, clock, planner), built from the
+scene's specs by `assemble`; the scene itself is read only to simulate the sensors and to score.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Generator, Iterator
-from dataclasses import dataclass
+from collections.abc import Generator, Iterator
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from explorer.common.clock import ComputeKind, MissionClock
+from explorer.common.commands import MissionStop, OperatorCommands, StopKind
 from explorer.common.events import EndEvent, Event, MoveEvent, StatusEvent
-from explorer.knowledge import SemanticGraph
+from explorer.common.results import EndReason, Phase
+from explorer.knowledge import Reasoner, SemanticGraph
 from explorer.log import get_logger
 from explorer.mapping import VoxelMap
-from explorer.mission.baselines import frontier_strategy, nearest_strategy
 from explorer.mission.config import MissionConfig
-from explorer.mission.context import MissionContext, MissionStop, build_context
-from explorer.mission.explore import usable_clusters
-from explorer.mission.high_level import go_home, semantic_strategy
+from explorer.mission.frontier_goals import usable_clusters
+from explorer.mission.go_home import go_home
+from explorer.mission.memory import ExplorationMemory, GoalMemory
 from explorer.mission.metrics import Metrics, time_to_coverage
+from explorer.mission.network import current_region
 from explorer.mission.scoring import coverage, coverage_target, entered_hazard
+from explorer.mission.strategies import strategy
+from explorer.planning import HazardAwareValidity, MotionPlanner, Robot
 from explorer.scene.model import Scene
+from explorer.sim.drone import Drone
 from explorer.sim.ground_truth import GroundTruth, compute_ground_truth
+from explorer.sim.sensor import ToFSensor
+from explorer.world import WorldModel
 
 log = get_logger(__name__)
 
-Strategy = Callable[[MissionContext], Generator[Event, None, str]]
-STRATEGY_FUNCTIONS: dict[str, Strategy] = {
-    "semantic": semantic_strategy,
-    "frontier": frontier_strategy,
-    "nearest": nearest_strategy,
-}
-COVERAGE_SAMPLE_S = 2.0
+COVERAGE_SAMPLE_S = 2.0  # simulated seconds between two samples of the coverage curve
+_STOPPED = {StopKind.ABORT: EndReason.ABORTED, StopKind.RECALL: EndReason.RECALLED,
+            StopKind.STEP_LIMIT: EndReason.STEP_LIMIT}
 
 
 @dataclass
@@ -62,6 +70,28 @@ class MissionState:
                 "last_decision": self.last_decision, "finished": self.finished, "end_reason": self.end_reason}
 
 
+def assemble(scene: Scene, config: MissionConfig) -> tuple[WorldModel, ExplorationMemory, Robot]:
+    """The world model, memory and robot of a mission in `scene`: an empty map over the scene's bounds,
+    the drone at the start with the scene's robot and sensor specs (the battery is the budget when one
+    is given, the paper's Problems 2-4)."""
+    spec = scene.robot
+    if config.budget_s is not None and config.budget_s < spec.endurance_s:
+        spec = replace(spec, endurance_s=float(config.budget_s))
+    policy = config.policy
+    home = np.asarray(scene.start, dtype=np.float64).copy()
+    sensor = ToFSensor(scene, seed=config.seed)
+    drone = Drone(home.copy(), spec, home=home.copy())
+    vmap = VoxelMap(scene.bounds_min, scene.bounds_max)
+    world = WorldModel.create(vmap, spec.radius_m, sensor.spec.range_m, policy.world)
+    planner = MotionPlanner(vmap, spec.radius_m, planner=config.planner,
+                            time_limit_s=policy.navigation.planning_time_s or 0.5, seed=config.seed,
+                            deterministic=config.think_time_s is not None)
+    planner.validity = HazardAwareValidity(planner.validity, world.hazards)
+    robot = Robot(drone=drone, sensor=sensor, clock=MissionClock(config.think_time_s), planner=planner, home=home,
+                  params=policy.navigation, commands=OperatorCommands(max_steps=policy.explore.max_steps))
+    return world, ExplorationMemory(goals=GoalMemory(radius_m=policy.frontiers.banned_goal_radius_m)), robot
+
+
 class Mission:
     """One mission of `config.strategy` in `scene`; `preset` only labels the metrics."""
 
@@ -69,10 +99,13 @@ class Mission:
         self.scene = scene
         self.config = config or MissionConfig()
         self.preset = preset
-        self.ctx = build_context(scene, self.config)
+        self.strategy = strategy(self.config.strategy)
+        self.world, self.memory, self.robot = assemble(scene, self.config)
+        self.reasoner = Reasoner()
+        self.phase = Phase.STARTING
+        self.coverage_curve: list[tuple[float, float]] = []
         self._truth: GroundTruth | None = None
         self._coverage_target: np.ndarray | None = None
-        self.coverage_curve: list[tuple[float, float]] = []
         self._coverage = 0.0
         self._next_sample_s = 0.0
         self._wall_s = 0.0
@@ -83,130 +116,152 @@ class Mission:
     # ---------------------------------------------------------------- operator requests
     def request_abort(self) -> None:
         """Stop now, where the drone is (idempotent)."""
-        self.ctx.abort_event.set()
+        self.robot.commands.abort.set()
 
     def request_recall(self) -> None:
         """Stop exploring and come home now (idempotent)."""
-        self.ctx.recall_event.set()
+        self.robot.commands.recall.set()
 
     # ---------------------------------------------------------------- views
     @property
     def truth(self) -> GroundTruth:
         """Ground truth, for scoring only."""
         if self._truth is None:
-            self._truth = compute_ground_truth(self.scene, self.ctx.vmap.resolution_m)
+            self._truth = compute_ground_truth(self.scene, self.world.vmap.resolution_m)
         return self._truth
 
     @property
     def graph(self) -> SemanticGraph:
-        return self.ctx.graph if self.ctx.graph is not None else SemanticGraph(2.0 * self.scene.robot.radius_m)
+        graph = self.world.graph
+        return graph if graph is not None else SemanticGraph(2.0 * self.scene.robot.radius_m)
 
     @property
     def map(self) -> VoxelMap:
-        return self.ctx.vmap
+        return self.world.vmap
 
     @property
     def trajectory(self) -> np.ndarray:
         """(k, 4): t_s, x, y, z of every configuration flown."""
-        return np.asarray(self.ctx.trajectory, dtype=np.float64).reshape(-1, 4)
+        return self.robot.trajectory_array()
 
     @property
     def state(self) -> MissionState:
-        ctx = self.ctx
-        return MissionState(phase=ctx.phase, time_s=ctx.clock.time_s, position=ctx.drone.position.copy(),
-                            battery_remaining_s=ctx.drone.battery_remaining_s, coverage=self._coverage,
-                            free_volume_m3=ctx.vmap.free_volume_m3, current_region=ctx.current_region,
-                            last_decision=ctx.last_decision, finished=self._finished, end_reason=self._end_reason)
+        robot = self.robot
+        return MissionState(phase=self.phase.value, time_s=robot.clock.time_s, position=robot.drone.position.copy(),
+                            battery_remaining_s=robot.drone.battery_remaining_s, coverage=self._coverage,
+                            free_volume_m3=self.world.vmap.free_volume_m3, current_region=current_region(self.world),
+                            last_decision=self.memory.last_decision, finished=self._finished,
+                            end_reason=self._end_reason)
 
     # ---------------------------------------------------------------- the mission
     def run(self) -> Iterator[Event]:
         """The whole mission as events; the last one is the EndEvent."""
         t0 = time.perf_counter()
-        ctx = self.ctx
+        world, memory, robot, policy = self.world, self.memory, self.robot, self.config.policy
         _ = self.truth  # computed before the clock starts, so scoring never slows the flight
-        ctx.record_pose()
+        robot.record_pose()
         self._sample_coverage(force=True)
-        yield StatusEvent(0.0, phase="starting", message=f"{self.config.strategy} mission in {self.scene.name}")
-        reason = "failed"
+        yield self._status(StatusEvent(0.0, phase=Phase.STARTING,
+                                       message=f"{self.config.strategy} mission in {self.scene.name}"))
+        reason = EndReason.FAILED
         stopped = None
         try:
-            reason = yield from self._observe(STRATEGY_FUNCTIONS[self.config.strategy](ctx), t0)
-            if reason == "explored" and (ctx.battery_refusals or ctx.beyond_battery):
-                reason = "budget"  # nothing left within the battery's reach; what is beyond it is not done
+            reason = yield from self._observe(self.strategy.explore(world, memory, robot, policy, self.reasoner))
+            if reason is EndReason.EXPLORED and (memory.battery_refusals or memory.beyond_battery):
+                reason = EndReason.BUDGET  # nothing left within the battery's reach; what is beyond it is not done
         except MissionStop as stop:
             stopped = stop.kind
-            reason = {"abort": "aborted", "recall": "recalled", "steps": "step_limit"}[stop.kind]
-        if stopped != "abort":
+            reason = _STOPPED[stop.kind]
+        if stopped is not StopKind.ABORT:
+            reasoner = self.reasoner if self.strategy.reasons_home else None
             try:
-                self._returned_home = yield from self._observe(go_home(ctx, reason), t0)
+                yield from self._observe(go_home(world, memory, robot, reason, policy, reasoner))
             except MissionStop as stop:
-                reason = "aborted" if stop.kind == "abort" else reason
-        ctx.sensor.close()  # no scan after this: its look-ahead thread ends now
-        self._returned_home = ctx.drone.at_home(0.5)
-        if not self._returned_home and reason not in ("aborted",):
-            reason = f"{reason}_not_home"
-        ctx.phase = "finished" if self._returned_home else ("aborted" if reason == "aborted" else "stranded")
-        self._end_reason = reason
+                reason = EndReason.ABORTED if stop.kind is StopKind.ABORT else reason
+        robot.sensor.close()  # no scan after this: its look-ahead thread ends now
+        self._returned_home = robot.drone.at_home(0.5)
+        self.phase = (Phase.FINISHED if self._returned_home
+                      else Phase.ABORTED if reason is EndReason.ABORTED else Phase.STRANDED)
+        self._end_reason = reason.label(self._returned_home)
         self._wall_s += time.perf_counter() - t0
         self._sample_coverage(force=True)
         self._finished = True
         metrics = self.metrics()
-        yield EndEvent(ctx.clock.time_s, reason=reason, returned_home=self._returned_home, metrics=metrics.to_dict())
+        yield EndEvent(robot.clock.time_s, reason=self._end_reason, returned_home=self._returned_home,
+                       metrics=metrics.to_dict())
 
-    def _observe(self, gen: Generator[Event, None, Any], t0: float) -> Generator[Event, None, Any]:
-        """Pass the strategy's events on, keeping the trajectory and the coverage curve."""
+    def _observe(self, gen: Generator[Event, None, Any]) -> Generator[Event, None, Any]:
+        """Pass the strategy's events on, keeping the phase, the trajectory and the coverage curve."""
         while True:
             try:
                 event = next(gen)
             except StopIteration as stop:
                 return stop.value
             if isinstance(event, MoveEvent):
-                self.ctx.record_pose()
+                self.robot.record_pose()
                 self._sample_coverage()
+            elif isinstance(event, StatusEvent):
+                self._status(event)
             yield event
 
+    def _status(self, event: StatusEvent) -> StatusEvent:
+        if event.phase:
+            self.phase = Phase(event.phase)
+        return event
+
     def _sample_coverage(self, force: bool = False) -> None:
-        now = self.ctx.clock.time_s
+        now = self.robot.clock.time_s
         if force or now >= self._next_sample_s:
             if self._coverage_target is None:
                 self._coverage_target = coverage_target(self.truth)
-            self._coverage = coverage(self.ctx.vmap, self.truth, self._coverage_target)
+            self._coverage = coverage(self.world.vmap, self.truth, self._coverage_target)
             self.coverage_curve.append((now, self._coverage))
             self._next_sample_s = now + COVERAGE_SAMPLE_S
 
     # ---------------------------------------------------------------- metrics
     def metrics(self) -> Metrics:
-        ctx = self.ctx
-        stats = ctx.nav.stats
-        graph = ctx.graph
-        explored = set(ctx.explored)
-        infeasible = 0
-        discovered = 0
-        if graph is not None:
-            discovered = len(graph.regions)
-            for rid, node in graph.regions.items():
-                if rid in explored:
-                    continue
-                hazardous = node.gas.value == "flammable" or node.vision.value not in ("clear", "unknown")
-                narrow = 0 < node.entrance_width_m <= graph.robot_diameter_m
-                if hazardous or narrow:  # infeasible, even when the camera saw all of it from outside
-                    infeasible += 1
-                    continue
-                region = ctx.regions.regions.get(rid)
-                if region is not None and region.known and not usable_clusters(ctx, ctx.regions.frontiers_of(rid)):
-                    explored.add(rid)  # seen whole from where the drone flew: nothing left to explore
-        wall = self._wall_s
+        world, memory, robot = self.world, self.memory, self.robot
+        compute = robot.clock.compute_s
+        stats = robot.log.stats
+        explored, infeasible = self._region_counts()
         return Metrics(
             scene=self.scene.name, strategy=self.config.strategy, preset=self.preset, budget_s=self.config.budget_s,
-            seed=self.config.seed, frontier_time_s=stats.frontier_time_s, reasoning_time_s=ctx.reasoning_time_s
-            + ctx.region_time_s, planning_time_s=stats.planning_time_s, execution_time_s=stats.execution_time_s,
-            hover_time_s=float(getattr(ctx.drone, "hover_time_s", 0.0)),
-            regions_explored=len(explored), regions_infeasible=infeasible, regions_discovered=discovered,
-            volume_free_m3=ctx.vmap.free_volume_m3, volume_occupied_m3=ctx.vmap.occupied_volume_m3,
-            volume_total_m3=ctx.vmap.free_volume_m3 + ctx.vmap.occupied_volume_m3,
-            exploration_time_s=ctx.clock.time_s, coverage=self._coverage,
-            t90_s=time_to_coverage(self.coverage_curve, 0.9), path_length_m=ctx.drone.path_length_m,
+            seed=self.config.seed, frontier_time_s=compute[ComputeKind.FRONTIERS],
+            reasoning_time_s=compute[ComputeKind.REASONING] + compute[ComputeKind.REGIONS],
+            planning_time_s=compute[ComputeKind.PLANNING], execution_time_s=stats.execution_time_s,
+            hover_time_s=robot.drone.hover_time_s, regions_explored=explored, regions_infeasible=infeasible,
+            regions_discovered=len(world.graph.regions) if world.graph is not None else 0,
+            volume_free_m3=world.vmap.free_volume_m3, volume_occupied_m3=world.vmap.occupied_volume_m3,
+            volume_total_m3=world.vmap.free_volume_m3 + world.vmap.occupied_volume_m3,
+            exploration_time_s=robot.clock.time_s, coverage=self._coverage,
+            t90_s=time_to_coverage(self.coverage_curve, 0.9), path_length_m=robot.drone.path_length_m,
             planner_calls=stats.planner_calls, scans=stats.scans, returned_home=self._returned_home,
-            battery_left_s=ctx.drone.battery_remaining_s, entered_hazard=entered_hazard(self.trajectory, self.truth),
-            regions_explored_twice=sum(1 for n in ctx.explore_calls.values() if n > 1),
-            end_reason=self._end_reason or "", wall_time_s=wall, coverage_curve=list(self.coverage_curve))
+            battery_left_s=robot.drone.battery_remaining_s,
+            entered_hazard=entered_hazard(self.trajectory, self.truth),
+            regions_explored_twice=sum(1 for n in memory.explore_calls.values() if n > 1),
+            end_reason=self._end_reason or "", wall_time_s=self._wall_s, coverage_curve=list(self.coverage_curve))
+
+    def _region_counts(self) -> tuple[int, int]:
+        """(explored, infeasible) regions of the graph. Infeasible is what the rules say (phi1 rejects
+        it for flammable gas, degraded vision or a too narrow entrance), even when the camera saw all
+        of it from outside; a known region with no frontier left to fly to was seen whole from where
+        the drone flew, and counts as explored."""
+        world, memory = self.world, self.memory
+        graph = world.graph
+        explored = set(memory.explored)
+        if graph is None or graph.robot_region is None:
+            return len(explored), 0
+        rejections = self.reasoner.rejections(graph)
+        infeasible = 0
+        filters, v_fov = self.config.policy.frontiers, self.robot.sensor.spec.v_fov_deg
+        for rid in graph.regions:
+            if rid in explored:
+                continue
+            if any(r.infeasible for r in rejections.get(rid, [])):
+                infeasible += 1
+                continue
+            region = world.regions.regions.get(rid)
+            if region is not None and region.known and not usable_clusters(
+                    world, memory, world.regions.frontiers_of(rid), filters, v_fov):
+                explored.add(rid)
+        return len(explored), infeasible

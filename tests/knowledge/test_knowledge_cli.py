@@ -7,18 +7,18 @@ import json
 from kgraphs import make_graph
 
 from explorer.cli import main
-from explorer.knowledge import EXAMPLES_DIR
+from explorer.knowledge import EXAMPLES_DIR, graph_to_json, write_graphml
 
 
 def test_reason_on_a_saved_graph(tmp_path, capsys):
     graph = make_graph([("rgn1", "rgn2"), ("rgn1", "rgn3")], {"rgn1"}, "rgn1",
                        hazards={"rgn2": ("clear", "flammable")})
     path = tmp_path / "g.json"
-    path.write_text(json.dumps(graph.to_json()))
+    path.write_text(json.dumps(graph_to_json(graph)))
     assert main(["reason", str(path)]) == 0
     out = capsys.readouterr().out
     assert out.startswith("phi2: rgn3") and "flammable gas reported" in out
-    graph.to_graphml(tmp_path / "g.graphml")
+    write_graphml(graph, tmp_path / "g.graphml")
     assert main(["reason", str(tmp_path / "g.graphml"), "--home", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["formula"] == "phi4"
 

@@ -12,7 +12,7 @@ import pytest
 from clingo import ast
 from kgraphs import costs, make_graph
 
-from explorer.knowledge import Reasoner, RegionCosts
+from explorer.knowledge import Reasoner, RegionCosts, costs_to_facts, graph_to_facts
 from explorer.knowledge.facts import (
     FEEDER_RULES,
     FactFeed,
@@ -52,8 +52,8 @@ def test_fed_facts_equal_the_fact_text(seed):
     region_costs.robot_to_region_m["rgn2"] = math.inf  # unreachable/1
     rows = {**graph_rows(graph), **cost_rows(graph, region_costs, edge_costs_cm(graph, region_costs)),
             "query/1": ["next"]}
-    text = graph.to_facts() + region_costs.to_facts(graph) + "query(next)."
-    assert render_facts(rows) == graph.to_facts() + region_costs.to_facts(graph) + "query(next).\n"
+    text = graph_to_facts(graph) + costs_to_facts(graph, region_costs) + "query(next)."
+    assert render_facts(rows) == graph_to_facts(graph) + costs_to_facts(graph, region_costs) + "query(next).\n"
     fed = _fed(rows)
     assert fed == _parsed(text)
     assert {"unreachable(rgn2)", "battery_pct(27)", "home(rgn1)"} <= fed

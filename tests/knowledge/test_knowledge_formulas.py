@@ -187,15 +187,16 @@ def test_decision_to_dict_is_json_ready(reasoner):
 
 def test_a_region_beyond_the_battery_is_rejected_and_said_so(reasoner):
     """The mission adds avoid(R, beyond_battery(Need, Have)) for a region it surely cannot fly to and
-    back from (explorer.mission.knowledge_sync.beyond_battery): phi2 passes over it, the explanation
+    back from (explorer.mission.costs.beyond_battery): phi2 passes over it, the explanation
     gives both lengths, and the way home is not affected."""
-    from explorer.knowledge.explain import region_sentences
-
     graph, c = figure9()
     c.extra_facts = ["avoid(rgn7, beyond_battery(6000, 4300))."]
     d = reasoner.next_best_region(graph, c)
     assert d.formula == "phi3" and d.chosen != "rgn7"  # not phi2's rgn7 any more: phi3 looks further
     assert "rejected(rgn7,avoid(beyond_battery(6000,4300)))" in d.explanation["rgn7"]
-    sentence = region_sentences(d)["rgn7"]
+    rejection, = d.rejections["rgn7"]
+    assert rejection.reason == "avoid" and rejection.value == "beyond_battery"
+    assert rejection.numbers == (6000, 4300) and not rejection.infeasible and not rejection.unknown_reading
+    sentence = d.sentences["rgn7"]
     assert "out of the battery's reach" in sentence and "60.00 m" in sentence and "43.00 m" in sentence
     assert reasoner.best_region_home(graph, c).chosen == "rgn1"

@@ -18,6 +18,11 @@ from explorer.knowledge import (
     SemanticGraph,
     UpdateGraph,
     Vision,
+    graph_from_json,
+    graph_to_facts,
+    graph_to_json,
+    read_graphml,
+    write_graphml,
 )
 from explorer.knowledge.synthetic import random_mine_graph
 
@@ -52,29 +57,29 @@ def test_incremental_construction_and_unknown_values():
 
 def test_json_round_trip_is_equal():
     graph = built_graph()
-    data = json.loads(json.dumps(graph.to_json()))
+    data = json.loads(json.dumps(graph_to_json(graph)))
     kinds = {n["id"]: n["kind"] for n in data["nodes"]}
     assert kinds["rob"] == "agent" and kinds["rgn2"] == "region" and kinds["dust"] == "vision"
     assert kinds["unknown"] in ("vision", "gas")
     assert {"source": "rgn1", "target": "rgn2", "label": "conn"} in data["edges"]
-    assert SemanticGraph.from_json(data) == graph
+    assert graph_from_json(data) == graph
     big, _ = random_mine_graph(60, seed=3)
-    assert SemanticGraph.from_json(json.loads(json.dumps(big.to_json()))) == big
+    assert graph_from_json(json.loads(json.dumps(graph_to_json(big)))) == big
 
 
 def test_graphml_round_trip_is_equal(tmp_path):
     graph = built_graph()
     path = tmp_path / "g.graphml"
-    graph.to_graphml(path)
-    assert SemanticGraph.from_graphml(path) == graph
+    write_graphml(graph, path)
+    assert read_graphml(path) == graph
     big, _ = random_mine_graph(60, seed=4)
-    big.to_graphml(path)
-    assert SemanticGraph.from_graphml(path) == big
+    write_graphml(big, path)
+    assert read_graphml(path) == big
 
 
 def test_facts_parse_in_clingo_and_give_the_paper_predicates():
     graph = built_graph()
-    facts = graph.to_facts()
+    facts = graph_to_facts(graph)
     assert "region(rgn3,void,notExplored,unknown,unknown,45)." in facts
     ctl = clingo.Control(["--warn=none"])
     ctl.add("base", [], Reasoner().rules_path.read_text())

@@ -7,7 +7,8 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 from explorer.knowledge import Reasoner, RegionCosts, RegionNode, SemanticGraph
-from explorer.mission.knowledge_sync import left_reason
+from explorer.mission.memory import ExplorationMemory
+from explorer.mission.network import forget_merged, left_reason
 
 
 def _graph(tunnel_vision: str) -> SemanticGraph:
@@ -44,8 +45,6 @@ def test_an_explored_region_merged_into_an_unexplored_one_does_not_make_it_explo
     """mine-loops seed 7: the target rgn8 (the east tunnel, its frontier open) absorbed the explored
     rgn13 on arrival; marked explored with it, its frontier was never flown to and the mission went
     home at 0.85 coverage."""
-    from explorer.mission.knowledge_sync import forget_merged
-
-    ctx = SimpleNamespace(explored={"rgn3", "rgn13", "rgn19"})
-    forget_merged(ctx, [("rgn13", "rgn8"), ("rgn19", "rgn3")])
-    assert ctx.explored == {"rgn3"}
+    memory = ExplorationMemory(explored={"rgn3", "rgn13", "rgn19"})
+    forget_merged(memory, [("rgn13", "rgn8"), ("rgn19", "rgn3")])
+    assert memory.explored == {"rgn3"}

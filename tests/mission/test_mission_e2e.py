@@ -1,11 +1,13 @@
 """End-to-end missions on small scenes: full exploration with return home, hazards and a too-narrow
 passage discovered and never entered, a budget that forces an early return."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
 from explorer.common.events import DecisionEvent, EndEvent, MoveEvent
+from explorer.mission.policy import MissionPolicy
 
 
 def test_tjunction_is_fully_explored_and_the_drone_comes_home(tjunction_mission):
@@ -20,10 +22,10 @@ def test_tjunction_is_fully_explored_and_the_drone_comes_home(tjunction_mission)
     assert m.regions_discovered >= 3
     assert m.regions_explored >= 3
     # every region the reasoner knows of is explored or explained
-    assert all(node.explored or rid in mission.ctx.unreachable for rid, node in mission.graph.regions.items()
+    assert all(node.explored or rid in mission.memory.unreachable for rid, node in mission.graph.regions.items()
                if node.vision.value == "clear" and node.gas.value == "notFlammable"
                and node.entrance_width_m > 0.6)
-    assert np.linalg.norm(mission.ctx.drone.position - mission.scene.start) < 0.5
+    assert np.linalg.norm(mission.robot.drone.position - mission.scene.start) < 0.5
 
 
 def test_the_flight_is_continuous_and_the_clock_counts_thinking(tjunction_mission):
@@ -35,7 +37,7 @@ def test_the_flight_is_continuous_and_the_clock_counts_thinking(tjunction_missio
     moves = [e.position for e in events if isinstance(e, MoveEvent)]
     steps = np.linalg.norm(np.diff(np.array(moves), axis=0), axis=1)
     assert steps.max() < 1.0  # the drone flies, it does not jump
-    assert m.battery_left_s == mission.ctx.drone.battery_remaining_s > 0
+    assert m.battery_left_s == mission.robot.drone.battery_remaining_s > 0
 
 
 def test_hazards_and_a_narrow_passage_are_reported_infeasible_and_never_entered(crossroads_mission):
@@ -73,7 +75,8 @@ def test_a_budget_forces_an_early_safe_return(fly):
 
 
 def test_at_the_end_of_a_budget_the_drone_flies_what_the_battery_still_affords_and_keeps_its_reserve(fly):
-    mission, events = fly("tjunction", budget_s=30.0, reserve_s=5.0)
+    navigation = dataclasses.replace(MissionPolicy().navigation, reserve_s=5.0)
+    mission, events = fly("tjunction", budget_s=30.0, policy=MissionPolicy(navigation=navigation))
     m = mission.metrics()
     parts = [e for e in events if e.kind == "status" and e.message.startswith("battery left for")]
     assert len(parts) == 1  # the last goals were refused whole; part of one was flown, then home
@@ -86,7 +89,7 @@ def test_the_same_seed_flies_the_same_mission_again_in_the_same_process(crossroa
     not inherit random state from the first (OMPL's seed generator is process-wide)."""
     first, _ = crossroads_mission
     again, _ = fly(Path(__file__).parent / "scenes" / "crossroads")
-    assert first.ctx.planner.planner_calls == again.ctx.planner.planner_calls
+    assert first.robot.planner.planner_calls == again.robot.planner.planner_calls
     assert np.array_equal(first.trajectory, again.trajectory)
 
 
@@ -94,7 +97,7 @@ def test_a_mission_that_ends_at_home_places_the_drone_in_the_home_region(tjuncti
     """The console's status and the graph's current node follow the drone home: they named the region
     the flight home started from."""
     mission, events = tjunction_mission
-    home_region = mission.ctx.regions.region_at(mission.scene.start)
+    home_region = mission.world.regions.region_at(mission.scene.start)
     assert home_region is not None
     last_status = [e for e in events if e.kind == "status"][-1]
     assert last_status.phase == "home" and last_status.current_region == home_region

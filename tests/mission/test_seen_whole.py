@@ -9,21 +9,21 @@ from explorer.mission.explore import explore
 
 def test_a_region_seen_whole_from_outside_is_explored_not_unreachable(fly):
     mission, _ = fly("tjunction")
-    ctx = mission.ctx
-    here = ctx.regions.region_at(ctx.drone.position)
-    others = [rid for rid, r in ctx.regions.regions.items() if r.known and rid != here]
+    world, memory, robot = mission.world, mission.memory, mission.robot
+    here = world.regions.region_at(robot.drone.position)
+    others = [rid for rid, r in world.regions.regions.items() if r.known and rid != here]
     assert others, "the T has regions besides the one the drone landed in"
     rid = others[0]
-    ctx.explored.discard(rid)  # as if the camera had just seen it whole from its entrance
-    calls = ctx.planner.planner_calls
+    memory.explored.discard(rid)  # as if the camera had just seen it whole from its entrance
+    calls = robot.planner.planner_calls
     results = []
 
     def explore_once():
-        results.append((yield from explore(ctx, rid)))
+        results.append((yield from explore(world, memory, robot, rid, mission.config.policy)))
 
     events = list(explore_once())
     result, = results
     assert result is ExploreResult.EXPLORED
-    assert rid in ctx.explored and rid not in ctx.unreachable
-    assert ctx.planner.planner_calls == calls  # nothing to fly to
+    assert rid in memory.explored and rid not in memory.unreachable
+    assert robot.planner.planner_calls == calls  # nothing to fly to
     assert not any(e.kind == "status" and "given up" in e.message for e in events)

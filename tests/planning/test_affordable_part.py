@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 
 from explorer.planning import NavParams
-from explorer.planning.navigate import MIN_PART_M, PART_MARGIN_S, affordable_part
+from explorer.planning.affordable import affordable_part
 
 # a straight tunnel: home at x = 0, the refused path from x = 10 out to x = 20, sampled every 0.5 m
 PATH = np.stack([np.arange(10.0, 20.01, 0.5), np.zeros(21), np.ones(21)], axis=1)
 HOME_M = PATH[:, 0].copy()
 PARAMS = NavParams(reserve_s=5.0, allowance_s=0.0)
+PART_MARGIN_S, MIN_PART_M = PARAMS.part_margin_s, PARAMS.min_part_m
 
 
 @pytest.mark.parametrize(("battery_s", "flown_m"), [(30.0, 6.5), (24.0, 3.5), (21.0, 2.0)])

@@ -9,18 +9,19 @@ import numpy as np
 import pytest
 from plan_fixtures import FAST_SENSOR, map_scene, mesh_distance, network_scan_points
 
-from explorer.common.clock import SimClock
+from explorer.common.clock import MissionClock
 from explorer.common.results import NavResult
 from explorer.planning import (
     MotionPlanner,
-    NavContext,
     NavParams,
     PlanStatus,
+    Robot,
     densify,
     navigate,
 )
 from explorer.scene import load_scene
 from explorer.sim.drone import Drone
+from explorer.world import WorldModel
 
 
 def _mapped(name: str):
@@ -65,11 +66,10 @@ def test_corridor_path_clears_the_walls(corridor):
 def test_navigate_flies_the_tjunction_collision_free(tjunction):
     scene, vmap, sensor = tjunction
     start, goal = _node(scene, "east") * [0.85, 1, 1], _node(scene, "south") * [1, 0.85, 1]
-    params = NavParams(think_time_s=0.1, scan_spacing_m=0.5)
     planner = MotionPlanner(vmap, scene.robot.radius_m)
-    ctx = NavContext(vmap=vmap, planner=planner, drone=Drone(start, scene.robot), sensor=sensor,
-                     clock=SimClock(), home=start.copy(), params=params)
-    gen = navigate(ctx, goal)
+    robot = Robot(drone=Drone(start, scene.robot), sensor=sensor, clock=MissionClock(think_time_s=0.1),
+                  planner=planner, home=start.copy(), params=NavParams(scan_spacing_m=0.5))
+    gen = navigate(WorldModel.create(vmap, scene.robot.radius_m, scene.sensor.range_m), robot, goal)
     while True:
         try:
             next(gen)

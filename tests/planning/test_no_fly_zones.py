@@ -7,9 +7,8 @@ import numpy as np
 from plan_fixtures import room_grid
 
 from explorer.common.scan import HazardObservation
-from explorer.mission.context import HazardAwareValidity
-from explorer.mission.hazard_memory import HazardMemory
-from explorer.planning import ValidityChecker
+from explorer.planning import HazardAwareValidity, ValidityChecker
+from explorer.world.hazards import HazardMemory
 
 
 def fog_at(point) -> HazardMemory:

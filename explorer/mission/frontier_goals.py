@@ -1,0 +1,101 @@
+"""Frontier goals: FindFrontier's filter (which frontier clusters are worth a flight) and what a flight
+to one taught (a goal that failed or that CheckPower refused is set aside). Every strategy shares
+these, so that they differ only in how they choose among the goals."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from explorer.mapping import FrontierCluster
+from explorer.mission.memory import ExplorationMemory
+from explorer.mission.policy import FrontierParams, KnowledgeParams
+from explorer.planning import NavOutcome
+from explorer.world import WorldModel
+
+
+def usable_clusters(world: WorldModel, memory: ExplorationMemory, clusters: list[FrontierCluster],
+                    params: FrontierParams, v_fov_deg: float) -> list[FrontierCluster]:
+    """FindFrontier's filter: frontiers the drone may go to. Not excluded (PathNotFound), not a speck,
+    not a floor or ceiling pocket, not the skin of a rough wall (explorer/mapping/frontier_surface.py),
+    not one the camera (of `v_fov_deg` vertical field of view) already had in view close up
+    (`seen_close_up`), not inside a no-fly zone of a sensed hazard, not at a banned goal."""
+    excluded = world.frontiers.excluded_ids
+    out = []
+    for c in clusters:
+        if c.id in excluded:
+            continue
+        if c.size <= params.speck_max_voxels:
+            continue
+        if c.size <= params.pocket_max_voxels and abs(float(np.asarray(c.direction)[2])) >= params.pocket_min_vertical:
+            continue
+        if world.surfaces.is_skin(c):
+            continue
+        centroid = np.asarray(c.centroid, dtype=np.float64)
+        close_m = params.seen_close_m if c.size >= params.opening_min_voxels else params.small_seen_close_m
+        if seen_close_up(world, centroid, close_m, v_fov_deg):
+            continue
+        hazards = world.hazards
+        if not hazards.empty and hazards.too_close(centroid[None], hazards.margin_m + params.hazard_clearance_m)[0]:
+            continue
+        if memory.goals.is_banned(centroid):
+            continue
+        out.append(c)
+    return out
+
+
+def usable_by_region(world: WorldModel, memory: ExplorationMemory, params: FrontierParams,
+                     v_fov_deg: float) -> dict[str, list[FrontierCluster]]:
+    """Region id -> its usable frontier clusters, for every region not explored yet (one pass serves
+    both what a decision needs: which regions were seen completely, and what the others are worth)."""
+    return {rid: usable_clusters(world, memory, world.regions.frontiers_of(rid), params, v_fov_deg)
+            for rid in world.regions.regions if rid not in memory.explored}
+
+
+def frontier_worth_m(usable: dict[str, list[FrontierCluster]], params: KnowledgeParams) -> dict[str, float]:
+    """Region id -> what its usable frontier is worth, metres of flight (frontier_worth_m_per_voxel per
+    voxel), for the regions of `usable` (usable_by_region) that have any: the worth/2 facts phi2 ranks
+    neighbours with. (A region marked explored since has none: that is why it was marked.)"""
+    return {rid: params.frontier_worth_m_per_voxel * sum(c.size for c in clusters)
+            for rid, clusters in usable.items() if clusters}
+
+
+def seen_close_up(world: WorldModel, point: np.ndarray, radius_m: float, v_fov_deg: float) -> bool:
+    """Whether the drone scanned from within `radius_m` of `point` ((3,) metres) with `point` inside
+    the camera's vertical field of view (see FrontierParams.seen_close_m): a frontier there that is
+    still a frontier is not worth a flight. Straight above or below a scan origin does not count (the
+    camera's blind cones)."""
+    tree = world.scan_origins.tree
+    if tree is None:
+        return False
+    near = tree.query_ball_point(point, radius_m)
+    if not near:
+        return False
+    offsets = point - tree.data[near]
+    half_fov = np.radians(v_fov_deg / 2.0)
+    horizontal = np.hypot(offsets[:, 0], offsets[:, 1])
+    return bool(np.any(np.abs(offsets[:, 2]) <= np.tan(half_fov) * horizontal))
+
+
+def note_failure(world: WorldModel, memory: ExplorationMemory, outcome: NavOutcome,
+                 clusters: list[FrontierCluster]) -> None:
+    """PathNotFound: exclude the frontier (until the map around it changes); a goal that fails twice
+    is banned for the rest of the mission. When no goal could even be set, none of `clusters` is
+    reachable now: all are excluded."""
+    goal = outcome.goal
+    if goal is not None and goal.cluster_id is not None:
+        world.frontiers.exclude(goal.cluster_id)
+        memory.goals.note_failure(goal.target)
+    else:
+        for c in clusters:
+            world.frontiers.exclude(c.id)
+
+
+def note_unaffordable(memory: ExplorationMemory, outcome: NavOutcome) -> bool:
+    """CheckPower refused this goal: never try it again (the battery only goes down). Returns whether
+    there was a frontier goal to set aside (False: nothing else to try)."""
+    memory.battery_refusals += 1
+    goal = outcome.goal
+    if goal is None or goal.cluster_id is None:
+        return False
+    memory.goals.ban(goal.target)
+    return True

@@ -1,0 +1,111 @@
+"""The way home, for every strategy: the affordable part of a refused flight at the end of a budget,
+BestRgnHome (phi4: the cheapest chain of regions home, for `semantic`) and GoHome (fly it with the
+motion planner, falling back to straight home, then to the flown trajectory in reverse)."""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+
+import numpy as np
+
+from explorer.common.events import Event, StatusEvent
+from explorer.common.results import EndReason, NavResult, Phase
+from explorer.knowledge import Reasoner
+from explorer.log import get_logger
+from explorer.mission.high_level import decide
+from explorer.mission.memory import ExplorationMemory
+from explorer.mission.network import current_region, locate_robot, update_regions
+from explorer.mission.policy import MissionPolicy
+from explorer.planning import NavGoal, NavParams, Robot, navigate
+from explorer.world import WorldModel
+
+log = get_logger(__name__)
+
+
+def fly_affordable_part(world: WorldModel, robot: Robot) -> Generator[Event, None, None]:
+    """The end of a budget, for every strategy: CheckPower refused the last flights whole, but the
+    battery may still afford part of one with the way home and the reserve. Fly the part that ends
+    nearest its goal (its frontier comes within the camera's range), planned and power-checked anew
+    like any flight; then the drone goes home."""
+    parts = robot.log.parts_from(robot.drone.position)
+    robot.log.refused_parts.clear()
+    if not parts or robot.commands.abort.is_set() or robot.commands.recall.is_set():
+        return
+    part = min(parts, key=lambda p: p.short_of_goal_m)
+    yield StatusEvent(robot.clock.time_s, phase=Phase.NAVIGATING,
+                      message=f"battery left for {part.flown_m:.1f} m towards a goal {part.short_of_goal_m:.1f} m "
+                              f"beyond its reach: flying that far before going home",
+                      current_region=current_region(world))
+    outcome = yield from navigate(world, robot, NavGoal.point(part.point))
+    log.info("affordable part of a refused flight: %s", outcome.result.name)
+
+
+def best_region_home(world: WorldModel, memory: ExplorationMemory, robot: Robot, reasoner: Reasoner,
+                     policy: MissionPolicy) -> Generator[Event, None, list[np.ndarray]]:
+    """BestRgnHome: phi4's cheapest chain of known regions home, as the entrances to fly through."""
+    yield from update_regions(world, memory, robot, policy.knowledge)
+    decision = yield from decide(world, memory, robot, reasoner, policy, home=True)
+    points: list[np.ndarray] = []
+    for rid in decision.route[1:]:
+        region = world.regions.regions.get(rid)
+        if region is None:
+            continue
+        for e in region.entrance_ids:
+            ent = world.regions.entrances.get(e)
+            if ent is not None and set(ent.regions) & set(decision.route):
+                points.append(np.asarray(ent.position))
+                break
+    return points
+
+
+def go_home(world: WorldModel, memory: ExplorationMemory, robot: Robot, reason: EndReason, policy: MissionPolicy,
+            reasoner: Reasoner | None = None) -> Generator[Event, None, bool]:
+    """GoHome after exploring ended for `reason`: the cheapest chain of regions home (BestRgnHome, when
+    a `reasoner` is given), flown with the motion planner. Falls back to the entrances of that chain
+    one by one, then to the flown trajectory in reverse (space the drone has already flown through).
+    Returns whether the drone is home."""
+    if reason is EndReason.BUDGET:
+        yield from fly_affordable_part(world, robot)
+    robot.commands.returning = True
+    yield StatusEvent(robot.clock.time_s, phase=Phase.RETURNING, message=f"going home ({reason.value})",
+                      current_region=current_region(world))
+    route_points: list[np.ndarray] = []
+    if world.graph is not None and reasoner is not None:
+        route_points = yield from best_region_home(world, memory, robot, reasoner, policy)
+    homeward = robot.params.homeward()
+    for attempt in (lambda: [robot.home], lambda: [*route_points, robot.home], lambda: _retrace_points(robot)):
+        if robot.drone.at_home(0.5):
+            break
+        if robot.commands.abort.is_set():
+            return False
+        ok = yield from _fly_through(world, robot, attempt(), homeward)
+        if ok:
+            break
+    home = robot.drone.at_home(0.5)
+    locate_robot(world, memory, robot.drone.position)
+    yield StatusEvent(robot.clock.time_s, phase=Phase.HOME if home else Phase.STRANDED,
+                      message="home" if home else "could not reach home", current_region=current_region(world))
+    return home
+
+
+def _fly_through(world: WorldModel, robot: Robot, points: list[np.ndarray],
+                 params: NavParams) -> Generator[Event, None, bool]:
+    for p in points:
+        outcome = yield from navigate(world, robot, NavGoal.point(np.asarray(p, dtype=np.float64)), params)
+        if outcome.result is NavResult.ABORTED and robot.commands.abort.is_set():
+            return False
+        if outcome.result is not NavResult.EXECUTED:
+            return False
+    return True
+
+
+def _retrace_points(robot: Robot) -> list[np.ndarray]:
+    """The flown trajectory backwards, thinned to one point every retrace_spacing_m, ending at home."""
+    spacing_m = robot.params.retrace_spacing_m
+    pts = [np.asarray(p[1:]) for p in reversed(robot.trajectory)]
+    out: list[np.ndarray] = []
+    for p in pts:
+        if not out or np.linalg.norm(p - out[-1]) >= spacing_m:
+            out.append(p)
+    out.append(robot.home)
+    return out
