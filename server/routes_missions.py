@@ -71,14 +71,10 @@ def _config(console: Console, body: schemas.MissionCreate) -> tuple[Any, Mission
     if body.strategy not in STRATEGIES:
         raise HTTPException(422, f"strategy: unknown strategy {body.strategy!r}; expected one of: "
                                  f"{', '.join(STRATEGIES)}")
-    budget_s = body.budget_s
-    if body.preset is not None:
-        preset = scene.missions.get(body.preset)
-        if preset is None:
-            known = ", ".join(sorted(scene.missions)) or "none"
-            raise HTTPException(422, f"preset: scene {body.scene!r} has no preset {body.preset!r}; "
-                                     f"expected one of: {known}")
-        budget_s = preset.budget_s
+    try:
+        budget_s = scene.budget_for(body.preset, body.budget_s)  # a budget given wins over the preset's
+    except UnknownNameError as exc:
+        raise HTTPException(422, f"preset: {exc}") from None
     try:
         return scene, MissionConfig(strategy=body.strategy, budget_s=budget_s, seed=body.seed)
     except UserError as exc:

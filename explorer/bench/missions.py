@@ -38,7 +38,7 @@ def fly_one(job: tuple[str, str, str, int]) -> Metrics:
 
     scene_name, preset, strategy, seed = job
     scene = load_scene(scene_name)
-    budget = scene.missions[preset].budget_s if preset in scene.missions else None
+    budget = scene.budget_for(preset)
     mission = Mission(scene, MissionConfig(strategy=strategy, budget_s=budget, seed=seed), preset=preset)
     for _ in mission.run():
         pass

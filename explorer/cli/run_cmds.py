@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from explorer.common.events import EndEvent, StatusEvent
-from explorer.errors import UserError
+from explorer.errors import UnknownNameError, UserError
 from explorer.export import write_record
 from explorer.mission import STRATEGIES, Mission, MissionConfig
 from explorer.mission.metrics import table_header, table_row
@@ -33,20 +33,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 
-def resolve_budget(scene: Any, preset: str | None, budget: float | None) -> tuple[str | None, float | None]:
-    """The budget a mission flies with: `--budget` wins over the preset's; an unknown preset is an error."""
-    preset_budget = None
-    if preset is not None:
-        if preset not in scene.missions:
-            known = ", ".join(sorted(scene.missions)) or "none"
-            raise UserError(f"--mission: scene {scene.name!r} has no preset {preset!r}; presets: {known}")
-        preset_budget = scene.missions[preset].budget_s
-    return preset, budget if budget is not None else preset_budget
-
-
 def run_command(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
-    preset, budget = resolve_budget(scene, args.preset, args.budget)
+    preset = args.preset
+    try:
+        budget = scene.budget_for(preset, args.budget)  # --budget wins over the preset's
+    except UnknownNameError as exc:
+        raise UserError(f"--mission: {exc}") from None
     config = MissionConfig(strategy=args.strategy, budget_s=budget, seed=args.seed, planner=args.planner,
                            think_time_s=args.think_time)
     mission = Mission(scene, config, preset=preset)

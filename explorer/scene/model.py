@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from explorer.errors import UnknownNameError
+
 VISION_VALUES = ("clear", "fog", "dust", "smoke", "dirt")
 GAS_VALUES = ("flammable", "notFlammable")
 
@@ -123,3 +125,12 @@ class Scene:
     @property
     def bounds(self) -> Box:
         return Box(self.bounds_min, self.bounds_max)
+
+    def budget_for(self, preset: str | None, budget_s: float | None = None) -> float | None:
+        """The budget a mission flies with: `budget_s` when given, else the preset's (None: the battery
+        alone). An unknown preset is an UnknownNameError that lists this scene's presets."""
+        if preset is not None and preset not in self.missions:
+            raise UnknownNameError(f"preset of scene {self.name!r}", preset, list(self.missions))
+        if budget_s is not None:
+            return budget_s
+        return self.missions[preset].budget_s if preset is not None else None
