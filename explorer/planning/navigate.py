@@ -252,16 +252,8 @@ def _home_field(flight: _Flight) -> GeodesicField:
     home_field = GeodesicField(robot.planner.validity, robot.home, coarsen=flight.params.home_coarsen)
     elapsed = compute_time() - t0
     flight.stats.geodesic_time_s += elapsed
-    _charge_field(flight, elapsed)
+    _think(flight, ComputeKind.PLANNING, elapsed)
     return home_field
-
-
-def _charge_field(flight: _Flight, compute_s: float) -> None:
-    """A grid field's compute: hovered for in measured mode; in deterministic mode only counted."""
-    if flight.robot.clock.deterministic:
-        flight.robot.clock.spent(ComputeKind.PLANNING, compute_s)
-    else:
-        _think(flight, ComputeKind.PLANNING, compute_s)
 
 
 def _connected(home_field: GeodesicField, position: np.ndarray, goal: np.ndarray) -> bool:
@@ -309,4 +301,4 @@ def _note_affordable_part(flight: _Flight, plan: PlanResult, home_field: Geodesi
     robot.log.refused_parts[:] = robot.log.parts_from(robot.drone.position) + ([part] if part is not None else [])
     elapsed = compute_time() - t0
     flight.stats.geodesic_time_s += elapsed
-    _charge_field(flight, elapsed)
+    _think(flight, ComputeKind.PLANNING, elapsed)
