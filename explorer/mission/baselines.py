@@ -22,7 +22,7 @@ from explorer.mission.high_level import initial_scans
 from explorer.mission.memory import ExplorationMemory
 from explorer.mission.network import update_regions
 from explorer.mission.policy import KnowledgeParams, MissionPolicy
-from explorer.mission.progress import ProgressWatch
+from explorer.mission.progress import FlightGain
 from explorer.planning import GeodesicField, NavGoal, Robot, cluster_target, navigate
 from explorer.world import WorldModel
 
@@ -48,7 +48,6 @@ def frontier_loop(world: WorldModel, memory: ExplorationMemory, robot: Robot, po
                   label: str) -> Generator[Event, None, EndReason]:
     """Go to the best-ranked frontier cluster; on PathNotFound exclude it and try the next."""
     yield from initial_scans(world, robot)
-    watch = ProgressWatch.for_mission(world, robot.clock, policy.explore)
     yield StatusEvent(robot.clock.time_s, phase=Phase.EXPLORING, message=f"exploring by {label.replace('_', ' ')}")
     v_fov = robot.sensor.spec.v_fov_deg
     while True:
@@ -67,11 +66,11 @@ def frontier_loop(world: WorldModel, memory: ExplorationMemory, robot: Robot, po
         refused = 0
         for cluster, _ in ranked:
             robot.commands.checkpoint()
+            gain = FlightGain(world, robot.clock)
             outcome = yield from navigate(world, robot, NavGoal(region_type=None, clusters=[cluster]))
             if outcome.result is NavResult.EXECUTED:
                 moved = True
-                memory.goals.note_visit(outcome)
-                watch.observe()
+                memory.goals.note_visit(outcome, stale=gain.stale(policy.explore))
                 break
             if outcome.result is NavResult.PATH_NOT_FOUND:
                 note_failure(world, memory, outcome, [cluster])  # as in Explore: a goal failing twice is banned
@@ -82,8 +81,6 @@ def frontier_loop(world: WorldModel, memory: ExplorationMemory, robot: Robot, po
             refused += 1
             if refused >= policy.explore.max_battery_refusals or not note_unaffordable(memory, outcome):
                 return EndReason.BUDGET
-        if watch.stalled:  # the same diminishing-returns test as `semantic`'s RegionExplored
-            return EndReason.EXPLORED
         if not moved:
             yield StatusEvent(robot.clock.time_s, phase=Phase.EXPLORING, message="no frontier reachable now")
         # Regions do not decide anything here; they are tracked, free of charge, so that the console and

@@ -22,7 +22,7 @@ from explorer.mission.frontier_goals import note_failure, note_unaffordable, usa
 from explorer.mission.memory import ExplorationMemory
 from explorer.mission.network import region_dict, sensed_hazardous, update_regions
 from explorer.mission.policy import MissionPolicy
-from explorer.mission.progress import ProgressWatch
+from explorer.mission.progress import FlightGain
 from explorer.planning import NavGoal, Robot, navigate
 from explorer.world import WorldModel
 
@@ -40,8 +40,6 @@ def explore(world: WorldModel, memory: ExplorationMemory, robot: Robot, region_i
     refused = 0
     params, filters = policy.explore, policy.frontiers
     v_fov = robot.sensor.spec.v_fov_deg
-    watch = ProgressWatch.for_region(world, robot.clock, params)
-    openings_only = False
     for _ in range(params.max_goals_per_region):
         robot.commands.checkpoint()
         yield from update_regions(world, memory, robot, policy.knowledge)
@@ -49,24 +47,16 @@ def explore(world: WorldModel, memory: ExplorationMemory, robot: Robot, region_i
             log.info("%s merged into another region while exploring it", region_id)
             break
         frontier_clusters = usable_clusters(world, memory, world.regions.frontiers_of(region_id), filters, v_fov)
-        if openings_only:
-            frontier_clusters = [c for c in frontier_clusters if c.size >= filters.opening_min_voxels]
         if not frontier_clusters:
             break
         region = world.regions.regions[region_id]
         attempts += 1
+        gain = FlightGain(world, robot.clock)
         outcome = yield from navigate(world, robot, NavGoal(region_type=region.type, region_id=region_id,
                                                             clusters=frontier_clusters))
         if outcome.result is NavResult.EXECUTED:
             reached = True
-            memory.goals.note_visit(outcome)
-            watch.observe()
-            if watch.stalled:
-                if openings_only or not _has_opening(frontier_clusters, filters.opening_min_voxels):
-                    log.info("%s: %d flights without new space; explored", region_id, watch.flights)
-                    break
-                openings_only = True  # see FrontierParams.opening_min_voxels
-                watch = ProgressWatch.for_region(world, robot.clock, params)
+            memory.goals.note_visit(outcome, stale=gain.stale(params))
             continue
         if outcome.result is NavResult.PATH_NOT_FOUND:
             note_failure(world, memory, outcome, frontier_clusters)
@@ -90,10 +80,6 @@ def explore(world: WorldModel, memory: ExplorationMemory, robot: Robot, region_i
         return ExploreResult.UNREACHABLE
     yield from mark_explored(world, memory, robot, region_id)
     return ExploreResult.EXPLORED
-
-
-def _has_opening(clusters: list[FrontierCluster], opening_min_voxels: int) -> bool:
-    return any(c.size >= opening_min_voxels for c in clusters)
 
 
 def mark_seen_regions(world: WorldModel, memory: ExplorationMemory, robot: Robot,

@@ -19,13 +19,14 @@ from explorer.common.results import EndReason, ExploreResult, NavResult, Phase
 from explorer.knowledge import Decision, Reasoner
 from explorer.log import get_logger
 from explorer.mapping import RegionType
+from explorer.mission.completion import classify_frontier, sweep_step
 from explorer.mission.costs import region_costs
 from explorer.mission.explore import explore, mark_seen_regions
 from explorer.mission.frontier_goals import frontier_worth_m, note_failure, usable_by_region, usable_clusters
 from explorer.mission.memory import ExplorationMemory
 from explorer.mission.network import current_region, region_anchor_points, update_regions
 from explorer.mission.policy import MissionPolicy
-from explorer.mission.progress import ProgressWatch
+from explorer.mission.progress import FlightGain
 from explorer.planning import NavGoal, Robot, expand_map, navigate
 from explorer.world import WorldModel
 
@@ -90,9 +91,10 @@ def go_to_region(world: WorldModel, memory: ExplorationMemory, robot: Robot, reg
         goal = NavGoal(region_type=RegionType.ENTRY, clusters=clusters, entrance=entrance, region_id=region_id)
     yield StatusEvent(robot.clock.time_s, phase=Phase.NAVIGATING, message=f"to {region_id}",
                       current_region=region_id)
+    gain = FlightGain(world, robot.clock)
     outcome = yield from navigate(world, robot, goal)
     if outcome.result is NavResult.EXECUTED and goal.region_type is not RegionType.ENTRY:
-        memory.goals.note_visit(outcome)
+        memory.goals.note_visit(outcome, stale=gain.stale(policy.explore))
     if outcome.result is NavResult.PATH_NOT_FOUND:
         note_failure(world, memory, outcome, usable or clusters)
     return outcome.result
@@ -112,7 +114,6 @@ def semantic_strategy(world: WorldModel, memory: ExplorationMemory, robot: Robot
     region_id = world.graph.robot_region
     failures: dict[str, int] = {}
     refusals = 0
-    watch = ProgressWatch.for_mission(world, robot.clock, policy.explore)
     while True:
         robot.commands.checkpoint()
         if region_id is not None and region_id in world.regions.regions:
@@ -123,22 +124,16 @@ def semantic_strategy(world: WorldModel, memory: ExplorationMemory, robot: Robot
                 yield StatusEvent(robot.clock.time_s, phase=Phase.EXPLORING,
                                   message=f"{region_id}: {_LEFT_BECAUSE[res]}")
         yield from update_regions(world, memory, robot, policy.knowledge)
-        if region_id is not None:
-            # Diminishing returns, as in Explore: regions visited one after another without the map
-            # learning anything new are the sensor's blind spots and noise, not unexplored space.
-            watch.observe()
-            if watch.stalled:
-                log.info("%d regions in a row without new space: exploration done", watch.flights)
-                return EndReason.EXPLORED
         decision = yield from decide(world, memory, robot, reasoner, policy)
         if decision.chosen is None:
-            inspected = yield from inspect_unknown_hazards(world, memory, robot, decision, policy)
-            if inspected is Inspection.BUDGET:
+            flown = yield from _no_candidate(world, memory, robot, decision, policy)
+            if isinstance(flown, EndReason):
+                return flown
+            refusals += flown is NavResult.BATTERY_LIMIT
+            if refusals >= policy.explore.max_battery_refusals:
                 return EndReason.BUDGET
-            if inspected is Inspection.INSPECTED:
-                region_id = None
-                continue
-            return EndReason.EXPLORED
+            region_id = None
+            continue
         target = decision.chosen
         result = yield from go_to_region(world, memory, robot, target, policy)
         if result is NavResult.ABORTED:
@@ -152,6 +147,26 @@ def semantic_strategy(world: WorldModel, memory: ExplorationMemory, robot: Robot
             continue
         yield from update_regions(world, memory, robot, policy.knowledge)
         region_id = region_to_explore(world, memory, target)
+
+
+def _no_candidate(world: WorldModel, memory: ExplorationMemory, robot: Robot, decision: Decision,
+                  policy: MissionPolicy) -> Generator[Event, None, EndReason | NavResult]:
+    """NextBestRgn found no candidate. Readings are fetched, not assumed: a region rejected only for an
+    unknown gas or vision reading is approached first. Then the mission is done only when the map
+    holds no frontier left that the drone could reach and see; while one is left, the drone flies to
+    the nearest (the decision says so). Returns why exploring ended, or the flight's result."""
+    inspected = yield from inspect_unknown_hazards(world, memory, robot, decision, policy)
+    if inspected is Inspection.BUDGET:
+        return EndReason.BUDGET
+    if inspected is Inspection.INSPECTED:
+        return NavResult.EXECUTED
+    report = classify_frontier(world, memory, robot, policy)
+    swept = yield from sweep_step(world, memory, robot, policy, report, "the reasoner has no candidate region")
+    if swept is None:
+        return EndReason.EXPLORED
+    if swept is NavResult.ABORTED:
+        robot.commands.abort_now()
+    return swept
 
 
 def region_to_explore(world: WorldModel, memory: ExplorationMemory, target: str) -> str | None:
@@ -203,4 +218,8 @@ def inspect_unknown_hazards(world: WorldModel, memory: ExplorationMemory, robot:
     outcome = yield from navigate(world, robot, NavGoal.point(target))
     if outcome.result is NavResult.ABORTED:
         robot.commands.abort_now()
+    if outcome.result is NavResult.PATH_NOT_FOUND:
+        yield StatusEvent(robot.clock.time_s, phase=Phase.INSPECTING,
+                          message=f"{rid}: could not approach its entrance to sense it ({outcome.message})",
+                          current_region=current_region(world))
     return Inspection.BUDGET if outcome.result is NavResult.BATTERY_LIMIT else Inspection.INSPECTED

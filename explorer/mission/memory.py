@@ -37,15 +37,17 @@ class GoalMemory:
     def ban(self, target: np.ndarray) -> None:
         self.banned.append(np.asarray(target, dtype=np.float64))
 
-    def note_visit(self, outcome: NavOutcome) -> None:
-        """A frontier the drone was sent to twice and that is still there cannot be seen from where the
-        drone can fly (a floor pocket, a sensor blind cone, a speck that comes back with the range
-        noise): banned, so the drone never oscillates."""
+    def note_visit(self, outcome: NavOutcome, stale: bool = False) -> None:
+        """A frontier goal the drone flew to. Banned when the flight was `stale` (it turned too little
+        unknown space into known space: the camera saw the frontier from its viewpoint and could not
+        resolve it, and a second flight there would gain as little), or when the drone was sent there
+        twice (a floor pocket, a sensor blind cone, a speck that comes back with the range noise), so
+        the drone never paces between such goals."""
         goal = outcome.goal
         if goal is None or goal.cluster_id is None:
             return
         target = np.asarray(goal.target, dtype=np.float64)
-        if any(np.linalg.norm(target - v) < self.radius_m for v in self.visited):
+        if stale or any(np.linalg.norm(target - v) < self.radius_m for v in self.visited):
             self.banned.append(target)
         self.visited.append(target)
 
@@ -80,3 +82,4 @@ class ExplorationMemory:
     inspections: Counter = field(default_factory=Counter)
     decisions: int = 0
     last_decision: dict[str, Any] | None = None
+    sweeps: int = 0

@@ -30,7 +30,10 @@ TABLE_COLUMNS = (
 
 @dataclass
 class Metrics:
-    """What one mission measured. `coverage_curve`: [(time_s, coverage)] sampled as it flew."""
+    """What one mission measured. `coverage_curve`: [(time_s, coverage)] sampled as it flew.
+    `sweeps`: flights to frontiers the strategy left (explorer/mission/completion.py);
+    `frontier_left_voxels` / `frontier_left`: the frontier of the drone's map at the end, in all and by
+    why it was not taken (voxels per fate: small, unresolvable, no_fly, out_of_reach, not_planned, goal)."""
 
     scene: str = ""
     strategy: str = ""
@@ -60,6 +63,9 @@ class Metrics:
     regions_explored_twice: int = 0
     end_reason: str = ""
     wall_time_s: float = 0.0
+    sweeps: int = 0
+    frontier_left_voxels: int = 0
+    frontier_left: dict[str, int] = field(default_factory=dict)
     coverage_curve: list[tuple[float, float]] = field(default_factory=list)
 
     @property

@@ -26,6 +26,7 @@ from explorer.common.results import EndReason, Phase
 from explorer.knowledge import Reasoner, SemanticGraph
 from explorer.log import get_logger
 from explorer.mapping import VoxelMap
+from explorer.mission.completion import FrontierReport, classify_frontier, complete_exploration
 from explorer.mission.config import MissionConfig
 from explorer.mission.frontier_goals import usable_clusters
 from explorer.mission.go_home import go_home
@@ -104,6 +105,7 @@ class Mission:
         self.reasoner = Reasoner()
         self.phase = Phase.STARTING
         self.coverage_curve: list[tuple[float, float]] = []
+        self.frontier_report: FrontierReport | None = None  # at the end: the frontier left, by fate
         self._truth: GroundTruth | None = None
         self._coverage_target: np.ndarray | None = None
         self._coverage = 0.0
@@ -167,6 +169,8 @@ class Mission:
         stopped = None
         try:
             reason = yield from self._observe(self.strategy.explore(world, memory, robot, policy, self.reasoner))
+            if reason is EndReason.EXPLORED:  # only when no frontier is left that the drone could reach and see
+                reason = yield from self._observe(complete_exploration(world, memory, robot, policy))
             if reason is EndReason.EXPLORED and (memory.battery_refusals or memory.beyond_battery):
                 reason = EndReason.BUDGET  # nothing left within the battery's reach; what is beyond it is not done
         except MissionStop as stop:
@@ -179,6 +183,7 @@ class Mission:
             except MissionStop as stop:
                 reason = EndReason.ABORTED if stop.kind is StopKind.ABORT else reason
         robot.sensor.close()  # no scan after this: its look-ahead thread ends now
+        self.frontier_report = classify_frontier(world, memory, robot, policy)  # what was left, and why
         self._returned_home = robot.drone.at_home(0.5)
         self.phase = (Phase.FINISHED if self._returned_home
                       else Phase.ABORTED if reason is EndReason.ABORTED else Phase.STRANDED)
@@ -224,6 +229,7 @@ class Mission:
         compute = robot.clock.compute_s
         stats = robot.log.stats
         explored, infeasible = self._region_counts()
+        report = self.frontier_report
         return Metrics(
             scene=self.scene.name, strategy=self.config.strategy, preset=self.preset, budget_s=self.config.budget_s,
             seed=self.config.seed, frontier_time_s=compute[ComputeKind.FRONTIERS],
@@ -239,7 +245,9 @@ class Mission:
             battery_left_s=robot.drone.battery_remaining_s,
             entered_hazard=entered_hazard(self.trajectory, self.truth),
             regions_explored_twice=sum(1 for n in memory.explore_calls.values() if n > 1),
-            end_reason=self._end_reason or "", wall_time_s=self._wall_s, coverage_curve=list(self.coverage_curve))
+            end_reason=self._end_reason or "", wall_time_s=self._wall_s, coverage_curve=list(self.coverage_curve),
+            sweeps=memory.sweeps, frontier_left_voxels=report.total_voxels if report else 0,
+            frontier_left={f.value: n for f, n in report.voxels.items() if n} if report else {})
 
     def _region_counts(self) -> tuple[int, int]:
         """(explored, infeasible) regions of the graph. Infeasible is what the rules say (phi1 rejects

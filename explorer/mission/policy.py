@@ -12,37 +12,25 @@ from explorer.world import WorldParams
 
 @dataclass(frozen=True)
 class ExploreParams:
-    """When Explore (Algorithm 2) and a mission call their exploring done, and how hard they try.
+    """How hard Explore (Algorithm 2) and a mission try.
 
     max_goals_per_region: flights one Explore may ask for.
     max_battery_refusals: CheckPower refusals in one Explore (or one decision loop) before the budget
         is over: a nearer goal may still be affordable after one refusal, rarely after three.
-    stale_flights, min_gain_m3, min_rate_m3_s: RegionExplored by diminishing returns. A flight is stale
-        when the unknown space it turned into known (free or occupied) space is less than min_gain_m3,
-        or less than min_rate_m3_s per second it took. A flight into a real opening turns tens to
-        hundreds of m3 into known space (about 4 m3/s on average over a whole mine mission); what is
-        left when stale_flights flights in a row are stale are frontiers the sensor cannot resolve from
-        where the drone can fly (voxels straddling a rough wall, blind cones, range-noise specks), which
-        cost a flight each for a few litres.
-    mission_stale_flights, mission_stall_s: a whole mission (or, for `semantic`, a run of regions) is over
-        by the same test only after this many stale flights in a row and this many seconds: far
-        frontiers may remain when the near ones stopped paying. (Six flights were too many once
-        frontiers seen close up are no goals: the last ones are far, and `frontier` flew 40-48 s each
-        for about 1 m3 for another 100 s.)
-    region_window_rate_m3_s: Explore also calls a region done when its last stale_flights flights
-        together gained less than this per second of flight (a third of a mission's average): a
-        chamber's last corners trickle in a few m3 a flight, each flight just above the stale line.
+    min_gain_m3, min_rate_m3_s: a flight is stale when the unknown space it turned into known (free or
+        occupied) space is less than min_gain_m3, or less than min_rate_m3_s per second it took. A
+        flight into a real opening turns tens to hundreds of m3 into known space (about 4 m3/s on
+        average over a whole mine mission); a stale one went to a frontier the sensor cannot resolve
+        from where the drone can fly (voxels straddling a rough wall, blind cones, range-noise specks),
+        and the goal it flew to is no goal again. Explore runs until its region has no usable frontier
+        left, and a mission until its map has none (explorer/mission/completion.py).
     max_steps: a hard cap on a mission's steps (decisions and flights), so that any mission ends.
     """
 
     max_goals_per_region: int = 40
     max_battery_refusals: int = 3
-    stale_flights: int = 3
     min_gain_m3: float = 0.5
     min_rate_m3_s: float = 0.5
-    mission_stale_flights: int = 3
-    mission_stall_s: float = 60.0
-    region_window_rate_m3_s: float = 1.5
     max_steps: int = 400
 
 

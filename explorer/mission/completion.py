@@ -1,0 +1,191 @@
+"""When a mission may say it is done: completion grounded in the map, for every strategy.
+
+A mission ends `explored` only when its map holds no frontier the drone could reach and see: a
+frontier cluster that FindFrontier's filter keeps (no speck, no wall skin, not seen close up, not
+flown to already, outside the no-fly zones) and that a viewpoint the drone's clearance can reach
+through known free space looks at. Every other frontier left is accounted for, with why it was not
+taken (`FrontierReport`), so that a mission's end says how much was left and why.
+
+When a strategy would stop while such frontiers remain (the reasoner has no candidate, the regions
+are all explored), the mission goes on with the nearest of them by path length (`sweep_step`), and
+the decision says so.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+
+from explorer.common.events import DecisionEvent, Event
+from explorer.common.results import EndReason, NavResult
+from explorer.mapping import FrontierCluster
+from explorer.mission.frontier_goals import note_failure, note_unaffordable, seen_close_up
+from explorer.mission.memory import ExplorationMemory
+from explorer.mission.network import update_regions
+from explorer.mission.policy import MissionPolicy
+from explorer.mission.progress import FlightGain
+from explorer.planning import GeodesicField, NavGoal, NavOutcome, Robot, ValidityChecker, cluster_target, navigate
+from explorer.world import WorldModel
+
+
+class FrontierFate(StrEnum):
+    """Why a frontier cluster is (or is not) a goal."""
+
+    GOAL = "goal"  # reachable and seeable: worth a flight
+    SMALL = "small"  # a speck between wall returns or a floor/ceiling pocket: no opening
+    UNRESOLVABLE = "unresolvable"  # wall skin, seen close up, or flown to already: the sensor cannot resolve it
+    NO_FLY = "no_fly"  # inside a sensed hazard's no-fly zone, or reachable only through one
+    OUT_OF_REACH = "out_of_reach"  # no viewpoint the drone's clearance can reach (narrow passages, unknown)
+    NOT_PLANNED = "not_planned"  # the planner found no path to it (set aside until the map changes)
+
+
+@dataclass
+class FrontierReport:
+    """Every frontier cluster of the map by fate: `voxels` and `clusters` per FrontierFate, and the
+    goals with their path length from the drone (metres), nearest first."""
+
+    voxels: dict[FrontierFate, int] = field(default_factory=lambda: dict.fromkeys(FrontierFate, 0))
+    clusters: dict[FrontierFate, int] = field(default_factory=lambda: dict.fromkeys(FrontierFate, 0))
+    goals: list[tuple[FrontierCluster, float]] = field(default_factory=list)
+
+    def add(self, fate: FrontierFate, cluster: FrontierCluster) -> None:
+        self.voxels[fate] += int(cluster.size)
+        self.clusters[fate] += 1
+
+    @property
+    def total_voxels(self) -> int:
+        return sum(self.voxels.values())
+
+    def summary(self) -> str:
+        """One line: what is left, by fate (e.g. "no frontier left" or "120 voxels: 80 no_fly, 40 small")."""
+        if not self.total_voxels:
+            return "no frontier left"
+        parts = [f"{n} {fate.value}" for fate, n in self.voxels.items() if n]
+        return f"{self.total_voxels} frontier voxels left: " + ", ".join(parts)
+
+    def to_dict(self) -> dict[str, dict[str, int]]:
+        return {"voxels": {f.value: n for f, n in self.voxels.items()},
+                "clusters": {f.value: n for f, n in self.clusters.items()}}
+
+
+def _is_small(cluster: FrontierCluster, policy: MissionPolicy) -> bool:
+    p = policy.frontiers
+    return cluster.size <= p.speck_max_voxels or (
+        cluster.size <= p.pocket_max_voxels and abs(float(np.asarray(cluster.direction)[2])) >= p.pocket_min_vertical)
+
+
+def _unresolvable(world: WorldModel, memory: ExplorationMemory, cluster: FrontierCluster, policy: MissionPolicy,
+                  v_fov_deg: float) -> bool:
+    p = policy.frontiers
+    centroid = np.asarray(cluster.centroid, dtype=np.float64)
+    close_m = p.seen_close_m if cluster.size >= p.opening_min_voxels else p.small_seen_close_m
+    return (world.surfaces.is_skin(cluster) or seen_close_up(world, centroid, close_m, v_fov_deg)
+            or memory.goals.is_banned(centroid))
+
+
+def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot,
+                      policy: MissionPolicy) -> FrontierReport:
+    """Every frontier cluster of the map now, by fate (see FrontierFate). Reachability is a grid field
+    over the planner's valid voxels (clearance and no-fly zones) from the drone; a cluster it does not
+    reach is out of reach by the drone's clearance, or reachable only through a no-fly zone when a
+    field without the zones reaches it."""
+    report = FrontierReport()
+    v_fov = robot.sensor.spec.v_fov_deg
+    knowledge = policy.knowledge
+    hazards = world.hazards
+    pending: list[tuple[FrontierCluster, np.ndarray]] = []
+    excluded = world.frontiers.excluded_ids
+    for cluster in world.frontiers.clusters:
+        centroid = np.asarray(cluster.centroid, dtype=np.float64)
+        if cluster.id in excluded:
+            report.add(FrontierFate.NOT_PLANNED, cluster)
+        elif _is_small(cluster, policy):
+            report.add(FrontierFate.SMALL, cluster)
+        elif _unresolvable(world, memory, cluster, policy, v_fov):
+            report.add(FrontierFate.UNRESOLVABLE, cluster)
+        elif not hazards.empty and hazards.too_close(
+                centroid[None], hazards.margin_m + policy.frontiers.hazard_clearance_m)[0]:
+            report.add(FrontierFate.NO_FLY, cluster)
+        else:
+            pending.append((cluster, cluster_target(cluster, world.vmap)))
+    if not pending:
+        return report
+    targets = np.stack([t for _, t in pending])
+    field_ = GeodesicField(robot.planner.validity, robot.drone.position, coarsen=knowledge.cost_field_coarsen,
+                           snap_radius_m=knowledge.cost_field_snap_m)
+    distance = field_.distance_at(targets)
+    unreached = ~np.isfinite(distance)
+    through_zones = np.zeros(len(pending), bool)
+    if unreached.any() and not hazards.empty:
+        validity = robot.planner.validity
+        base = ValidityChecker(world.vmap, validity.robot_radius_m, validity.safety_margin_m,
+                               validity.discretisation_allowance_m)
+        free_field = GeodesicField(base, robot.drone.position, coarsen=knowledge.cost_field_coarsen,
+                                   snap_radius_m=knowledge.cost_field_snap_m)
+        through_zones[unreached] = np.isfinite(free_field.distance_at(targets[unreached]))
+    for (cluster, _), d, zone in zip(pending, distance, through_zones, strict=True):
+        if np.isfinite(d):
+            report.add(FrontierFate.GOAL, cluster)
+            report.goals.append((cluster, float(d)))
+        else:
+            report.add(FrontierFate.NO_FLY if zone else FrontierFate.OUT_OF_REACH, cluster)
+    report.goals.sort(key=lambda cd: cd[1])
+    return report
+
+
+def sweep_step(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,
+               report: FrontierReport, why: str) -> Generator[Event, None, NavResult | None]:
+    """The strategy would stop (`why`), but `report` holds goals: fly to the nearest of them by path,
+    saying so in a DecisionEvent. Returns the flight's result (None: no goal). A goal the planner
+    cannot reach is set aside; one CheckPower refuses is banned (the battery only goes down)."""
+    if not report.goals:
+        return None
+    cluster, distance_m = report.goals[0]
+    memory.sweeps += 1
+    yield DecisionEvent(robot.clock.time_s, formula="sweep", chosen=f"frontier {cluster.id}", explanation={
+        "formula": "sweep", "why": why,
+        "sentence": (f"{why}; but {report.clusters[FrontierFate.GOAL]} frontier cluster(s) "
+                     f"({report.voxels[FrontierFate.GOAL]} voxels) remain that the drone can reach and see: "
+                     f"flying to the nearest, {distance_m:.1f} m away"),
+        "frontier_left": report.to_dict(),
+        "candidates": [{"cluster": int(c.id), "path_m": d, "centroid": np.asarray(c.centroid).tolist()}
+                       for c, d in report.goals[:10]]})
+    gain = FlightGain(world, robot.clock)
+    outcome = yield from navigate(world, robot, NavGoal(region_type=None, clusters=[cluster]))
+    note_goal_outcome(world, memory, outcome, cluster, gain.stale(policy.explore))
+    return outcome.result
+
+
+def complete_exploration(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,
+                         why: str = "the strategy found nothing more to explore"
+                         ) -> Generator[Event, None, EndReason]:
+    """After a strategy has stopped: sweep the frontiers it left that the drone can reach and see, the
+    nearest first, until none is left (EXPLORED) or the battery refuses them (BUDGET). Every strategy
+    ends through this, so `explored` always means the same thing."""
+    refusals = 0
+    while True:
+        robot.commands.checkpoint()
+        report = classify_frontier(world, memory, robot, policy)
+        result = yield from sweep_step(world, memory, robot, policy, report, why)
+        if result is None:
+            return EndReason.EXPLORED
+        if result is NavResult.ABORTED:
+            robot.commands.abort_now()
+        refusals += result is NavResult.BATTERY_LIMIT
+        if refusals >= policy.explore.max_battery_refusals:
+            return EndReason.BUDGET
+        yield from update_regions(world, memory, robot, policy.knowledge, charge=False)
+
+
+def note_goal_outcome(world: WorldModel, memory: ExplorationMemory, outcome: NavOutcome,
+                      cluster: FrontierCluster, stale: bool) -> None:
+    """What a flight to a frontier goal taught: visited (banned when `stale`), set aside, or unaffordable."""
+    if outcome.result is NavResult.EXECUTED:
+        memory.goals.note_visit(outcome, stale)
+    elif outcome.result is NavResult.PATH_NOT_FOUND:
+        note_failure(world, memory, outcome, [cluster])
+    elif outcome.result is NavResult.BATTERY_LIMIT:
+        note_unaffordable(memory, outcome)
