@@ -84,15 +84,16 @@ def explore(world: WorldModel, memory: ExplorationMemory, robot: Robot, region_i
 
 def mark_seen_regions(world: WorldModel, memory: ExplorationMemory, robot: Robot,
                       usable: dict[str, list[FrontierCluster]]) -> Generator[Event, None, None]:
-    """RegionExplored for the known regions that have no usable frontier left: the sensor saw all of
-    them from elsewhere (a 10 m camera sees a short dead end or a chamber's far side from its
-    entrance), so there is nothing to fly there for. Regions with a sensed hazard keep that as their
-    reason (phi1 rejects them for it). `usable`: usable_by_region, as it is now."""
+    """RegionExplored for the regions that have no usable frontier left: the sensor saw all of them
+    from elsewhere (a 10 m camera sees a short dead end or a chamber's far side from its entrance),
+    or what still looked out of a region known only by its opening was resolved or set aside since,
+    so there is nothing to fly there for. Regions with a sensed hazard keep that as their reason (phi1
+    rejects them for it). `usable`: usable_by_region, as it is now."""
     if world.graph is None:
         return
     for rid, node in world.graph.regions.items():
         region = world.regions.regions.get(rid)
-        if (node.explored or region is None or not region.known or rid in memory.explored
+        if (node.explored or region is None or rid in memory.explored
                 or sensed_hazardous(world, rid) or usable.get(rid)):
             continue
         yield from mark_explored(world, memory, robot, rid)
