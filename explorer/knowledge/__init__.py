@@ -31,6 +31,7 @@ from explorer.knowledge.serialize import (
     read_graphml,
     write_graphml,
 )
+from explorer.knowledge.tour import TourCosts, TourParams, TourPlanner
 
 EXAMPLES_DIR = RULES_PATH.parent / "examples"
 
@@ -38,5 +39,5 @@ __all__ = [
     "AddEdge", "AddNode", "Decision", "EXAMPLES_DIR", "Exploration", "Gas", "InitGraph", "REGION_TYPES",
     "ROBOT_ID", "RULES_PATH", "Reasoner", "RegionCosts", "RegionNode", "RejectReason", "Rejection", "RuleError",
     "SemanticGraph", "UpdateGraph", "Vision", "costs_to_facts", "graph_from_json", "graph_to_facts",
-    "graph_to_json", "metres_to_cm", "read_graphml", "write_graphml",
+    "TourCosts", "TourParams", "TourPlanner", "graph_to_json", "metres_to_cm", "read_graphml", "write_graphml",
 ]

@@ -10,7 +10,8 @@ import clingo
 
 _FORMULA_WORDS = {"phi2": "the nearest candidate next to the robot, less its frontier's worth (φ2)",
                   "phi3": "the cheapest route through explored regions (φ3)",
-                  "phi4": "the cheapest way home (φ4)"}
+                  "phi4": "the cheapest way home (φ4)",
+                  "tour": "the first region of the cheapest tour through every candidate (tour)"}
 
 # avoid/2 reasons the mission itself adds (explorer.mission.network: left_reason, and
 # beyond_battery(Need, Have) in centimetres); any other reason comes from an operator's rules
@@ -55,6 +56,10 @@ def _phrase(atom: clingo.Symbol, formula: str, chosen: str | None) -> str:
                                     f"higher than the chosen {chosen}'s",
         ("chosen", "worth"): lambda: f"its open frontier counts as {_m(args[0])} of flight",
         ("beaten", "worth"): lambda: f"its open frontier counts as {_m(args[0])} of flight",
+        ("chosen", "tour_position"): lambda: "chosen: first of the tour through every candidate",
+        ("chosen", "tour_cost"): lambda: f"the whole tour, then home, is about {_m(args[0])}",
+        ("later", "tour_position"): lambda: f"candidate, visited later: place {args[0]} of the tour",
+        ("dropped", "budget"): lambda: "candidate, but left out of the tour: the battery cannot take in all",
         ("beaten", "no_known_route"): lambda: "candidate, but no route through explored regions reaches it",
         ("deferred", "not_neighbour"): lambda: f"candidate, but not next to the robot's region {args[0]}; "
                                                f"φ2 looks at neighbours first",

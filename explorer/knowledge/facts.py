@@ -30,6 +30,7 @@ FactRows = dict[str, list[str]]
 _BASE_INPUT = (("fdim", 2), ("loc", 2), ("region", 6), ("home", 1), ("conn", 2), ("cost", 3), ("dist", 2),
                ("unreachable", 1), ("battery_pct", 1), ("worth", 2), ("flown", 1), ("query", 1))
 _ROUTE_INPUT = (("route_cost", 2), ("route_parent", 2))
+_TOUR_INPUT = (("tcost", 3), ("tworth", 2), ("afford", 1), ("nn", 2))
 
 
 def _feeder_rule(name: str, arity: int) -> str:
@@ -38,7 +39,8 @@ def _feeder_rule(name: str, arity: int) -> str:
 
 
 FEEDER_RULES = "\n".join(["#program base.", *(_feeder_rule(n, a) for n, a in _BASE_INPUT),
-                          "#program routes.", *(_feeder_rule(n, a) for n, a in _ROUTE_INPUT)])
+                          "#program routes.", *(_feeder_rule(n, a) for n, a in _ROUTE_INPUT),
+                          "#program tour.", *(_feeder_rule(n, a) for n, a in _TOUR_INPUT)])
 """clingo rules that turn the tables of a :class:`FactFeed` into facts (ground with it as context)."""
 
 

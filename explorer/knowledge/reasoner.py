@@ -83,7 +83,7 @@ class Reasoner:
         self.rules_path = path
         self._base = path.read_text()
         self._operator: list[str] = []
-        self._parsed: list[ast.AST] | None = None  # see _statements
+        self._parsed: list[ast.AST] | None = None  # see statements
         _check_program([self._base], source=str(path))
         for text in extra_rules:
             self.add_rules(text)
@@ -153,14 +153,14 @@ class Reasoner:
         """Ground the rules on the facts, compute fMinNeigh / fMinCost for the goals the rules name,
         ground the route choice on them (the rules' ``routes`` part) and read the one answer.
 
-        The rules come from their parsed form (parsed once, in :meth:`_statements`); the facts come
+        The rules come from their parsed form (parsed once, in :meth:`statements`); the facts come
         as tables through :class:`FactFeed` (facts.py: no text parse)."""
         if graph.robot_region is None:
             raise ValueError("the graph has no loc(rob, region): set_robot_location first")
         start = compute_time()
         ctl = clingo.Control(["--warn=none"])
         with ast.ProgramBuilder(ctl) as builder:
-            for statement in self._statements():
+            for statement in self.statements():
                 builder.add(statement)
         if costs.extra_facts:
             ctl.add("base", [], "\n".join(fact.strip() for fact in costs.extra_facts))
@@ -177,9 +177,9 @@ class Reasoner:
                 break
             else:  # only operator rules adding constraints can make the program unsatisfiable
                 log.warning("the rules have no answer for this graph (query %s)", query)
-        return _read_atoms(shown), compute_time() - start
+        return read_atoms(shown), compute_time() - start
 
-    def _statements(self) -> list[ast.AST]:
+    def statements(self) -> list[ast.AST]:
         """rules.lp, the fact feeder and the operator rules, parsed (once per rule set)."""
         if self._parsed is None:
             parsed: list[ast.AST] = []
@@ -233,7 +233,7 @@ class Reasoner:
         return decision
 
 
-def _read_atoms(shown: list[str]) -> dict[str, Any]:
+def read_atoms(shown: list[str]) -> dict[str, Any]:
     """Sort the model's shown atoms (as text) into what the Decision needs. Only the first argument
     of an explaining atom is split off (the rest stays the rules' text); the derived links and
     route_next/2 have constant arguments."""

@@ -17,6 +17,7 @@
 %   worth(R, W)      what R's open frontier is worth, in cm of flight (the mission's estimate of what
 %                    the camera will see through it); phi2 ranks neighbours by fMinDist less it.
 %   query(next)      NextBestRgn (phi2, else phi3)      query(home)  BestRgnHome (phi4).
+%   query(tour)      the tour over every candidate (tour.lp; phi1 decides the candidates, phi2 is off).
 %
 % Extension points for operator rules (added after this file):
 %   avoid(R, Why)        R is no candidate to explore: rejected(R, avoid(Why)).
@@ -56,7 +57,7 @@ rejected(X, explored) :- region(X), exp(X, explored).
 rejected(X, vision(V)) :- open(X), vis(X, V), V != clear.
 rejected(X, gas(G)) :- open(X), gas(X, G), G != notFlammable.
 rejected(X, too_narrow(W, D)) :- open(X), fsize(X, W), fdim(rob, D), W <= D.
-rejected(X, not_connected) :- open(X), not conn_known(X).
+rejected(X, not_connected) :- not query(tour), open(X), not conn_known(X).  % a tour looks past neighbours
 rejected(X, unreachable) :- open(X), unreachable(X).
 rejected(X, avoid(Why)) :- open(X), avoid(X, Why).
 
@@ -68,7 +69,7 @@ has_dist(X) :- dist(X, _).
 extra(X, P) :- candidate(X), P = #sum { C : penalty(X, C) }.
 fmindist(X, C + P) :- candidate(X), dist(X, C), extra(X, P).
 fmindist(X, C + P) :- candidate(X), not has_dist(X), here(Y), cost(Y, X, C), extra(X, P).
-near(X, C) :- succ(X, Y), here(Y), fmindist(X, C).
+near(X, C) :- not query(tour), succ(X, Y), here(Y), fmindist(X, C).
 has_worth(X) :- worth(X, _).
 worth_of(X, W) :- near(X, _), worth(X, W).
 worth_of(X, 0) :- near(X, _), not has_worth(X).

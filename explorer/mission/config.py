@@ -9,14 +9,15 @@ from dataclasses import dataclass, field
 from explorer.errors import UnknownNameError, UserError
 from explorer.mission.policy import MissionPolicy
 
-STRATEGIES = ("semantic", "frontier", "nearest")
+STRATEGIES = ("semantic", "frontier", "nearest", "tour")
 
 
 @dataclass(frozen=True)
 class MissionConfig:
     """One mission's choices.
 
-    strategy:     "semantic" (the paper's App1), "frontier" (App2) or "nearest" (Yamauchi).
+    strategy:     "semantic" (the paper's App1), "frontier" (App2), "nearest" (Yamauchi) or "tour" (clingo
+                  plans the order of every candidate region: beyond the paper).
     budget_s:     flight-time limit in seconds (the paper's Problems 2-4); None = the battery only.
     seed:         seeds the sensor noise and the planner, so a seed gives the same mission.
     planner:      an OMPL geometric planner by name.

@@ -16,7 +16,7 @@ import numpy as np
 from explorer.common.clock import ComputeKind, compute_time
 from explorer.common.events import DecisionEvent, Event, StatusEvent
 from explorer.common.results import EndReason, ExploreResult, NavResult, Phase
-from explorer.knowledge import Decision, Reasoner
+from explorer.knowledge import Decision, Reasoner, TourPlanner
 from explorer.log import get_logger
 from explorer.mapping import RegionType
 from explorer.mission.completion import classify_frontier, sweep_step
@@ -27,6 +27,7 @@ from explorer.mission.memory import ExplorationMemory
 from explorer.mission.network import current_region, region_anchor_points, update_regions
 from explorer.mission.policy import MissionPolicy
 from explorer.mission.progress import FlightGain
+from explorer.mission.tour_costs import tour_costs
 from explorer.planning import NavGoal, Robot, expand_map, navigate
 from explorer.world import WorldModel
 
@@ -47,8 +48,9 @@ def initial_scans(world: WorldModel, robot: Robot) -> Generator[Event, None, Non
 
 
 def decide(world: WorldModel, memory: ExplorationMemory, robot: Robot, reasoner: Reasoner, policy: MissionPolicy,
-           home: bool = False) -> Generator[Event, None, Decision]:
-    """NextBestRgn (or BestRgnHome when `home`) on the graph as it is now; yields the DecisionEvent."""
+           home: bool = False, tour: TourPlanner | None = None) -> Generator[Event, None, Decision]:
+    """NextBestRgn (or BestRgnHome when `home`) on the graph as it is now, or, with a `tour` planner,
+    the first region of the tour through every candidate; yields the DecisionEvent."""
     t0 = compute_time()
     assert world.graph is not None
     usable = usable_by_region(world, memory, policy.frontiers, robot.sensor.spec.v_fov_deg) if not home else {}
@@ -57,8 +59,12 @@ def decide(world: WorldModel, memory: ExplorationMemory, robot: Robot, reasoner:
     costs = region_costs(world, memory, robot, policy.knowledge)
     if not home:
         costs.frontier_worth_m = frontier_worth_m(usable, policy.knowledge)
-    decision = (reasoner.best_region_home(world.graph, costs) if home
-                else reasoner.next_best_region(world.graph, costs))
+    if home:
+        decision = reasoner.best_region_home(world.graph, costs)
+    elif tour is not None:
+        decision = tour.plan(world.graph, costs, tour_costs(world.graph, costs, robot))
+    else:
+        decision = reasoner.next_best_region(world.graph, costs)
     world.graph.set_derived(decision.derived)
     robot.think(ComputeKind.REASONING, compute_time() - t0)
     memory.decisions += 1
@@ -105,8 +111,10 @@ _LEFT_BECAUSE = {ExploreResult.UNREACHABLE: "no frontier of it can be reached; g
 
 
 def semantic_strategy(world: WorldModel, memory: ExplorationMemory, robot: Robot, reasoner: Reasoner,
-                      policy: MissionPolicy) -> Generator[Event, None, EndReason]:
-    """Algorithm 3 with Explore (Algorithm 2); returns why exploration ended."""
+                      policy: MissionPolicy, tour: TourPlanner | None = None) -> Generator[Event, None, EndReason]:
+    """Algorithm 3 with Explore (Algorithm 2); returns why exploration ended. With a `tour` planner the
+    next region is the first of the tour through every candidate (strategy `tour`), planned anew at
+    every decision, instead of NextBestRgn's phi2 / phi3."""
     yield from initial_scans(world, robot)
     yield from update_regions(world, memory, robot, policy.knowledge)  # InitGraph
     if world.graph is None:
@@ -124,7 +132,7 @@ def semantic_strategy(world: WorldModel, memory: ExplorationMemory, robot: Robot
                 yield StatusEvent(robot.clock.time_s, phase=Phase.EXPLORING,
                                   message=f"{region_id}: {_LEFT_BECAUSE[res]}")
         yield from update_regions(world, memory, robot, policy.knowledge)
-        decision = yield from decide(world, memory, robot, reasoner, policy)
+        decision = yield from decide(world, memory, robot, reasoner, policy, tour=tour)
         if decision.chosen is None:
             flown = yield from _no_candidate(world, memory, robot, decision, policy)
             if isinstance(flown, EndReason):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from explorer.knowledge import TourParams
 from explorer.planning import NavParams
 from explorer.world import WorldParams
 
@@ -112,3 +113,4 @@ class MissionPolicy:
     navigation: NavParams = field(default_factory=lambda: NavParams(reserve_s=20.0, home_coarsen=2,
                                                                     planning_time_s=0.5))
     world: WorldParams = field(default_factory=WorldParams)
+    tour: TourParams = field(default_factory=TourParams)

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from explorer.common.events import Event
 from explorer.common.results import EndReason
 from explorer.errors import UnknownNameError
-from explorer.knowledge import Reasoner
+from explorer.knowledge import Reasoner, TourPlanner
 from explorer.mission.baselines import frontier_strategy, nearest_strategy
 from explorer.mission.high_level import semantic_strategy
 from explorer.mission.memory import ExplorationMemory
@@ -43,6 +43,11 @@ STRATEGY_REGISTRY: dict[str, Strategy] = {s.name: s for s in (
     Strategy("nearest", "classic frontier exploration: the frontier cluster nearest by path",
              lambda world, memory, robot, policy, reasoner: nearest_strategy(world, memory, robot, policy),
              reasons_home=False),
+    Strategy("tour", "beyond the paper: clingo plans the tour through every candidate region (phi1 keeps "
+                     "its safety rules), re-planned at every decision; under a budget, the most it can see",
+             lambda world, memory, robot, policy, reasoner: semantic_strategy(
+                 world, memory, robot, reasoner, policy, tour=TourPlanner(reasoner, policy.tour)),
+             reasons_home=True),
 )}
 
 

@@ -1,4 +1,4 @@
-"""The pinned missions: a dozen missions flown at a fixed think time, whose trajectories are kept in
+"""The pinned missions: fourteen missions flown at a fixed think time, whose trajectories are kept in
 `pinned/` so that a change to the code can show it flies them bit for bit (or, when it must change a
 mission, say so in its own commit and record them again).
 
@@ -51,6 +51,8 @@ PINNED = (
     PinnedMission("generated:small:1", "frontier"),
     PinnedMission("generated:small:2", "nearest"),
     PinnedMission("generated:small:3", "semantic", seed=4),
+    PinnedMission("mine", "tour", "problem-3", seed=5),
+    PinnedMission("generated:small:2", "tour"),
 )
 
 

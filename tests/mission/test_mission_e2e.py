@@ -103,3 +103,16 @@ def test_a_mission_that_ends_at_home_places_the_drone_in_the_home_region(tjuncti
     assert last_status.phase == "home" and last_status.current_region == home_region
     assert mission.graph.robot_region == home_region
     assert mission.state.current_region == home_region
+
+
+def test_the_tour_strategy_explores_and_comes_home_and_explains_its_tour(fly):
+    mission, events = fly("tjunction", strategy="tour")
+    m = mission.metrics()
+    assert m.end_reason == "explored" and m.returned_home and not m.entered_hazard
+    assert m.coverage > 0.95
+    tours = [e for e in events if isinstance(e, DecisionEvent) and e.formula == "tour" and e.chosen]
+    assert tours, "the tour reasoner chose at least once"
+    first = tours[0]
+    assert first.route[1] == first.chosen
+    reasons = first.explanation["regions"][first.chosen]["reasons"]
+    assert f"chosen({first.chosen},tour_position(1))" in reasons
