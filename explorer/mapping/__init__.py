@@ -6,7 +6,8 @@ Public API (other layers import from here):
 from explorer.mapping.frontiers import FrontierCluster, FrontierTracker
 from explorer.mapping.region_types import Entrance, Region, RegionType, RegionUpdate, Shape
 from explorer.mapping.regions import RegionParams, RegionTracker
-from explorer.mapping.voxel_map import FREE, OCCUPIED, UNKNOWN, MapUpdate, OccupancyParams, VoxelMap
+from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
+from explorer.mapping.voxel_map import MapUpdate, OccupancyParams, VoxelMap, add_merged_box
 
 __all__ = [
     "Entrance",
@@ -24,4 +25,5 @@ __all__ = [
     "MapUpdate",
     "OccupancyParams",
     "VoxelMap",
+    "add_merged_box",
 ]

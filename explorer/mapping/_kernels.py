@@ -13,11 +13,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
+
 BLOCK_SHIFT = 3
 BLOCK = 1 << BLOCK_SHIFT
 BLOCK_MASK = BLOCK - 1
 BLOCK3 = BLOCK * BLOCK * BLOCK
-UNKNOWN, FREE, OCCUPIED = 0, 1, 2
 
 # stats slots filled by insert_scan_kernel
 ST_CHANGED, ST_NEW_FREE, ST_NEW_OCC, ST_D_FREE, ST_D_OCC, ST_LO, ST_HI = 0, 1, 2, 3, 4, 5, 8

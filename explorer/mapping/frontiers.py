@@ -25,7 +25,8 @@ from scipy import ndimage
 
 from explorer.log import get_logger
 from explorer.mapping import _kernels as K
-from explorer.mapping.voxel_map import FREE, OCCUPIED, UNKNOWN, MapUpdate, VoxelMap, add_merged_box
+from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
+from explorer.mapping.voxel_map import MapUpdate, VoxelMap, add_merged_box
 
 log = get_logger(__name__)
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from explorer.errors import UserError
 from explorer.mapping import _kernels as K
+from explorer.mapping.states import FREE, OCCUPIED
 
 if TYPE_CHECKING:
     from explorer.mapping.voxel_map import MapUpdate, VoxelMap
@@ -88,7 +89,7 @@ def load_ply(cls: type[VoxelMap], path: Path) -> VoxelMap:
 
 def set_voxels(vmap: VoxelMap, idx: np.ndarray, values_logodds: np.ndarray) -> MapUpdate:
     """Set log-odds (and so states) of (n, 3) in-bounds indices directly, then refresh clearance."""
-    from explorer.mapping.voxel_map import FREE, OCCUPIED, MapUpdate
+    from explorer.mapping.voxel_map import MapUpdate
 
     idx = np.asarray(idx, dtype=np.int64).reshape(-1, 3)
     vals = np.asarray(values_logodds, dtype=np.float32).reshape(-1)

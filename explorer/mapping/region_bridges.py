@@ -17,7 +17,7 @@ import numpy as np
 from scipy import ndimage
 
 from explorer.mapping.region_grids import clearance_grid
-from explorer.mapping.region_types import FREE
+from explorer.mapping.states import FREE
 
 _CONN26 = np.ones((3, 3, 3), bool)
 

@@ -15,7 +15,7 @@ import numba
 import numpy as np
 from scipy import ndimage
 
-from explorer.mapping.region_types import UNKNOWN
+from explorer.mapping.states import UNKNOWN
 
 
 def realign(old: np.ndarray, old_lo: np.ndarray, new_lo: np.ndarray, new_shape: tuple[int, ...],

@@ -12,7 +12,7 @@ import numpy as np
 from scipy import ndimage
 
 from explorer.mapping._kernels import squared_edt_kernel
-from explorer.mapping.region_types import FREE, OCCUPIED, UNKNOWN
+from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
 
 _CONN6 = ndimage.generate_binary_structure(3, 1)
 

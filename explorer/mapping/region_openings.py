@@ -15,7 +15,7 @@ import numba
 import numpy as np
 
 from explorer.mapping._kernels import squared_edt_kernel
-from explorer.mapping.region_types import OCCUPIED, UNKNOWN
+from explorer.mapping.states import OCCUPIED, UNKNOWN
 
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.int64)
 

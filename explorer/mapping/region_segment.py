@@ -44,14 +44,13 @@ from explorer.mapping.region_kernels import (
     wide_near,
 )
 from explorer.mapping.region_types import (
-    FREE,
-    OCCUPIED,
     RingParams,
     Shape,
     cast_ring,
     classify_codes,
     openness,
 )
+from explorer.mapping.states import FREE, OCCUPIED
 
 __all__ = ["Segment", "SegmentEntrance", "SegmentParams", "Segmentation", "clearance_grid", "coarsen_states",
            "coarsen_with_counts", "narrowest_width", "segment_states", "window_around"]

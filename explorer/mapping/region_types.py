@@ -17,7 +17,7 @@ from enum import Enum
 import numba
 import numpy as np
 
-UNKNOWN, FREE, OCCUPIED = 0, 1, 2
+from explorer.mapping.states import FREE, UNKNOWN
 
 
 class RegionType(Enum):

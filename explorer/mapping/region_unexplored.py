@@ -11,7 +11,8 @@ import numpy as np
 
 from explorer.log import get_logger
 from explorer.mapping.region_openings import Opening, opening_width
-from explorer.mapping.region_types import FREE, OCCUPIED, Entrance, Region, RegionType, RegionUpdate, Shape
+from explorer.mapping.region_types import Entrance, Region, RegionType, RegionUpdate, Shape
+from explorer.mapping.states import FREE, OCCUPIED
 
 if TYPE_CHECKING:
     from explorer.mapping.region_cache import ChangeMap

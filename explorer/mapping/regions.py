@@ -35,7 +35,6 @@ from explorer.mapping.region_segment import (
     window_around,
 )
 from explorer.mapping.region_types import (
-    FREE,
     SHAPE_TYPE,
     Entrance,
     Region,
@@ -44,6 +43,7 @@ from explorer.mapping.region_types import (
     eval_point,
 )
 from explorer.mapping.region_unexplored import UnexploredMixin, _id_number, _Placeholder
+from explorer.mapping.states import FREE
 
 log = get_logger(__name__)
 

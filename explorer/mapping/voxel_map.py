@@ -28,10 +28,10 @@ from explorer.common.scan import Scan
 from explorer.log import get_logger
 from explorer.mapping import _kernels as K
 from explorer.mapping.clearance import ClearanceField
+from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
 
 log = get_logger(__name__)
 
-UNKNOWN, FREE, OCCUPIED = K.UNKNOWN, K.FREE, K.OCCUPIED
 # largest scan window (cells, log2) for the windowed insertion: 2**22 cells = 4 MB of window and 16 MB of
 # cell list; larger windows (fine resolutions, far endpoints) fall back to per-voxel stamps
 WINDOW_MAX_SHIFT = 22

@@ -13,10 +13,10 @@ import numpy as np
 from explorer.common.clock import ComputeKind, compute_time
 from explorer.common.events import Event, FrontiersEvent, MapUpdateEvent, MoveEvent, ScanEvent
 from explorer.log import get_logger
-from explorer.mapping import MapUpdate
+from explorer.mapping import FREE, MapUpdate
 from explorer.planning.params import NavParams
 from explorer.planning.robot import NavStats, Robot
-from explorer.planning.validity import FREE, densify, segment_samples
+from explorer.planning.validity import densify, segment_samples
 from explorer.world import WorldModel
 
 log = get_logger(__name__)

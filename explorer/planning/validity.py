@@ -20,10 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from explorer.mapping.voxel_map import add_merged_box
+from explorer.mapping import FREE, add_merged_box
 from explorer.planning.grid_dijkstra import grid_dijkstra
 
-FREE = 1  # the map's voxel state for known free space (explorer.mapping.voxel_map.FREE)
 ROOMY_PENALTY_M = 1.0  # see ValidityChecker.nearest_valid_state(roomy_margin_m=...)
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from explorer.mapping.region_types import FREE, OCCUPIED, UNKNOWN
+from explorer.mapping import FREE, OCCUPIED, UNKNOWN
 
 
 def carve(shape_m: tuple[float, float, float], resolution_m: float,
