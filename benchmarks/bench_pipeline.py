@@ -30,12 +30,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
+from git_tree import revision_packages  # benchmarks/git_tree.py (this script's folder)
 from network_flight import flight_positions  # benchmarks/network_flight.py (this script's folder)
 
 from explorer.mapping import FrontierTracker, VoxelMap
@@ -43,32 +41,16 @@ from explorer.planning.validity import ValidityChecker
 from explorer.scene import load_scene
 from explorer.sim.sensor import ToFSensor
 
-REPO = Path(__file__).resolve().parents[1]
 STAGES = ("insert", "clearance", "frontiers", "validity")
-BEFORE_MODULES = {"_kernels": "explorer/mapping/_kernels.py", "clearance": "explorer/mapping/clearance.py",
-                  "voxel_map": "explorer/mapping/voxel_map.py", "frontiers": "explorer/mapping/frontiers.py",
-                  "validity": "explorer/planning/validity.py"}
 
 
-def load_before(commit: str):
-    """The modules of `commit` as a package `pipeline_before_<commit>` in /tmp (kept, so numba's cache
-    of its kernels survives between runs)."""
-    name = f"pipeline_before_{commit[:10]}"
-    root = Path("/tmp") / "bench_pipeline"
-    pkg = root / name
-    pkg.mkdir(parents=True, exist_ok=True)
-    (pkg / "__init__.py").write_text("")
-    for mod, path in BEFORE_MODULES.items():
-        src = subprocess.run(["git", "show", f"{commit}:{path}"], capture_output=True, text=True, check=True,
-                             cwd=REPO).stdout
-        src = src.replace("from explorer.mapping import _kernels as K", f"from {name} import _kernels as K")
-        for m in ("voxel_map", "clearance"):
-            src = src.replace(f"explorer.mapping.{m}", f"{name}.{m}")
-        target = pkg / f"{mod}.py"
-        if not target.exists() or target.read_text() != src:
-            target.write_text(src)
-    sys.path.insert(0, str(root))
-    return {m: importlib.import_module(f"{name}.{m}") for m in BEFORE_MODULES}
+def load_before(commit: str) -> dict:
+    """The voxel map, frontier and validity modules of `commit` (its explorer/mapping/ and
+    explorer/planning/validity.py, copied under /tmp by `revision_packages`), by role."""
+    name = revision_packages(commit, "bench_pipeline", ("mapping", "planning/validity.py"))
+    return {"voxel_map": importlib.import_module(f"{name}.mapping.voxel_map"),
+            "frontiers": importlib.import_module(f"{name}.mapping.frontiers"),
+            "validity": importlib.import_module(f"{name}.planning.validity")}
 
 
 class Pipeline:

@@ -14,14 +14,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import json
-import subprocess
-import sys
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
+from git_tree import revision_packages  # benchmarks/git_tree.py (this script's folder)
 from network_flight import flight_positions  # benchmarks/network_flight.py (this script's folder)
 
 from explorer.mapping import FrontierTracker, RegionParams, RegionTracker, VoxelMap
@@ -30,24 +28,12 @@ from explorer.sim.sensor import ToFSensor
 
 
 def load_before(commit: str):
-    """The RegionTracker/RegionParams of `commit`, from its region modules (explorer/mapping/region*.py
-    at that commit) copied out of git into a temporary package."""
-    root = Path(tempfile.mkdtemp(prefix="regions_before_"))
-    pkg = root / "regions_before"
-    pkg.mkdir()
-    (pkg / "__init__.py").write_text("")
-    repo = Path(__file__).resolve().parents[1]
-    listing = subprocess.run(["git", "ls-tree", "--name-only", commit, "explorer/mapping/"], capture_output=True,
-                             text=True, check=True, cwd=repo).stdout.split()
-    for path in listing:
-        name = Path(path).name
-        if not (name.startswith("region") and name.endswith(".py")):
-            continue
-        src = subprocess.run(["git", "show", f"{commit}:{path}"], capture_output=True, text=True, check=True,
-                             cwd=repo).stdout
-        (pkg / name).write_text(src.replace("explorer.mapping.region", "regions_before.region"))
-    sys.path.insert(0, str(root))
-    mod = importlib.import_module("regions_before.regions")
+    """The RegionTracker/RegionParams of `commit`: its region code (explorer/regions/, or the
+    explorer/mapping/region*.py modules and the kernels they used before regions had a package of their
+    own) copied under /tmp by `revision_packages`; the map itself is the working tree's."""
+    name = revision_packages(commit, "bench_regions", ("regions", "mapping/region*.py", "mapping/_kernels.py"))
+    own_package = importlib.util.find_spec(f"{name}.regions") is not None
+    mod = importlib.import_module(f"{name}.regions" if own_package else f"{name}.mapping.regions")
     return mod.RegionTracker, mod.RegionParams
 
 

@@ -22,9 +22,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from explorer.mapping import _kernels as K
+from explorer.mapping.blocks import BLOCK3, BLOCK_SHIFT, lookup_kernel, lookup_points_kernel
+from explorer.mapping.clearance_kernels import clear_of_within_kernel, free_window_kernel, store_clearance_kernel
+from explorer.mapping.edt import squared_edt_kernel
 
-assert K.BLOCK_SHIFT == 3, "ClearanceField.at_point hard-codes 8^3-voxel blocks"
+assert BLOCK_SHIFT == 3, "ClearanceField.at_point hard-codes 8^3-voxel blocks"
 
 if TYPE_CHECKING:
     from explorer.mapping.voxel_map import VoxelMap
@@ -38,7 +40,7 @@ class ClearanceField:
         self.cap_m = float(vmap.params.clearance_cap_m)
         self.cap_voxels = int(math.ceil(self.cap_m / vmap.resolution_m - 1e-9))
         self.step_m = self.cap_m / 250.0
-        self._pool = np.zeros((0, K.BLOCK3), np.uint8)
+        self._pool = np.zeros((0, BLOCK3), np.uint8)
         self._o = [float(v) for v in vmap.origin]
         self._res = float(vmap.resolution_m)
         self._shape = [int(v) for v in vmap.shape]
@@ -48,10 +50,10 @@ class ClearanceField:
 
     @property
     def row_nbytes(self) -> int:
-        return K.BLOCK3 * self._pool.itemsize
+        return BLOCK3 * self._pool.itemsize
 
     def _grow(self, cap: int) -> None:
-        out = np.zeros((cap, K.BLOCK3), np.uint8)
+        out = np.zeros((cap, BLOCK3), np.uint8)
         out[: self._pool.shape[0]] = self._pool
         self._pool = out
 
@@ -72,7 +74,7 @@ class ClearanceField:
         c = self.cap_voxels + 1
         wlo, whi = lo - c, hi + c
         free = np.zeros(tuple(int(n) for n in whi - wlo + 1), dtype=bool)
-        box = K.free_window_kernel(wlo, whi, vmap.shape, vmap._btab, vmap._state, free)
+        box = free_window_kernel(wlo, whi, vmap.shape, vmap._btab, vmap._state, free)
         # any free voxel of the inner part [lo, hi]?
         if np.any(box[3:] < c) or np.any(box[:3] > np.asarray(free.shape) - 1 - c) or not \
                 free[c:-c, c:-c, c:-c].any():
@@ -81,7 +83,7 @@ class ClearanceField:
         b = np.minimum(box[3:] + 2, np.asarray(free.shape))
         sub = np.ascontiguousarray(free[a[0]:b[0], a[1]:b[1], a[2]:b[2]])
         big = float((self.cap_voxels + 2) ** 2)
-        return K.squared_edt_kernel(sub, big), wlo + a
+        return squared_edt_kernel(sub, big), wlo + a
 
     def compute(self, lo, hi) -> np.ndarray:
         """(nx, ny, nz) float32 exact capped clearance of the inclusive box [lo, hi] from the states
@@ -106,7 +108,7 @@ class ClearanceField:
         ilo, ihi = self.window_for(lo, hi)
         if np.any(ihi < ilo):
             return
-        blo, bhi = ilo >> K.BLOCK_SHIFT, ihi >> K.BLOCK_SHIFT
+        blo, bhi = ilo >> BLOCK_SHIFT, ihi >> BLOCK_SHIFT
         self._dirty[blo[0]:bhi[0] + 1, blo[1]:bhi[1] + 1, blo[2]:bhi[2] + 1] = True
         self._n_dirty = -1  # unknown: recounted when needed
 
@@ -115,7 +117,7 @@ class ClearanceField:
         sq, org = self._squared_window(ilo, ihi)
         if sq is None:
             sq = np.zeros((0, 0, 0), np.float64)
-        K.store_clearance_kernel(sq, org, ilo, ihi, self._map._btab, self._pool, self._res, self.cap_m,
+        store_clearance_kernel(sq, org, ilo, ihi, self._map._btab, self._pool, self._res, self.cap_m,
                                  self.step_m)
 
     @property
@@ -135,7 +137,7 @@ class ClearanceField:
         lo, hi = self._map._clip_box(lo, hi)
         if np.any(hi < lo):
             return
-        blo, bhi = lo >> K.BLOCK_SHIFT, hi >> K.BLOCK_SHIFT
+        blo, bhi = lo >> BLOCK_SHIFT, hi >> BLOCK_SHIFT
         sub = self._dirty[blo[0]:bhi[0] + 1, blo[1]:bhi[1] + 1, blo[2]:bhi[2] + 1]
         if sub.any():
             self._refresh_blocks(np.argwhere(sub) + blo)
@@ -144,7 +146,7 @@ class ClearanceField:
         """Refresh the dirty blocks holding the (n, 3) in-grid voxel indices `idx`."""
         if self.dirty_blocks == 0 or not len(idx):
             return
-        b = idx >> K.BLOCK_SHIFT
+        b = idx >> BLOCK_SHIFT
         d = self._dirty[b[:, 0], b[:, 1], b[:, 2]]
         if d.any():
             self._refresh_blocks(np.unique(b[d], axis=0))
@@ -162,7 +164,7 @@ class ClearanceField:
                 left = bl[:, ax] < lo[ax] + span[ax] // 2
                 boxes += [bl[left], bl[~left]]
                 continue
-            vlo, vhi = self._map._clip_box(lo << K.BLOCK_SHIFT, ((hi + 1) << K.BLOCK_SHIFT) - 1)
+            vlo, vhi = self._map._clip_box(lo << BLOCK_SHIFT, ((hi + 1) << BLOCK_SHIFT) - 1)
             self._store(vlo, vhi)
             self._dirty[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1, lo[2]:hi[2] + 1] = False
             self.recomputed_blocks += int(np.prod(span))
@@ -185,7 +187,7 @@ class ClearanceField:
         if self.dirty_blocks:
             idx, inside = vmap.world_to_index(p)
             self._refresh_points(idx[inside])
-        vals = K.lookup_points_kernel(p, vmap.origin, self._res, vmap.shape, vmap._btab, self._pool,
+        vals = lookup_points_kernel(p, vmap.origin, self._res, vmap.shape, vmap._btab, self._pool,
                                       np.uint8(0), np.uint8(0))
         return vals.astype(np.float32) * np.float32(self.step_m)
 
@@ -201,7 +203,7 @@ class ClearanceField:
         if max_sq is None:  # the threshold is above the cap: nothing qualifies
             return np.zeros(len(p), bool)
         vmap = self._map
-        return K.clear_of_within_kernel(p, vmap.origin, self._res, vmap.shape, vmap._btab, vmap._state,
+        return clear_of_within_kernel(p, vmap.origin, self._res, vmap.shape, vmap._btab, vmap._state,
                                         max_sq)
 
     def _max_sq_below(self, threshold_m: float) -> int | None:
@@ -227,7 +229,7 @@ class ClearanceField:
         if self.dirty_blocks:
             inside = np.all((i >= 0) & (i < self._map.shape), axis=1)
             self._refresh_points(i[inside])
-        vals = K.lookup_kernel(i, self._map.shape, self._map._btab, self._pool, np.uint8(0), np.uint8(0))
+        vals = lookup_kernel(i, self._map.shape, self._map._btab, self._pool, np.uint8(0), np.uint8(0))
         return vals.astype(np.float32) * np.float32(self.step_m)
 
     def at_point(self, x: float, y: float, z: float) -> float:

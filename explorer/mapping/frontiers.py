@@ -20,11 +20,15 @@ from dataclasses import dataclass, field
 from itertools import product
 
 import numpy as np
-from numba import njit
 from scipy import ndimage
 
 from explorer.log import get_logger
-from explorer.mapping import _kernels as K
+from explorer.mapping.frontier_kernels import (
+    _frontier_indices_kernel,
+    describe_cluster_kernel,
+    nearest_state_distance,
+    split_side_kernel,
+)
 from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
 from explorer.mapping.voxel_map import MapUpdate, VoxelMap, add_merged_box
 
@@ -71,32 +75,6 @@ def frontier_voxels_in_box(vmap: VoxelMap, lo, hi) -> np.ndarray:
     return _frontier_indices_kernel(st, lo.astype(np.int64), np.int8(FREE), np.int8(UNKNOWN))
 
 
-@njit(cache=True)
-def _frontier_indices_kernel(st, lo, free, unknown):  # pragma: no cover - compiled
-    """(k, 3) int64 indices lo + (i, j, l) of the inner voxels of the padded state box `st` (int8, one
-    voxel of padding on each side) that are `free` with an `unknown` 6-neighbour, in C order (as
-    np.argwhere gives them): one pass instead of six shifted boolean copies of the box."""
-    a, b, c = st.shape[0] - 2, st.shape[1] - 2, st.shape[2] - 2
-    found = np.empty(max(a * b * c, 0), np.int64)
-    k = 0
-    for i in range(1, a + 1):
-        for j in range(1, b + 1):
-            for m in range(1, c + 1):
-                if st[i, j, m] == free and (
-                    st[i - 1, j, m] == unknown or st[i + 1, j, m] == unknown or st[i, j - 1, m] == unknown
-                    or st[i, j + 1, m] == unknown or st[i, j, m - 1] == unknown or st[i, j, m + 1] == unknown
-                ):
-                    found[k] = ((i - 1) * b + (j - 1)) * c + (m - 1)
-                    k += 1
-    out = np.empty((k, 3), np.int64)
-    for n in range(k):
-        f = found[n]
-        out[n, 0] = f // (b * c) + lo[0]
-        out[n, 1] = (f // c) % b + lo[1]
-        out[n, 2] = f % c + lo[2]
-    return out
-
-
 def _components(voxels: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """26-connected components of a set of (k, 3) voxel indices, and their inclusive bounding boxes
     (lo, hi: (m, 3) int64), all in one pass (per-component min / max calls cost more than the
@@ -125,7 +103,7 @@ def _split(voxels: np.ndarray, max_extent_vox: float) -> list[np.ndarray]:
         if len(v) < 2 or float(np.max(v.max(axis=0) - v.min(axis=0))) + 1 <= max_extent_vox:
             out.append(v)
             continue
-        side = K.split_side_kernel(v)
+        side = split_side_kernel(v)
         if side.all() or not side.any():
             out.append(v)
             continue
@@ -384,14 +362,14 @@ class FrontierTracker:
     def _describe(self, cid: int, voxels: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> FrontierCluster:
         vmap = self.vmap
         res = vmap.resolution_m
-        d = K.describe_cluster_kernel(voxels, vmap.shape, vmap._btab, vmap._state)
+        d = describe_cluster_kernel(voxels, vmap.shape, vmap._btab, vmap._state)
         evals = np.clip(d[6:9], 0.0, None)
         width = (np.sqrt(12.0 * evals[-1]) + 1.0) * res
         minor = (np.sqrt(12.0 * evals[-2]) + 1.0) * res
         centroid = vmap.origin + (d[3:6] + 0.5) * res
         cvox = np.floor((centroid - vmap.origin) / res).astype(np.int64)
         cap_v = vmap.clearance.cap_voxels
-        dist = K.nearest_state_distance(cvox, cap_v, vmap.shape, vmap._btab, vmap._state, np.int8(OCCUPIED))
+        dist = nearest_state_distance(cvox, cap_v, vmap.shape, vmap._btab, vmap._state, np.int8(OCCUPIED))
         obstacle = min(float(dist) * res, vmap.params.clearance_cap_m)
         return FrontierCluster(cid, voxels, centroid, len(voxels), float(width), d[9:12].copy(), obstacle,
                                float(minor), lo.copy(), hi.copy())

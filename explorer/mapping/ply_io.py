@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from explorer.errors import UserError
-from explorer.mapping import _kernels as K
+from explorer.mapping.blocks import BLOCK_MASK, BLOCK_SHIFT
 from explorer.mapping.states import FREE, OCCUPIED
 
 if TYPE_CHECKING:
@@ -95,7 +95,7 @@ def set_voxels(vmap: VoxelMap, idx: np.ndarray, values_logodds: np.ndarray) -> M
     vals = np.asarray(values_logodds, dtype=np.float32).reshape(-1)
     if len(idx) == 0:
         return vmap._empty_update()
-    blocks = np.unique(idx >> K.BLOCK_SHIFT, axis=0)
+    blocks = np.unique(idx >> BLOCK_SHIFT, axis=0)
     new = blocks[vmap._btab[blocks[:, 0], blocks[:, 1], blocks[:, 2]] < 0]
     vmap._grow(len(new))
     start = int(vmap._nalloc[0])
@@ -103,9 +103,9 @@ def set_voxels(vmap: VoxelMap, idx: np.ndarray, values_logodds: np.ndarray) -> M
     vmap._btab[new[:, 0], new[:, 1], new[:, 2]] = rows
     vmap._block_coords[rows] = new
     vmap._nalloc[0] = start + len(new)
-    b = vmap._btab[idx[:, 0] >> K.BLOCK_SHIFT, idx[:, 1] >> K.BLOCK_SHIFT, idx[:, 2] >> K.BLOCK_SHIFT]
-    m = K.BLOCK_MASK
-    loc = ((idx[:, 0] & m) << (2 * K.BLOCK_SHIFT)) | ((idx[:, 1] & m) << K.BLOCK_SHIFT) | (idx[:, 2] & m)
+    b = vmap._btab[idx[:, 0] >> BLOCK_SHIFT, idx[:, 1] >> BLOCK_SHIFT, idx[:, 2] >> BLOCK_SHIFT]
+    m = BLOCK_MASK
+    loc = ((idx[:, 0] & m) << (2 * BLOCK_SHIFT)) | ((idx[:, 1] & m) << BLOCK_SHIFT) | (idx[:, 2] & m)
     old = vmap._state[b, loc].copy()
     vals = np.clip(vals, vmap._l_min, vmap._l_max)
     state = np.where(vals >= 0, OCCUPIED, FREE).astype(np.int8)

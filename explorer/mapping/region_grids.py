@@ -11,7 +11,7 @@ import numba
 import numpy as np
 from scipy import ndimage
 
-from explorer.mapping._kernels import squared_edt_kernel
+from explorer.mapping.edt import squared_edt_kernel
 from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
 
 _CONN6 = ndimage.generate_binary_structure(3, 1)
@@ -79,7 +79,7 @@ def clearance_grid(states: np.ndarray, resolution_m: float) -> np.ndarray:
     """(nx, ny, nz) float32 metres from each free voxel centre to the nearest occupied voxel centre; 0
     where not free. Unknown space (and the outside of the grid) does not count as an obstacle: the
     sensor's blind cones above and below the drone, and the unseen rest of a tunnel, are not walls.
-    (Compiled exact EDT, `_kernels.squared_edt_kernel`.)"""
+    (Compiled exact EDT, `explorer/mapping/edt.py`.)"""
     if states.size == 0:
         return np.zeros(states.shape, np.float32)
     big = float(sum(states.shape)) ** 2

@@ -14,7 +14,7 @@ from typing import Protocol
 import numba
 import numpy as np
 
-from explorer.mapping._kernels import squared_edt_kernel
+from explorer.mapping.edt import squared_edt_kernel
 from explorer.mapping.states import OCCUPIED, UNKNOWN
 
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.int64)

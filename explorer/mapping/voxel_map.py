@@ -12,7 +12,7 @@ clamping follow OctoMap (hit 0.7, miss 0.4, clamp 0.12-0.97, threshold 0.5); eac
 one update per scan, occupied winning over free, as OctoMap's key sets do.
 
 Insertion walks the rays in a dense per-scan scratch window over the scan's voxel box (see
-`_kernels.insert_window_kernel`: no block lookups per ray step) and updates the blocks once per voxel
+`fusion_kernels.insert_window_kernel`: no block lookups per ray step) and updates the blocks once per voxel
 afterwards; a window too large for the scratch falls back to per-voxel scan stamps, with the same result.
 """
 
@@ -26,8 +26,19 @@ import numpy as np
 
 from explorer.common.scan import Scan
 from explorer.log import get_logger
-from explorer.mapping import _kernels as K
+from explorer.mapping import fusion_kernels as fusion
+from explorer.mapping.blocks import (
+    BLOCK,
+    BLOCK3,
+    BLOCK_MASK,
+    BLOCK_SHIFT,
+    count_state_in_mask_kernel,
+    gather_kernel,
+    lookup_kernel,
+    lookup_points_kernel,
+)
 from explorer.mapping.clearance import ClearanceField
+from explorer.mapping.raywalk import raycast_kernel
 from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
 
 log = get_logger(__name__)
@@ -103,12 +114,12 @@ class VoxelMap:
         if np.any(self.bounds_max <= self.origin):
             raise ValueError(f"empty map bounds {self.origin} .. {self.bounds_max}")
         self.shape = np.ceil((self.bounds_max - self.origin) / self.resolution_m - 1e-9).astype(np.int64)
-        nblocks = (self.shape + K.BLOCK - 1) // K.BLOCK
+        nblocks = (self.shape + BLOCK - 1) // BLOCK
         self._btab = np.full(tuple(int(n) for n in nblocks), -1, dtype=np.int32)
         self._nalloc = np.zeros(1, dtype=np.int64)
         self._cap = 0
-        self._logodds = np.zeros((0, K.BLOCK3), np.float32)
-        self._state = np.zeros((0, K.BLOCK3), np.int8)
+        self._logodds = np.zeros((0, BLOCK3), np.float32)
+        self._state = np.zeros((0, BLOCK3), np.int8)
         self._stamp: np.ndarray | None = None  # per-voxel scan stamps, made only if the fallback runs
         self._block_coords = np.zeros((0, 3), np.int32)
         self._scan_stamp = 0
@@ -135,7 +146,7 @@ class VoxelMap:
     @property
     def _row_nbytes(self) -> int:
         stamp = 0 if self._stamp is None else 4
-        return K.BLOCK3 * (4 + 1 + stamp) + self.clearance.row_nbytes + 12
+        return BLOCK3 * (4 + 1 + stamp) + self.clearance.row_nbytes + 12
 
     @property
     def memory_bytes(self) -> int:
@@ -198,46 +209,45 @@ class VoxelMap:
         hit = np.ascontiguousarray(hit, dtype=np.bool_).reshape(-1)
         if len(ends) == 0:
             return self._empty_update()
-        meta = K.scan_window_kernel(origin, ends, self.origin, self.resolution_m, self.shape,
+        meta = fusion.scan_window_kernel(origin, ends, self.origin, self.resolution_m, self.shape,
                                          WINDOW_MAX_SHIFT)
-        self._grow(int(meta[K.META_BLOCKS]))
-        stats = np.zeros(K.N_STATS, np.int64)
-        stats[K.ST_LO : K.ST_LO + 3] = np.iinfo(np.int64).max
-        stats[K.ST_HI : K.ST_HI + 3] = -1
-        if meta[K.META_TOO_BIG]:
+        self._grow(int(meta[fusion.META_BLOCKS]))
+        stats = np.zeros(fusion.N_STATS, np.int64)
+        stats[fusion.ST_LO : fusion.ST_LO + 3] = np.iinfo(np.int64).max
+        stats[fusion.ST_HI : fusion.ST_HI + 3] = -1
+        if meta[fusion.META_TOO_BIG]:
             # a window too large for the scratch (very fine resolution, far endpoints): per-voxel stamps
             if self._stamp is None:
-                self._stamp = np.zeros((self._cap, K.BLOCK3), np.int32)
+                self._stamp = np.zeros((self._cap, BLOCK3), np.int32)
             self._scan_stamp += 2
-            rays = K.insert_scan_kernel(
+            rays = fusion.insert_scan_kernel(
                 origin, ends, hit, self.origin, self.resolution_m, self.shape, self._btab,
                 self._block_coords, self._nalloc, self._logodds, self._state, self._stamp, self._scan_stamp,
                 self._l_hit, self._l_miss, self._l_min, self._l_max, stats,
             )
         else:
-            need = 1 << int(meta[K.META_SHIFTS : K.META_SHIFTS + 3].sum())
+            need = 1 << int(meta[fusion.META_SHIFTS : fusion.META_SHIFTS + 3].sum())
             if self._window.shape[0] < need:
                 self._window = np.zeros(need, np.uint8)
                 self._cells = np.empty(need, np.int32)
             if self._targets.shape[0] < len(ends):
                 self._targets = np.empty((len(ends), 3), np.int32)
                 self._hits, self._queued = np.empty(len(ends), np.int32), np.empty(len(ends), np.int32)
-            rays = K.insert_window_kernel(
+            rays = fusion.insert_window_kernel(
                 origin, ends, hit, meta, self.origin, self.resolution_m, self.shape, self._btab,
                 self._block_coords, self._nalloc, self._logodds, self._state, self._window, self._cells,
                 self._hits, self._queued, self._targets, self._l_hit, self._l_miss, self._l_min, self._l_max,
                 stats,
             )
-        self._n_free += int(stats[K.ST_D_FREE])
-        self._n_occ += int(stats[K.ST_D_OCC])
-        lo, hi = stats[K.ST_LO : K.ST_LO + 3].copy(), stats[K.ST_HI : K.ST_HI + 3].copy()
-        if stats[K.ST_CHANGED] == 0:
+        self._n_free += int(stats[fusion.ST_D_FREE])
+        self._n_occ += int(stats[fusion.ST_D_OCC])
+        lo, hi = stats[fusion.ST_LO : fusion.ST_LO + 3].copy(), stats[fusion.ST_HI : fusion.ST_HI + 3].copy()
+        if stats[fusion.ST_CHANGED] == 0:
             return self._empty_update(rays)
         self._known_lo = np.minimum(self._known_lo, lo)
         self._known_hi = np.maximum(self._known_hi, hi)
-        return MapUpdate(
-            lo, hi, int(stats[K.ST_CHANGED]), int(stats[K.ST_NEW_FREE]), int(stats[K.ST_NEW_OCC]), int(rays)
-        )
+        return MapUpdate(lo, hi, int(stats[fusion.ST_CHANGED]), int(stats[fusion.ST_NEW_FREE]),
+                         int(stats[fusion.ST_NEW_OCC]), int(rays))
 
     @staticmethod
     def _empty_update(rays: int = 0) -> MapUpdate:
@@ -247,18 +257,18 @@ class VoxelMap:
     def states(self, idx) -> np.ndarray:
         """(n,) int8 states of (n, 3) int indices; out of bounds = OCCUPIED (never fly there)."""
         i = np.ascontiguousarray(idx, dtype=np.int64).reshape(-1, 3)
-        return K.lookup_kernel(i, self.shape, self._btab, self._state, np.int8(UNKNOWN), np.int8(OCCUPIED))
+        return lookup_kernel(i, self.shape, self._btab, self._state, np.int8(UNKNOWN), np.int8(OCCUPIED))
 
     def states_at(self, points) -> np.ndarray:
         """(n,) int8 states at (n, 3) world points (metres); out of bounds = OCCUPIED."""
         p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
-        return K.lookup_points_kernel(p, self.origin, self.resolution_m, self.shape, self._btab, self._state,
+        return lookup_points_kernel(p, self.origin, self.resolution_m, self.shape, self._btab, self._state,
                                       np.int8(UNKNOWN), np.int8(OCCUPIED))
 
     def logodds_at_index(self, idx) -> np.ndarray:
         """(n,) float32 log-odds at (n, 3) indices (0 where never observed or out of bounds)."""
         i = np.ascontiguousarray(idx, dtype=np.int64).reshape(-1, 3)
-        return K.lookup_kernel(i, self.shape, self._btab, self._logodds, np.float32(0), np.float32(0))
+        return lookup_kernel(i, self.shape, self._btab, self._logodds, np.float32(0), np.float32(0))
 
     def clearance_at(self, points) -> np.ndarray:
         """(n,) float32 metres: distance from each point's voxel centre to the nearest occupied-or-unknown
@@ -284,7 +294,7 @@ class VoxelMap:
         lo, hi = self._clip_box(lo, hi)
         out = np.empty(tuple(int(n) for n in np.maximum(hi - lo + 1, 0)), pool.dtype)
         if out.size:
-            K.gather_kernel(lo, hi, self._btab, pool, pool.dtype.type(fill), out)
+            gather_kernel(lo, hi, self._btab, pool, pool.dtype.type(fill), out)
         return out
 
     def dense_states(self, lo, hi) -> np.ndarray:
@@ -300,7 +310,7 @@ class VoxelMap:
         (n,) int8); (max_range_m, FREE) when free all the way. Out of bounds counts as OCCUPIED."""
         o = np.asarray(origin, dtype=np.float64).reshape(3)
         d = np.ascontiguousarray(directions, dtype=np.float64).reshape(-1, 3)
-        return K.raycast_kernel(o, d, float(max_range_m), self.origin, self.resolution_m, self.shape,
+        return raycast_kernel(o, d, float(max_range_m), self.origin, self.resolution_m, self.shape,
                                 self._btab, self._state)
 
     @property
@@ -333,9 +343,9 @@ class VoxelMap:
         n = int(self._nalloc[0])
         rows, loc = np.nonzero(self._state[:n] == state)
         local = np.stack(
-            [loc >> (2 * K.BLOCK_SHIFT), (loc >> K.BLOCK_SHIFT) & K.BLOCK_MASK, loc & K.BLOCK_MASK], 1
+            [loc >> (2 * BLOCK_SHIFT), (loc >> BLOCK_SHIFT) & BLOCK_MASK, loc & BLOCK_MASK], 1
         )
-        return (self._block_coords[rows].astype(np.int64) << K.BLOCK_SHIFT) + local
+        return (self._block_coords[rows].astype(np.int64) << BLOCK_SHIFT) + local
 
     def free_voxels_in(self, mask: np.ndarray) -> int:
         """How many free voxels lie where `mask` ((nx, ny, nz) bool over this map's index space, the
@@ -344,7 +354,7 @@ class VoxelMap:
         mask = np.ascontiguousarray(mask, dtype=np.bool_)
         if mask.shape != tuple(int(n) for n in self.shape):
             raise ValueError(f"mask shape {mask.shape} is not the map's {tuple(self.shape)}")
-        return int(K.count_state_in_mask_kernel(self._state, self._block_coords, int(self._nalloc[0]), mask,
+        return int(count_state_in_mask_kernel(self._state, self._block_coords, int(self._nalloc[0]), mask,
                                                 np.int8(FREE)))
 
     def free_voxel_indices(self) -> np.ndarray:

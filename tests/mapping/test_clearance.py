@@ -93,7 +93,7 @@ def test_squared_edt_kernel_equals_scipy_below_the_cap():
     exact EDT wherever the distance is under the cap (both see only the obstacles inside the array)."""
     from scipy import ndimage
 
-    from explorer.mapping import _kernels as K
+    from explorer.mapping.edt import squared_edt_kernel
 
     rng = np.random.default_rng(5)
     for density in (0.5, 0.9, 0.98):
@@ -101,7 +101,7 @@ def test_squared_edt_kernel_equals_scipy_below_the_cap():
         free[:, :, :2] = False
         free[5:9] = True  # long runs
         big = 36.0
-        got = K.squared_edt_kernel(free, big)
+        got = squared_edt_kernel(free, big)
         want = ndimage.distance_transform_edt(free) ** 2  # obstacles inside the array only
         close = want < big
         assert np.allclose(got[close], want[close])

@@ -199,7 +199,8 @@ def test_hash_and_boxes_follow_the_clusters():
 def test_frontier_kernel_equals_the_shifted_mask_reference():
     """The compiled frontier test equals the six shifted boolean masks + argwhere it replaced."""
     from explorer.mapping import FREE, UNKNOWN
-    from explorer.mapping.frontiers import _OUTSIDE, _frontier_indices_kernel
+    from explorer.mapping.frontier_kernels import _frontier_indices_kernel
+    from explorer.mapping.frontiers import _OUTSIDE
 
     rng = np.random.default_rng(3)
     for shape in [(1, 1, 1), (5, 1, 7), (12, 9, 6), (30, 20, 10)]:
