@@ -26,8 +26,7 @@ import numpy as np
 
 from explorer.common.scan import Scan
 from explorer.log import get_logger
-from explorer.mapping.frontiers import FrontierTracker
-from explorer.mapping.voxel_map import FREE, OCCUPIED, UNKNOWN, OccupancyParams, VoxelMap
+from explorer.mapping import FREE, OCCUPIED, UNKNOWN, FrontierTracker, OccupancyParams, VoxelMap
 
 log = get_logger(__name__)
 

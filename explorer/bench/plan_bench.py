@@ -32,7 +32,7 @@ def _network_points(scene, spacing_m: float, min_width_m: float) -> np.ndarray:
 
 def build_mine_map(scene_name: str = "mine", spacing_m: float = 4.0):
     """(scene, vmap, scan points (n, 3), seconds to build) for a scene with a tunnel network."""
-    from explorer.mapping.voxel_map import VoxelMap
+    from explorer.mapping import VoxelMap
     from explorer.scene import load_scene
     from explorer.sim.sensor import ToFSensor
 

@@ -31,7 +31,7 @@ def map_bench_command(args: argparse.Namespace) -> int:
     except ImportError:
         raise UserError("map-bench needs the optional benchmark dependency pyoctomap (pip install pyoctomap)") from None
     from explorer.bench.map_bench import run_map_bench
-    from explorer.mapping.voxel_map import OccupancyParams
+    from explorer.mapping import OccupancyParams
 
     result = run_map_bench(args.scans, args.repeats, OccupancyParams(resolution_m=args.resolution))
     if args.json:

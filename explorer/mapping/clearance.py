@@ -18,24 +18,42 @@ recompute only the blocks the path crosses. Every value read is exact for the ma
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from explorer.mapping.blocks import BLOCK3, BLOCK_SHIFT, lookup_kernel, lookup_points_kernel
 from explorer.mapping.clearance_kernels import clear_of_within_kernel, free_window_kernel, store_clearance_kernel
 from explorer.mapping.edt import squared_edt_kernel
+from explorer.mapping.records import OccupancyParams
 
 assert BLOCK_SHIFT == 3, "ClearanceField.at_point hard-codes 8^3-voxel blocks"
 
-if TYPE_CHECKING:
-    from explorer.mapping.voxel_map import VoxelMap
+
+
+class BlockMap(Protocol):
+    """What the clearance reads of the map that owns it (`VoxelMap`): the grid, and the block storage
+    its pool shares rows with (blocks.py). Read through the map at every use: the map replaces its
+    arrays when it grows."""
+
+    params: OccupancyParams
+    resolution_m: float
+    origin: np.ndarray
+    shape: np.ndarray
+    _btab: np.ndarray
+    _state: np.ndarray
+    _nalloc: np.ndarray
+    _block_coords: np.ndarray
+
+    def world_to_index(self, points) -> tuple[np.ndarray, np.ndarray]: ...
+    def dense(self, pool: np.ndarray, lo, hi, fill) -> np.ndarray: ...
+    def _clip_box(self, lo, hi) -> tuple[np.ndarray, np.ndarray]: ...
 
 
 class ClearanceField:
     """Capped clearance of a `VoxelMap`, stored per block; updated by `VoxelMap.insert_scan`."""
 
-    def __init__(self, vmap: VoxelMap) -> None:
+    def __init__(self, vmap: BlockMap) -> None:
         self._map = vmap
         self.cap_m = float(vmap.params.clearance_cap_m)
         self.cap_voxels = int(math.ceil(self.cap_m / vmap.resolution_m - 1e-9))
@@ -52,7 +70,8 @@ class ClearanceField:
     def row_nbytes(self) -> int:
         return BLOCK3 * self._pool.itemsize
 
-    def _grow(self, cap: int) -> None:
+    def grow(self, cap: int) -> None:
+        """Pool rows for `cap` blocks (the map grew its pools to that capacity)."""
         out = np.zeros((cap, BLOCK3), np.uint8)
         out[: self._pool.shape[0]] = self._pool
         self._pool = out

@@ -29,8 +29,9 @@ from explorer.mapping.frontier_kernels import (
     nearest_state_distance,
     split_side_kernel,
 )
+from explorer.mapping.records import MapUpdate, add_merged_box
 from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
-from explorer.mapping.voxel_map import MapUpdate, VoxelMap, add_merged_box
+from explorer.mapping.voxel_map import VoxelMap
 
 log = get_logger(__name__)
 
@@ -375,4 +376,4 @@ class FrontierTracker:
                                float(minor), lo.copy(), hi.copy())
 
 
-__all__ = ["FREE", "FrontierCluster", "FrontierTracker", "frontier_voxels_in_box"]
+__all__ = ["FrontierCluster", "FrontierTracker", "frontier_voxels_in_box"]

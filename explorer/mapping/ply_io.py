@@ -1,26 +1,46 @@
 """PLY export / import of a `VoxelMap`: occupied (and optionally free) voxel centres, with the state and
 log-odds of each, and the map's resolution, bounds and sensor model in header comments, so that
-`load_ply` rebuilds an equal map (same states and log-odds for the exported voxels)."""
+`load_ply` rebuilds an equal map (same states and log-odds for the exported voxels).
+
+The file format only: what it reads and writes of a map is `PlyMap` (the `VoxelMap` methods that call
+it, `export_ply` / `load_ply`, are the way in)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol, TypeVar
 
 import numpy as np
 
 from explorer.errors import UserError
-from explorer.mapping.blocks import BLOCK_MASK, BLOCK_SHIFT
-from explorer.mapping.states import FREE, OCCUPIED
-
-if TYPE_CHECKING:
-    from explorer.mapping.voxel_map import MapUpdate, VoxelMap
+from explorer.mapping.records import MapUpdate, OccupancyParams
 
 _VERTEX = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("state", "u1"), ("logodds", "<f4")])
 _PARAM_KEYS = ("resolution_m", "prob_hit", "prob_miss", "clamp_min", "clamp_max", "clearance_cap_m")
 
 
-def export_ply(vmap: VoxelMap, path: Path, include_free: bool = True) -> None:
+class PlyMap(Protocol):
+    """What the PLY codec reads and writes of a map (`VoxelMap` is one): its bounds and parameters, the
+    voxels it knows and their states and log-odds, and a direct write of log-odds."""
+
+    params: OccupancyParams
+    origin: np.ndarray
+    bounds_max: np.ndarray
+
+    def occupied_voxel_indices(self) -> np.ndarray: ...
+    def free_voxel_indices(self) -> np.ndarray: ...
+    def index_to_world(self, idx) -> np.ndarray: ...
+    def world_to_index(self, points) -> tuple[np.ndarray, np.ndarray]: ...
+    def states(self, idx) -> np.ndarray: ...
+    def logodds_at_index(self, idx) -> np.ndarray: ...
+    def set_voxels(self, idx, values_logodds) -> MapUpdate: ...
+
+
+M = TypeVar("M", bound=PlyMap)
+
+
+def export_ply(vmap: PlyMap, path: Path, include_free: bool = True) -> None:
     """Write a binary little-endian PLY: one vertex per occupied (and free) voxel centre, metres."""
     parts = [vmap.occupied_voxel_indices()]
     if include_free:
@@ -53,10 +73,9 @@ def export_ply(vmap: VoxelMap, path: Path, include_free: bool = True) -> None:
         fh.write(data.tobytes())
 
 
-def load_ply(cls: type[VoxelMap], path: Path) -> VoxelMap:
-    """Read a PLY written by `export_ply` back into a new map."""
-    from explorer.mapping.voxel_map import OccupancyParams
-
+def load_ply(cls: Callable[[list[float], list[float], OccupancyParams], M], path: Path) -> M:
+    """Read a PLY written by `export_ply` back into a new map, made by `cls(bounds_min, bounds_max,
+    params)` (the map's class)."""
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -83,42 +102,5 @@ def load_ply(cls: type[VoxelMap], path: Path) -> VoxelMap:
     data = np.frombuffer(body, _VERTEX, count)
     xyz = np.stack([data["x"], data["y"], data["z"]], 1).astype(np.float64)
     idx, inside = vmap.world_to_index(xyz)
-    set_voxels(vmap, idx[inside], data["logodds"][inside])
+    vmap.set_voxels(idx[inside], data["logodds"][inside])
     return vmap
-
-
-def set_voxels(vmap: VoxelMap, idx: np.ndarray, values_logodds: np.ndarray) -> MapUpdate:
-    """Set log-odds (and so states) of (n, 3) in-bounds indices directly, then refresh clearance."""
-    from explorer.mapping.voxel_map import MapUpdate
-
-    idx = np.asarray(idx, dtype=np.int64).reshape(-1, 3)
-    vals = np.asarray(values_logodds, dtype=np.float32).reshape(-1)
-    if len(idx) == 0:
-        return vmap._empty_update()
-    blocks = np.unique(idx >> BLOCK_SHIFT, axis=0)
-    new = blocks[vmap._btab[blocks[:, 0], blocks[:, 1], blocks[:, 2]] < 0]
-    vmap._grow(len(new))
-    start = int(vmap._nalloc[0])
-    rows = np.arange(start, start + len(new), dtype=np.int32)
-    vmap._btab[new[:, 0], new[:, 1], new[:, 2]] = rows
-    vmap._block_coords[rows] = new
-    vmap._nalloc[0] = start + len(new)
-    b = vmap._btab[idx[:, 0] >> BLOCK_SHIFT, idx[:, 1] >> BLOCK_SHIFT, idx[:, 2] >> BLOCK_SHIFT]
-    m = BLOCK_MASK
-    loc = ((idx[:, 0] & m) << (2 * BLOCK_SHIFT)) | ((idx[:, 1] & m) << BLOCK_SHIFT) | (idx[:, 2] & m)
-    old = vmap._state[b, loc].copy()
-    vals = np.clip(vals, vmap._l_min, vmap._l_max)
-    state = np.where(vals >= 0, OCCUPIED, FREE).astype(np.int8)
-    vmap._logodds[b, loc] = vals
-    vmap._state[b, loc] = state
-    vmap._n_free += int(np.sum(state == FREE) - np.sum(old == FREE))
-    vmap._n_occ += int(np.sum(state == OCCUPIED) - np.sum(old == OCCUPIED))
-    changed = old != state
-    if not changed.any():
-        return vmap._empty_update()
-    lo, hi = idx[changed].min(axis=0), idx[changed].max(axis=0)
-    vmap._known_lo = np.minimum(vmap._known_lo, lo)
-    vmap._known_hi = np.maximum(vmap._known_hi, hi)
-    vmap.clearance.update(lo, hi)
-    return MapUpdate(lo, hi, int(changed.sum()), int(np.sum(changed & (state == FREE))),
-                     int(np.sum(changed & (state == OCCUPIED))))

@@ -19,7 +19,6 @@ afterwards; a window too large for the scratch falls back to per-voxel scan stam
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +26,7 @@ import numpy as np
 from explorer.common.scan import Scan
 from explorer.log import get_logger
 from explorer.mapping import fusion_kernels as fusion
+from explorer.mapping import ply_io
 from explorer.mapping.blocks import (
     BLOCK,
     BLOCK3,
@@ -39,6 +39,7 @@ from explorer.mapping.blocks import (
 )
 from explorer.mapping.clearance import ClearanceField
 from explorer.mapping.raywalk import raycast_kernel
+from explorer.mapping.records import MapUpdate, OccupancyParams
 from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
 
 log = get_logger(__name__)
@@ -50,53 +51,6 @@ WINDOW_MAX_SHIFT = 22
 
 def logodds(p: float) -> float:
     return math.log(p / (1.0 - p))
-
-
-
-def add_merged_box(boxes: list[tuple[np.ndarray, np.ndarray]], lo: np.ndarray, hi: np.ndarray) -> None:
-    """Append the inclusive index box lo..hi to `boxes`, merging it with any box whose union costs no
-    more voxels than the two apart. Consecutive scans change almost the same box, so work deferred over
-    a flight then touches each voxel about once instead of once per scan."""
-    merged = True
-    while merged:
-        merged = False
-        vol = float(np.prod(hi - lo + 1))
-        for k, (plo, phi) in enumerate(boxes):
-            ulo, uhi = np.minimum(lo, plo), np.maximum(hi, phi)
-            if float(np.prod(uhi - ulo + 1)) <= vol + float(np.prod(phi - plo + 1)):
-                del boxes[k]
-                lo, hi, merged = ulo, uhi, True
-                break
-    boxes.append((lo, hi))
-
-@dataclass(frozen=True)
-class OccupancyParams:
-    """Map parameters: resolution (metres), OctoMap's sensor model, and the clearance cap (metres)."""
-
-    resolution_m: float = 0.2
-    prob_hit: float = 0.7
-    prob_miss: float = 0.4
-    clamp_min: float = 0.12
-    clamp_max: float = 0.97
-    clearance_cap_m: float = 2.0
-
-
-@dataclass(frozen=True)
-class MapUpdate:
-    """What one insertion changed. `lo`, `hi`: (3,) int64 inclusive index box of the voxels whose state
-    changed (lo > hi when nothing did); `changed_voxels`: how many changed state; `newly_free`,
-    `newly_occupied`: how many of them became free / occupied."""
-
-    lo: np.ndarray
-    hi: np.ndarray
-    changed_voxels: int
-    newly_free: int
-    newly_occupied: int
-    rays: int = 0
-
-    @property
-    def empty(self) -> bool:
-        return self.changed_voxels == 0
 
 
 class VoxelMap:
@@ -175,7 +129,7 @@ class VoxelMap:
         self._block_coords = grown(self._block_coords)
         if self._stamp is not None:
             self._stamp = grown(self._stamp)
-        self.clearance._grow(cap)
+        self.clearance.grow(cap)
         self._cap = cap
 
     # ------------------------------------------------------------- transforms
@@ -371,22 +325,47 @@ class VoxelMap:
 
     # ------------------------------------------------------------------- I/O
     def set_voxels(self, idx, values_logodds) -> MapUpdate:
-        """Write log-odds into voxels directly (used by load_ply and tests); refreshes clearance."""
-        from explorer.mapping.ply_io import set_voxels
-
-        return set_voxels(self, idx, values_logodds)
+        """Write log-odds into voxels directly (used by load_ply and tests): set log-odds (and so states)
+        of (n, 3) in-bounds indices, then refresh clearance."""
+        idx = np.asarray(idx, dtype=np.int64).reshape(-1, 3)
+        vals = np.asarray(values_logodds, dtype=np.float32).reshape(-1)
+        if len(idx) == 0:
+            return self._empty_update()
+        blocks = np.unique(idx >> BLOCK_SHIFT, axis=0)
+        new = blocks[self._btab[blocks[:, 0], blocks[:, 1], blocks[:, 2]] < 0]
+        self._grow(len(new))
+        start = int(self._nalloc[0])
+        rows = np.arange(start, start + len(new), dtype=np.int32)
+        self._btab[new[:, 0], new[:, 1], new[:, 2]] = rows
+        self._block_coords[rows] = new
+        self._nalloc[0] = start + len(new)
+        b = self._btab[idx[:, 0] >> BLOCK_SHIFT, idx[:, 1] >> BLOCK_SHIFT, idx[:, 2] >> BLOCK_SHIFT]
+        m = BLOCK_MASK
+        loc = ((idx[:, 0] & m) << (2 * BLOCK_SHIFT)) | ((idx[:, 1] & m) << BLOCK_SHIFT) | (idx[:, 2] & m)
+        old = self._state[b, loc].copy()
+        vals = np.clip(vals, self._l_min, self._l_max)
+        state = np.where(vals >= 0, OCCUPIED, FREE).astype(np.int8)
+        self._logodds[b, loc] = vals
+        self._state[b, loc] = state
+        self._n_free += int(np.sum(state == FREE) - np.sum(old == FREE))
+        self._n_occ += int(np.sum(state == OCCUPIED) - np.sum(old == OCCUPIED))
+        changed = old != state
+        if not changed.any():
+            return self._empty_update()
+        lo, hi = idx[changed].min(axis=0), idx[changed].max(axis=0)
+        self._known_lo = np.minimum(self._known_lo, lo)
+        self._known_hi = np.maximum(self._known_hi, hi)
+        self.clearance.update(lo, hi)
+        return MapUpdate(lo, hi, int(changed.sum()), int(np.sum(changed & (state == FREE))),
+                         int(np.sum(changed & (state == OCCUPIED))))
 
     def export_ply(self, path, include_free: bool = True) -> None:
         """Voxel centres as a binary PLY with `state` (1 free, 2 occupied) and `logodds` properties and
         the map's resolution, bounds and sensor model in header comments, so `load_ply` gives an equal
         map. include_free=False writes the occupied voxels only (the fused cloud, smaller)."""
-        from explorer.mapping.ply_io import export_ply
-
-        export_ply(self, Path(path), include_free)
+        ply_io.export_ply(self, Path(path), include_free)
 
     @classmethod
     def load_ply(cls, path) -> VoxelMap:
         """A map equal in states (and log-odds) to the one exported to `path`."""
-        from explorer.mapping.ply_io import load_ply
-
-        return load_ply(cls, Path(path))
+        return ply_io.load_ply(cls, Path(path))

@@ -12,8 +12,7 @@ import numpy as np
 from explorer.common.scan import Scan
 from explorer.knowledge import SemanticGraph
 from explorer.log import get_logger
-from explorer.mapping import FrontierTracker, RegionTracker, VoxelMap
-from explorer.mapping.frontier_surface import SurfaceMemory
+from explorer.mapping import FrontierTracker, RegionTracker, SurfaceMemory, VoxelMap
 from explorer.world.hazards import HazardMemory
 from explorer.world.sensing import ClosestApproach, ScanOrigins
 

@@ -51,7 +51,7 @@ def tjunction_scene() -> Scene:
 
 def map_scene(scene: Scene, scan_points, resolution_m: float = 0.2):
     """A real VoxelMap of `scene` fused from scans at `scan_points` with the real ToFSensor."""
-    from explorer.mapping.voxel_map import OccupancyParams, VoxelMap
+    from explorer.mapping import OccupancyParams, VoxelMap
     from explorer.sim.sensor import ToFSensor
 
     vmap = VoxelMap(scene.bounds_min, scene.bounds_max, OccupancyParams(resolution_m=resolution_m))
