@@ -22,7 +22,8 @@ import numpy as np
 from git_tree import revision_packages  # benchmarks/git_tree.py (this script's folder)
 from network_flight import flight_positions  # benchmarks/network_flight.py (this script's folder)
 
-from explorer.mapping import FrontierTracker, RegionParams, RegionTracker, VoxelMap
+from explorer.mapping import FrontierTracker, VoxelMap
+from explorer.regions import RegionParams, RegionTracker
 from explorer.scene import load_scene
 from explorer.sim.sensor import ToFSensor
 

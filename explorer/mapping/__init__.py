@@ -21,19 +21,10 @@ from explorer.mapping.edt import squared_edt_kernel
 from explorer.mapping.frontier_surface import SurfaceMemory
 from explorer.mapping.frontiers import FrontierCluster, FrontierTracker
 from explorer.mapping.records import MapUpdate, OccupancyParams, add_merged_box
-from explorer.mapping.region_types import Entrance, Region, RegionType, RegionUpdate, Shape
-from explorer.mapping.regions import RegionParams, RegionTracker
 from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
 from explorer.mapping.voxel_map import VoxelMap
 
 __all__ = [
-    "Entrance",
-    "Region",
-    "RegionParams",
-    "RegionTracker",
-    "RegionType",
-    "RegionUpdate",
-    "Shape",
     "FREE",
     "OCCUPIED",
     "UNKNOWN",

@@ -18,7 +18,6 @@ from explorer.common.events import DecisionEvent, Event, StatusEvent
 from explorer.common.results import EndReason, ExploreResult, NavResult, Phase
 from explorer.knowledge import Decision, Reasoner
 from explorer.log import get_logger
-from explorer.mapping import RegionType
 from explorer.mission.completion import classify_frontier, sweep_step
 from explorer.mission.costs import region_costs
 from explorer.mission.explore import explore, mark_seen_regions
@@ -28,6 +27,7 @@ from explorer.mission.network import current_region, region_anchor_points, updat
 from explorer.mission.policy import MissionPolicy
 from explorer.mission.progress import FlightGain
 from explorer.planning import NavGoal, Robot, expand_map, navigate
+from explorer.regions import RegionType
 from explorer.world import WorldModel
 
 log = get_logger(__name__)

@@ -14,10 +14,10 @@ import numpy as np
 from explorer.common.clock import ComputeKind, compute_time
 from explorer.common.events import RegionEvent
 from explorer.knowledge import Gas, RegionNode, SemanticGraph, Vision
-from explorer.mapping import Region, RegionType
 from explorer.mission.memory import ExplorationMemory
 from explorer.mission.policy import KnowledgeParams
 from explorer.planning import Robot
+from explorer.regions import Region, RegionType
 from explorer.world import WorldModel
 
 

@@ -12,7 +12,8 @@ import numpy as np
 from explorer.common.scan import Scan
 from explorer.knowledge import SemanticGraph
 from explorer.log import get_logger
-from explorer.mapping import FrontierTracker, RegionTracker, SurfaceMemory, VoxelMap
+from explorer.mapping import FrontierTracker, SurfaceMemory, VoxelMap
+from explorer.regions import RegionTracker
 from explorer.world.hazards import HazardMemory
 from explorer.world.sensing import ClosestApproach, ScanOrigins
 

@@ -16,8 +16,9 @@ import networkx as nx
 import numpy as np
 from scipy import ndimage
 
-from explorer.mapping.region_grids import clearance_grid
-from explorer.mapping.states import FREE
+from explorer.mapping import FREE
+from explorer.regions.grids import clearance_grid
+from explorer.regions.labels import upsample_labels
 
 _CONN26 = np.ones((3, 3, 3), bool)
 
@@ -31,15 +32,6 @@ class Bridge:
     b: int
     index: np.ndarray
     width_m: float
-
-
-def upsample_labels(labels: np.ndarray, factor: int, win: tuple[slice, ...]) -> np.ndarray:
-    """The coarse `labels` at the fine voxels of the window `win` (slices of the fine box)."""
-    a = [w.start // factor for w in win]
-    b = [(w.stop - 1) // factor + 1 for w in win]
-    sub = labels[a[0]:b[0], a[1]:b[1], a[2]:b[2]]
-    up = np.repeat(np.repeat(np.repeat(sub, factor, 0), factor, 1), factor, 2)
-    return up[tuple(slice(w.start - x * factor, w.stop - x * factor) for w, x in zip(win, a, strict=True))]
 
 
 def find_bridges(labels: np.ndarray, pairs: list[tuple[int, int]], fine: np.ndarray, factor: int,

@@ -1,6 +1,6 @@
 """Compiled fast paths of the region segmentation: each gives exactly (to the bit) what the numpy /
 scipy expression named in its docstring gives, in one or a few compiled passes over the grid
-(tests/mapping/test_region_kernels.py checks each against that expression). Grids are (nx, ny, nz)."""
+(tests/regions/test_segment_kernels.py checks each against that expression). Grids are (nx, ny, nz)."""
 
 from __future__ import annotations
 

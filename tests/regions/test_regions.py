@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from test_regions_support import GridMap, carve, frontier_clusters, tunnel_x, tunnel_y
 
-from explorer.mapping.region_segment import coarsen_states, segment_states
-from explorer.mapping.region_types import RegionType, RingParams, Shape, count_arcs, eval_point
-from explorer.mapping.regions import RegionTracker
+from explorer.regions import RegionTracker, RegionType, RingParams, Shape
+from explorer.regions.rings import count_arcs, eval_point
+from explorer.regions.segment import coarsen_states, segment_states
 
 RES = 0.2
 T_BOXES = [tunnel_x(1, 29, 10, 2.5), tunnel_y(10, 29, 15, 2.5)]

@@ -3,7 +3,7 @@
 Pipeline (all on one dense `states` grid, int8 UNKNOWN/FREE/OCCUPIED):
 1. clearance = distance from each free voxel to the nearest occupied one (compiled exact EDT);
 2. ridge voxels = local maxima of the clearance (the medial axis, the tunnel centre lines);
-3. each ridge voxel is classified by a horizontal ray ring (`region_types.classify_codes`): dead end,
+3. each ridge voxel is classified by a horizontal ray ring (`rings.classify_codes`): dead end,
    tunnel, junction or chamber (rings whose surroundings did not change can be reused);
 4. throats: free voxels where the widest clearance within a metre, measured on the *strict* grid
    (voxels no wall crosses), is under `throat_half_m`: a squeeze, which no core may take;
@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from explorer.mapping.region_grids import (
+from explorer.mapping import FREE, OCCUPIED
+from explorer.regions.grids import (
     clearance_grid,
     coarsen_states,
     coarsen_with_counts,
@@ -35,7 +36,8 @@ from explorer.mapping.region_grids import (
     ridge_owners,
     window_around,
 )
-from explorer.mapping.region_kernels import (
+from explorer.regions.rings import RingParams, cast_ring, classify_codes, openness
+from explorer.regions.segment_kernels import (
     box_max_filter,
     count_labels,
     dilate_cropped,
@@ -43,14 +45,7 @@ from explorer.mapping.region_kernels import (
     ridge_mask,
     wide_near,
 )
-from explorer.mapping.region_types import (
-    RingParams,
-    Shape,
-    cast_ring,
-    classify_codes,
-    openness,
-)
-from explorer.mapping.states import FREE, OCCUPIED
+from explorer.regions.types import Shape
 
 __all__ = ["Segment", "SegmentEntrance", "SegmentParams", "Segmentation", "clearance_grid", "coarsen_states",
            "coarsen_with_counts", "narrowest_width", "segment_states", "window_around"]

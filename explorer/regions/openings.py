@@ -4,6 +4,8 @@ A frontier cluster is an opening when the space behind it (along its direction, 
 is unknown and it is wide enough to be a passage rather than a speck of unseen wall; its width is
 measured from the map as twice the largest distance from its voxels to an occupied voxel (unknown
 space does not narrow an opening, walls do). Nearby openings in the same region are one opening.
+`OpeningWidths` reuses the width of a cluster from one update to the next where the map did not
+change near it.
 """
 
 from __future__ import annotations
@@ -14,8 +16,8 @@ from typing import Protocol
 import numba
 import numpy as np
 
-from explorer.mapping.edt import squared_edt_kernel
-from explorer.mapping.states import OCCUPIED, UNKNOWN
+from explorer.mapping import OCCUPIED, UNKNOWN, squared_edt_kernel
+from explorer.regions.changes import ChangeMap
 
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.int64)
 
@@ -86,6 +88,40 @@ def opening_width(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray, resoluti
     big = float(sum(window.shape)) ** 2
     sq = squared_edt_kernel(window, big)[tuple((local - a).T)]
     return 2.0 * float(np.sqrt(min(float(sq.max()), big))) * resolution_m
+
+
+class OpeningWidths:
+    """`opening_width` of the clusters of one tracker update, reused for a cluster seen at the previous
+    update when nothing changed near it (`changes`: the tracker's ChangeMap, updated before). `start`
+    before an update measures its openings (`measure`, which stands in for `opening_width`), `finish`
+    after: what that update measured is what the next one may reuse. Keys: a cluster's size, first and
+    last voxel and voxel sum; values: widths in metres."""
+
+    def __init__(self, changes: ChangeMap) -> None:
+        self._changes = changes
+        self._cache: dict[tuple, float] = {}
+        self._seen: dict[tuple, float] = {}
+
+    def start(self) -> None:
+        self._seen = {}
+
+    def finish(self) -> None:
+        self._cache = self._seen
+
+    def measure(self, fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray, resolution_m: float,
+                margin_vox: int) -> float:
+        """`opening_width`, reused for a cluster seen before when nothing changed near it."""
+        key = (len(voxels), tuple(voxels[0]), tuple(voxels[-1]), tuple(voxels.sum(axis=0)))
+        vlo, vhi = voxels.min(axis=0) - lo, voxels.max(axis=0) - lo
+        centre = (vlo + vhi) / 2.0
+        reach = (margin_vox + 1) * resolution_m + 0.5 * float(np.linalg.norm(vhi - vlo)) * resolution_m
+        hit = self._cache.get(key)
+        if hit is not None and not self._changes.changed_near(centre[None], reach)[0]:
+            self._seen[key] = hit
+            return hit
+        out = opening_width(fine, lo, voxels, resolution_m, margin_vox)
+        self._seen[key] = out
+        return out
 
 
 def opening_geometry(fine: np.ndarray, lo: np.ndarray, voxels: np.ndarray,

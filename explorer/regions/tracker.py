@@ -1,17 +1,18 @@
-"""RegionTracker: regions of the explored space with stable ids, entrances and connections.
+"""RegionTracker: regions of the explored space with stable ids, entrances and connections, and EvalRgn.
 
-Every update segments the known free space on a coarse grid (`region_segment`), matches the new
+Every update segments the known free space on a coarse grid (segment.py), matches the new
 segments to the regions it knew by voxel overlap (a region keeps its id; segments that cover two
 known regions, a loop closing, merge into the older id), measures entrance widths on the fine map,
 and turns frontier openings into unexplored regions (`known=False`, type `entry`) connected to the
-region they were seen from (NewEntry). An unexplored region resolves when the space behind its
-opening is seen: into the new region there (which takes its id), or into a known region (merge);
-when its opening is no longer seen (the frontier was a hole in a wall, since seen), it merges back
-into the region it was seen from.
+region they were seen from (NewEntry; unexplored.py). An unexplored region resolves when the space
+behind its opening is seen: into the new region there (which takes its id), or into a known region
+(merge); when its opening is no longer seen (the frontier was a hole in a wall, since seen), it merges
+back into the region it was seen from. What the tracker knows between updates is its `RegionGraph`
+(graph.py); the entrances are rebuilt by entrances.py.
 
-The update is incremental where that is exact enough (`RegionParams.incremental`, `region_cache`):
+The update is incremental where that is exact enough (`RegionParams.incremental`, changes.py):
 the fine states are compared with the previous update's, and the ray rings of ridge voxels, the
-entrance widths and the opening geometry are reused wherever nothing changed within their reach.
+entrance widths and the opening widths are reused wherever nothing changed within their reach.
 """
 
 from __future__ import annotations
@@ -22,28 +23,17 @@ from typing import cast
 import numpy as np
 
 from explorer.log import get_logger
-from explorer.mapping.region_bridges import find_bridges
-from explorer.mapping.region_cache import ChangeMap, label_stats, labels_near, realign
-from explorer.mapping.region_openings import find_openings
-from explorer.mapping.region_segment import (
-    Segmentation,
-    SegmentParams,
-    clearance_grid,
-    coarsen_with_counts,
-    narrowest_width,
-    segment_states,
-    window_around,
-)
-from explorer.mapping.region_types import (
-    SHAPE_TYPE,
-    Entrance,
-    Region,
-    RegionType,
-    RegionUpdate,
-    eval_point,
-)
-from explorer.mapping.region_unexplored import UnexploredMixin, _id_number, _Placeholder
-from explorer.mapping.states import FREE
+from explorer.mapping import FREE
+from explorer.regions.changes import ChangeMap, realign
+from explorer.regions.entrances import EntranceWidths, rebuild_entrances
+from explorer.regions.graph import RegionGraph, id_number
+from explorer.regions.grids import window_around
+from explorer.regions.labels import label_stats, labels_near
+from explorer.regions.openings import OpeningWidths, find_openings
+from explorer.regions.rings import eval_point
+from explorer.regions.segment import Segmentation, SegmentParams, coarsen_with_counts, segment_states
+from explorer.regions.types import SHAPE_TYPE, Entrance, Region, RegionType, RegionUpdate
+from explorer.regions.unexplored import attach_openings, drop_dangling, placeholder_at, resolve_placeholders
 
 log = get_logger(__name__)
 
@@ -67,8 +57,9 @@ class RegionParams:
     incremental: bool = True
 
 
-class RegionTracker(UnexploredMixin):
-    """Regions of `vmap` (the VoxelMap contract) for a robot of `robot_radius_m`."""
+class RegionTracker:
+    """Regions of `vmap` (the VoxelMap contract) for a robot of `robot_radius_m`: `regions`,
+    `entrances` and `connections` as of the last `update`; `eval_region` is EvalRgn."""
 
     def __init__(self, vmap, robot_radius_m: float, sensor_range_m: float,
                  params: RegionParams | None = None):
@@ -76,25 +67,33 @@ class RegionTracker(UnexploredMixin):
         self.robot_radius_m = robot_radius_m
         self.sensor_range_m = sensor_range_m
         self.params = params or RegionParams()
-        self.regions: dict[str, Region] = {}
-        self.entrances: dict[str, Entrance] = {}
-        self.connections: set[frozenset[str]] = set()
-        self._next_region = 1
-        self._next_entrance = 1
-        self._pair_entrance: dict[frozenset[str], str] = {}
-        self._placeholders: dict[str, _Placeholder] = {}
+        self._graph = RegionGraph()
         self._labels = np.zeros((0, 0, 0), np.int32)
         self._coarse = np.zeros((0, 0, 0), np.int8)
         self._clo = np.zeros(3, np.int64)  # coarse index of self._labels[0, 0, 0]
-        self._label_ids: dict[int, str] = {}
         self._clusters: dict[int, object] = {}
         self._cluster_region: dict[int, list[str]] = {}
         self._changes = ChangeMap(vmap.resolution_m)
         self._ridge_code = np.zeros((0, 0, 0), np.int8)
         self._ridge_open = np.zeros((0, 0, 0), np.float32)
-        self._width_cache: dict[frozenset[str], tuple[np.ndarray, float]] = {}
-        self._geometry_cache: dict[tuple, float | np.ndarray] = {}
+        self._entrance_widths = EntranceWidths(self._changes, vmap.resolution_m, self.params.coarse_factor,
+                                               self.params.segment.width_search_m, self.params.incremental)
+        self._opening_widths = OpeningWidths(self._changes)
         self.last_stats: dict[str, int] = {}
+
+    @property
+    def regions(self) -> dict[str, Region]:
+        """Every region by id, the unexplored ones (`known` False) included."""
+        return self._graph.regions
+
+    @property
+    def entrances(self) -> dict[str, Entrance]:
+        return self._graph.entrances
+
+    @property
+    def connections(self) -> set[frozenset[str]]:
+        """The pairs of region ids an entrance joins."""
+        return self._graph.connections
 
     # ------------------------------------------------------------------ queries
     def region_at(self, point: np.ndarray) -> str | None:
@@ -107,17 +106,9 @@ class RegionTracker(UnexploredMixin):
         hazard attribution asks for thousands of sensed cells at every region sync)."""
         pts = np.asarray(points, float).reshape(-1, 3)
         labs = self._label_at(pts, search=1)
-        return [self._label_ids.get(int(lab)) if lab else self._placeholder_at(p)
+        match_m = self.params.placeholder_match_m
+        return [self._graph.label_ids.get(int(lab)) if lab else placeholder_at(self._graph, p, match_m)
                 for lab, p in zip(labs, pts, strict=True)]
-
-    def _placeholder_at(self, point: np.ndarray) -> str | None:
-        """The unexplored region whose opening or probe is nearest `point`, within placeholder_match_m."""
-        best, best_d = None, self.params.placeholder_match_m
-        for ph in self._placeholders.values():
-            d = float(min(np.linalg.norm(ph.opening.probe - point), np.linalg.norm(ph.opening.position - point)))
-            if d <= best_d:
-                best, best_d = ph.id, d
-        return best
 
     def eval_region(self, point: np.ndarray) -> RegionType:
         """EvalRgn: the type of the region at `point`; off the regions, by a ray ring cast there."""
@@ -172,19 +163,20 @@ class RegionTracker(UnexploredMixin):
         ids = self._match(seg.labels, clo, result)
         self._labels, self._clo, self._coarse = seg.labels, clo, coarse
         self._ridge_code, self._ridge_open = seg.ridge_code, seg.ridge_open
-        self._label_ids = ids
-        self._resolve_placeholders(result)
+        self._graph.label_ids = ids
+        resolve_placeholders(self._graph, self.vmap.states_at, self._label_at, result)
         self._rebuild_regions(seg, n_free, fine, lo, time_s, result)
-        geometry = self._cached_geometry if self.params.incremental else None
-        self._geometry_seen: dict[tuple, float | np.ndarray] = {}
+        geometry = self._opening_widths.measure if self.params.incremental else None
+        self._opening_widths.start()
         openings = find_openings(clusters, fine, lo, self.vmap.resolution_m, np.asarray(self.vmap.origin),
                                  self._labels_of, self.vmap.states_at, self.params.opening_min_width_m,
                                  self.params.opening_merge_m, self.params.probe_m, axis_of=self._axis_of,
                                  geometry=geometry)
-        self._geometry_cache = self._geometry_seen
-        self._attach_openings(openings, position, time_s, result)
+        self._opening_widths.finish()
+        attach_openings(self._graph, openings, self.region_at(position), time_s, self.params.placeholder_match_m,
+                        result)
         self._assign_clusters(clusters)
-        self._drop_dangling()
+        drop_dangling(self._graph, self._label_at)
         for rid, r in self.regions.items():
             if rid in before and before[rid] != (r.volume_m3, len(r.entrance_ids), r.known):
                 result.updated.append(rid)
@@ -246,11 +238,6 @@ class RegionTracker(UnexploredMixin):
             labs[miss] = self._label_at(points[miss], search=3)
         return labs
 
-    def _new_id(self) -> str:
-        rid = f"rgn{self._next_region}"
-        self._next_region += 1
-        return rid
-
     def _match(self, labels: np.ndarray, clo: np.ndarray, result: RegionUpdate) -> dict[int, str]:
         """Map the new labels to region ids by overlap with the previous label grid."""
         n_new = int(labels.max())
@@ -272,33 +259,19 @@ class RegionTracker(UnexploredMixin):
                         best_new[o] = (n, k)
                 claims: dict[int, list[str]] = {}
                 for o, (n, _) in best_new.items():
-                    if o in self._label_ids:
-                        claims.setdefault(n, []).append(self._label_ids[o])
+                    if o in self._graph.label_ids:
+                        claims.setdefault(n, []).append(self._graph.label_ids[o])
                 for n, rids in claims.items():
-                    rids.sort(key=_id_number)
+                    rids.sort(key=id_number)
                     ids[n] = rids[0]
                     for other in rids[1:]:
-                        self._merge(other, rids[0], result)
-        vanished = set(self._label_ids.values()) - set(ids.values())
+                        self._graph.merge(other, rids[0], result)
+        vanished = set(self._graph.label_ids.values()) - set(ids.values())
         for rid in vanished:
             if rid in self.regions and rid not in dict(result.merged):
                 self.regions.pop(rid)
                 log.debug("region %s vanished", rid)
         return ids
-
-    def _merge(self, old: str, kept: str, result: RegionUpdate) -> None:
-        """Region `old` is the same space as `kept`: drop it, move its connections over."""
-        result.merged.append((old, kept))
-        self.regions.pop(old, None)
-        self._placeholders.pop(old, None)
-        self.connections = {frozenset(kept if r == old else r for r in c) for c in self.connections}
-        self.connections = {c for c in self.connections if len(c) == 2}
-        for ph in self._placeholders.values():
-            if ph.parent == old:
-                ph.parent = kept
-        for n, rid in list(self._label_ids.items()):
-            if rid == old:
-                self._label_ids[n] = kept
 
     def _rebuild_regions(self, seg: Segmentation, n_free: np.ndarray, fine: np.ndarray, lo: np.ndarray,
                          time_s: float, result: RegionUpdate) -> None:
@@ -307,8 +280,8 @@ class RegionTracker(UnexploredMixin):
         f = self.params.coarse_factor
         res = self.vmap.resolution_m
         for n in seg.segments:
-            if n not in self._label_ids:
-                self._label_ids[n] = self._new_id()
+            if n not in self._graph.label_ids:
+                self._graph.label_ids[n] = self._graph.new_region_id()
         index = sorted(seg.segments)
         origin = np.asarray(self.vmap.origin, float)
         clo_world = origin + lo * res
@@ -316,7 +289,7 @@ class RegionTracker(UnexploredMixin):
         counts, sums, box_lo, box_hi, seeds = label_stats(seg.labels, n_free, seg.clearance_m, n_max)
         for n in index:
             s = seg.segments[n]
-            rid = self._label_ids[n]
+            rid = self._graph.label_ids[n]
             bmin = clo_world + box_lo[n] * f * res
             bmax = clo_world + box_hi[n] * f * res
             centroid = clo_world + (sums[n] / counts[n] + 0.5) * f * res if counts[n] > 0 else (bmin + bmax) / 2
@@ -331,91 +304,7 @@ class RegionTracker(UnexploredMixin):
             reg.seed, reg.centroid, reg.bbox_min, reg.bbox_max = seed, centroid, bmin, bmax
             reg.volume_m3 = float(counts[n] * res**3)
             reg.entrance_ids = []
-        self._rebuild_entrances(seg, fine, lo)
-
-    def _fine_labels(self, labels: np.ndarray, win: tuple[slice, ...]) -> np.ndarray:
-        """The coarse `labels` at the fine voxels of the window `win` (slices of the fine box)."""
-        f = self.params.coarse_factor
-        a = [w.start // f for w in win]
-        b = [(w.stop - 1) // f + 1 for w in win]
-        sub = labels[a[0]:b[0], a[1]:b[1], a[2]:b[2]]
-        up = np.repeat(np.repeat(np.repeat(sub, f, 0), f, 1), f, 2)
-        return up[tuple(slice(w.start - x * f, w.stop - x * f) for w, x in zip(win, a, strict=True))]
-
-    def _rebuild_entrances(self, seg: Segmentation, fine: np.ndarray, lo: np.ndarray) -> None:
-        f = self.params.coarse_factor
-        res = self.vmap.resolution_m
-        origin = np.asarray(self.vmap.origin, float)
-        keep: dict[str, Entrance] = {}
-        self.connections = set()
-        search = self.params.segment.width_search_m
-        reach = search + 2.0  # the width sees the map this far (its clearance window)
-        cache: dict[frozenset[str], tuple[np.ndarray, float]] = {}
-        for e in seg.entrances:
-            ra, rb = self._label_ids[e.a], self._label_ids[e.b]
-            if ra == rb:
-                continue
-            pair = frozenset((ra, rb))
-            centre = (e.index + 0.5) * f - 0.5  # fine-voxel coordinates of the interface centre
-            width = self._cached_width(pair, centre, reach)
-            if width is None:
-                win = window_around(centre, search + 0.5, res, fine.shape)
-                clear = self._fine_clearance(fine, win, centre, search)
-                up = self._fine_labels(seg.labels, win)
-                sa, sb = up == e.a, up == e.b
-                width = min(narrowest_width(clear, sa, sb, res, search),
-                            narrowest_width(clear, sb, sa, res, search))
-            cache[pair] = (centre + lo, width) if pair not in cache or cache[pair][1] < width else cache[pair]
-            eid = self._pair_entrance.get(pair)
-            if eid is None:
-                eid = f"ent{self._next_entrance}"
-                self._next_entrance += 1
-                self._pair_entrance[pair] = eid
-            if eid in keep and keep[eid].width_m >= width:
-                continue
-            keep[eid] = Entrance(eid, origin + (lo + centre + 0.5) * res, width, (ra, rb))
-            self.connections.add(pair)
-        self._width_cache = cache
-        pairs = [(e.a, e.b) for e in seg.entrances]
-        for br in find_bridges(seg.labels, pairs, fine, f, res):
-            ra, rb = self._label_ids[br.a], self._label_ids[br.b]
-            pair = frozenset((ra, rb))
-            if ra == rb or pair in self.connections:
-                continue
-            eid = self._pair_entrance.setdefault(pair, f"ent{self._next_entrance}")
-            if eid == f"ent{self._next_entrance}":
-                self._next_entrance += 1
-            keep[eid] = Entrance(eid, origin + (lo + br.index + 0.5) * res, br.width_m, (ra, rb))
-            self.connections.add(pair)
-        for ph in self._placeholders.values():
-            keep[ph.entrance_id] = Entrance(ph.entrance_id, ph.opening.position, ph.opening.width_m,
-                                            (ph.parent, ph.id))
-            self.connections.add(frozenset((ph.parent, ph.id)))
-        self.entrances = keep
-        for ent in keep.values():
-            for rid in ent.regions:
-                if rid in self.regions:
-                    self.regions[rid].entrance_ids.append(ent.id)
-
-    def _cached_width(self, pair: frozenset[str], centre: np.ndarray, reach_m: float) -> float | None:
-        """The width measured last time at this interface, when it has not moved and no map voxel
-        changed within `reach_m` of it (the window its clearance is computed on)."""
-        if not self.params.incremental or pair not in self._width_cache:
-            return None
-        where, width = self._width_cache[pair]
-        moved = np.abs(where - (centre + self._changes.lo)).max() > self.params.coarse_factor
-        if moved:
-            return None
-        win = window_around(centre, reach_m, self.vmap.resolution_m, self._changes.current.shape)
-        return width if self._changes.unchanged(win) else None
-
-    def _fine_clearance(self, fine: np.ndarray, win: tuple, centre: np.ndarray, search: float) -> np.ndarray:
-        """Distance to the nearest occupied voxel (metres) over the window `win` of `fine`, from an EDT
-        over a window large enough (the clearance cap beyond) not to see its own edges."""
-        res = self.vmap.resolution_m
-        big = window_around(centre, search + 2.0, res, fine.shape)
-        inner = tuple(slice(w.start - g.start, w.stop - g.start) for w, g in zip(win, big, strict=True))
-        return clearance_grid(fine[big], res)[inner]
+        rebuild_entrances(self._graph, seg, fine, lo, origin, self._entrance_widths)
 
     def _assign_clusters(self, clusters: list) -> None:
         self._clusters = {int(c.id): c for c in clusters}
@@ -425,8 +314,8 @@ class RegionTracker(UnexploredMixin):
             pts = self.vmap.index_to_world(vox[:: max(1, len(vox) // 50)])
             labs = self._label_at(pts, search=1)
             labs = labs[labs > 0]
-            rids = [self._label_ids[int(np.bincount(labs).argmax())]] if len(labs) else []
-            rids += [p.id for p in self._placeholders.values() if int(c.id) in p.opening.cluster_ids]
+            rids = [self._graph.label_ids[int(np.bincount(labs).argmax())]] if len(labs) else []
+            rids += [p.id for p in self._graph.placeholders.values() if int(c.id) in p.opening.cluster_ids]
             self._cluster_region[int(c.id)] = rids
         for r in self.regions.values():
             r.frontier_ids = sorted(c for c, rids in self._cluster_region.items() if r.id in rids)

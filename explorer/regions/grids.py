@@ -11,8 +11,7 @@ import numba
 import numpy as np
 from scipy import ndimage
 
-from explorer.mapping.edt import squared_edt_kernel
-from explorer.mapping.states import FREE, OCCUPIED, UNKNOWN
+from explorer.mapping import FREE, OCCUPIED, UNKNOWN, squared_edt_kernel
 
 _CONN6 = ndimage.generate_binary_structure(3, 1)
 

@@ -8,9 +8,9 @@ import pytest
 from scipy import ndimage
 
 from explorer.mapping import FREE, OCCUPIED, UNKNOWN
-from explorer.mapping import region_kernels as rk
-from explorer.mapping.region_grids import clearance_grid, label_cropped, ridge_owners
-from explorer.mapping.region_openings import opening_direction
+from explorer.regions import segment_kernels as rk
+from explorer.regions.grids import clearance_grid, label_cropped, ridge_owners
+from explorer.regions.openings import opening_direction
 
 _CONN6 = ndimage.generate_binary_structure(3, 1)
 SHAPES = [(40, 30, 9), (7, 9, 3), (1, 5, 2), (12, 1, 1)]

@@ -15,7 +15,7 @@ import numba
 import numpy as np
 from scipy import ndimage
 
-from explorer.mapping.states import UNKNOWN
+from explorer.mapping import UNKNOWN
 
 
 def realign(old: np.ndarray, old_lo: np.ndarray, new_lo: np.ndarray, new_shape: tuple[int, ...],
@@ -107,68 +107,3 @@ def _changed_blocks(a, b, block, out):  # pragma: no cover - compiled
                     n += 1
                     out[i // block, j // block, k // block] = True
     return n
-
-
-@numba.njit(cache=True)
-def labels_near(labels, cells, search, out):  # pragma: no cover - compiled
-    """For each (m, 3) cell of `labels`, its label; where that is 0 and `search` > 0, the most common
-    non-zero label within `search` cells (Chebyshev), else 0. Writes (m,) into `out`."""
-    nx, ny, nz = labels.shape
-    vals = np.empty((2 * search + 1) ** 3, np.int32)
-    for i in range(cells.shape[0]):
-        x, y, z = cells[i, 0], cells[i, 1], cells[i, 2]
-        out[i] = 0
-        if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz and labels[x, y, z] > 0:
-            out[i] = labels[x, y, z]
-            continue
-        m = 0
-        for a in range(max(x - search, 0), min(x + search + 1, nx)):
-            for b in range(max(y - search, 0), min(y + search + 1, ny)):
-                for c in range(max(z - search, 0), min(z + search + 1, nz)):
-                    if labels[a, b, c] > 0:
-                        vals[m] = labels[a, b, c]
-                        m += 1
-        best, best_n = 0, 0
-        for p in range(m):
-            cnt = 0
-            for q in range(m):
-                if vals[q] == vals[p]:
-                    cnt += 1
-            if cnt > best_n or (cnt == best_n and vals[p] < best):
-                best, best_n = vals[p], cnt
-        out[i] = best
-
-
-@numba.njit(cache=True)
-def label_stats(labels, weights, clear, n):  # pragma: no cover - compiled
-    """Per label 1..n of the (nx, ny, nz) `labels`: weighted count (n+1,), weighted index sums
-    (n+1, 3), bounding box lo/hi (n+1, 3) int64 (hi exclusive) and the index of its largest `clear`
-    value (n+1, 3) int64. One pass; labels above n are ignored."""
-    cnt = np.zeros(n + 1)
-    sums = np.zeros((n + 1, 3))
-    lo = np.full((n + 1, 3), 1 << 40, np.int64)
-    hi = np.zeros((n + 1, 3), np.int64)
-    best = np.full(n + 1, -1.0)
-    arg = np.zeros((n + 1, 3), np.int64)
-    nx, ny, nz = labels.shape
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                v = labels[i, j, k]
-                if v <= 0 or v > n:
-                    continue
-                w = weights[i, j, k]
-                cnt[v] += w
-                sums[v, 0] += w * i
-                sums[v, 1] += w * j
-                sums[v, 2] += w * k
-                lo[v, 0] = min(lo[v, 0], i)
-                lo[v, 1] = min(lo[v, 1], j)
-                lo[v, 2] = min(lo[v, 2], k)
-                hi[v, 0] = max(hi[v, 0], i + 1)
-                hi[v, 1] = max(hi[v, 1], j + 1)
-                hi[v, 2] = max(hi[v, 2], k + 1)
-                if clear[i, j, k] > best[v]:
-                    best[v] = clear[i, j, k]
-                    arg[v, 0], arg[v, 1], arg[v, 2] = i, j, k
-    return cnt, sums, lo, hi, arg

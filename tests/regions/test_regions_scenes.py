@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from explorer.mapping import FrontierTracker, VoxelMap
-from explorer.mapping.region_types import RegionType, Shape
-from explorer.mapping.regions import RegionParams, RegionTracker
+from explorer.regions import RegionParams, RegionTracker, RegionType, Shape
 from explorer.scene import load_scene
 from explorer.sim.sensor import ToFSensor
 
