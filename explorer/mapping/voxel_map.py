@@ -12,8 +12,10 @@ clamping follow OctoMap (hit 0.7, miss 0.4, clamp 0.12-0.97, threshold 0.5); eac
 one update per scan, occupied winning over free, as OctoMap's key sets do.
 
 Insertion walks the rays in a dense per-scan scratch window over the scan's voxel box (see
-`fusion_kernels.insert_window_kernel`: no block lookups per ray step) and updates the blocks once per voxel
-afterwards; a window too large for the scratch falls back to per-voxel scan stamps, with the same result.
+`fusion_kernels.insert_window_kernel`: no block lookups per ray step) and updates the blocks once per
+voxel afterwards; a window too large for the scratch falls back to per-voxel scan stamps, with the same
+result. The block layout and its look-ups: blocks.py; the voxel states: states.py; the PLY format:
+ply_io.py.
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from explorer.mapping.frontier_surface import SKIN_SHARE, SurfaceMemory
+from explorer.mapping import SurfaceMemory
+from explorer.mapping.frontier_surface import SKIN_SHARE
 
 
 def memory() -> SurfaceMemory:
