@@ -17,7 +17,7 @@ from explorer.mapping.blocks import BLOCK_SHIFT, _allocate, _local
 from explorer.mapping.raywalk import _BIG, _aw_start, _aw_step
 from explorer.mapping.states import FREE, OCCUPIED
 
-# stats slots filled by insert_scan_kernel
+# stats slots filled by both insertion kernels (insert_scan_kernel, insert_window_kernel)
 ST_CHANGED, ST_NEW_FREE, ST_NEW_OCC, ST_D_FREE, ST_D_OCC, ST_LO, ST_HI = 0, 1, 2, 3, 4, 5, 8
 N_STATS = 11
 
