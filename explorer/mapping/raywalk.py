@@ -2,6 +2,8 @@
 (fusion_kernels.py) walks its rays with, and the map's own ray cast (`VoxelMap.raycast`).
 
 Coordinates are voxel units relative to the grid origin (see blocks.py); t runs along the ray.
+fusion_kernels.py inlines the primitives: as with blocks.py, numba's on-disk cache of those kernels
+does not see a change made here (delete the `__pycache__/*.nbi` / `*.nbc` files of explorer/mapping).
 """
 
 from __future__ import annotations
