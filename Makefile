@@ -39,3 +39,4 @@ bench: system install
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache out
+	find explorer -name '*.nbi' -delete -o -name '*.nbc' -delete  # numba's caches miss edits to inlined helpers
