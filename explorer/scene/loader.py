@@ -26,12 +26,16 @@ from explorer.scene.format import (
     NAME_PATTERN,
     TOP_KEYS,
     Checker,
+    check_box_cost,
+    check_network_cost,
+    check_triangles,
     parse_hazards,
     parse_missions,
     parse_network,
     parse_robot,
     parse_sensor,
 )
+from explorer.scene.limits import DEFAULT_LIMITS, SceneLimits
 from explorer.scene.model import Hazard, MissionPreset, NetworkSpec, RobotSpec, Scene, SensorSpec
 
 log = get_logger(__name__)
@@ -74,25 +78,38 @@ def resolve_scene_path(name_or_path: str | Path) -> Path:
     raise SceneError(text, None, "no such file or folder")
 
 
-def load_scene(name_or_path: str | Path) -> Scene:
-    """Load, validate and mesh a scene. Raises SceneError naming the file and the field on bad input."""
+def load_scene(name_or_path: str | Path, limits: SceneLimits = DEFAULT_LIMITS) -> Scene:
+    """Load, validate and mesh a scene. Raises SceneError naming the file and the field on bad input,
+    and on a scene that would cost more than `limits` allow (checked before anything is meshed)."""
     path = resolve_scene_path(name_or_path)
     file = str(path)
+    data = _read_yaml(path, limits)
+    return scene_from_dict(data, file=file, base_dir=path.parent, source=path, limits=limits)
+
+
+def _read_yaml(path: Path, limits: SceneLimits) -> object:
+    file = str(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        size = path.stat().st_size
+        if size > limits.max_yaml_bytes:
+            raise SceneError(file, None, f"the file is {size} bytes, more than the limit of {limits.max_yaml_bytes} "
+                             "(max_yaml_bytes)")
+        return yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
         raise SceneError(file, None, f"not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneError(file, None, f"cannot read: {exc}") from None
-    return scene_from_dict(data, file=file, base_dir=path.parent, source=path)
+    except (ValueError, RecursionError) as exc:  # an integer of thousands of digits, nesting too deep
+        raise SceneError(file, None, f"not valid YAML: {str(exc).splitlines()[0][:120]}") from None
 
 
 def scene_from_dict(data: object, file: str = "<scene>", base_dir: Path | None = None,
-                    source: Path | None = None) -> Scene:
-    """Validate the parsed yaml `data` and build the Scene (meshing a network if there is one)."""
-    c = Checker(file)
+                    source: Path | None = None, limits: SceneLimits = DEFAULT_LIMITS) -> Scene:
+    """Validate the parsed yaml `data` and build the Scene (meshing a network if there is one). What
+    the scene would cost is checked against `limits` before the mesh is built or loaded."""
+    c = Checker(file, limits)
     c.mapping(data, "", TOP_KEYS, {"name", "start"})
     assert isinstance(data, dict)
     name = c.name(data["name"], "name")
@@ -104,6 +121,7 @@ def scene_from_dict(data: object, file: str = "<scene>", base_dir: Path | None =
     if data.get("bounds") is not None:
         box = c.box(data["bounds"], "bounds")
         bounds = (box.min, box.max)
+        check_box_cost(c, box.min, box.max, "bounds")
     hazards = parse_hazards(c, data.get("hazards"))
     robot = parse_robot(c, data.get("robot"))
     sensor = parse_sensor(c, data.get("sensor"))
@@ -111,10 +129,15 @@ def scene_from_dict(data: object, file: str = "<scene>", base_dir: Path | None =
     spec = None
     if "network" in data:
         spec = parse_network(c, data["network"])
+        check_network_cost(c, spec, bounds)
         vertices, faces = mesh_network_cached(spec, bounds)
+        check_triangles(c, len(faces), "network")
     else:
         vertices, faces = _load_mesh_file(c, data["mesh"], base_dir or Path.cwd())
+        check_triangles(c, len(faces), "mesh")
     lo, hi = bounds if bounds is not None else (vertices.min(axis=0), vertices.max(axis=0))
+    if bounds is None:
+        check_box_cost(c, lo, hi, "mesh")
     scene = Scene(name=name, description=description, vertices=vertices, faces=faces, start=start,
                   bounds_min=np.asarray(lo, dtype=np.float64), bounds_max=np.asarray(hi, dtype=np.float64),
                   hazards=hazards, robot=robot, sensor=sensor, missions=missions, network=spec, source=source)
@@ -127,6 +150,10 @@ def _load_mesh_file(c: Checker, value: object, base_dir: Path) -> tuple[np.ndarr
     path = (base_dir / rel).resolve()
     if not path.is_file():
         raise c.fail("mesh", f"mesh file not found: {path}")
+    size = path.stat().st_size
+    if size > c.limits.max_mesh_file_bytes:
+        raise c.fail("mesh", f"{path.name} is {size} bytes, more than the limit of {c.limits.max_mesh_file_bytes} "
+                     "(max_mesh_file_bytes)")
     try:
         mesh = trimesh.load(str(path), force="mesh", process=True)
     except Exception as exc:  # trimesh raises many kinds for unreadable files

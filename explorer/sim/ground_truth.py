@@ -29,7 +29,9 @@ import numpy as np
 import open3d as o3d
 from scipy import ndimage
 
+from explorer.errors import UserError
 from explorer.log import get_logger
+from explorer.scene.limits import DEFAULT_LIMITS, truth_voxels
 from explorer.scene.model import Hazard, Scene
 from explorer.scene.network import point_in_network
 from explorer.sim import truth_cache
@@ -288,7 +290,15 @@ def _scene_key(scene: Scene, res: float) -> str:
 
 def compute_ground_truth(scene: Scene, resolution_m: float = 0.2, disk_cache: bool = True) -> GroundTruth:
     """The reachable and feasible free space of `scene`, cached per scene content and resolution in
-    memory and (`disk_cache`) on disk across processes (`explorer.sim.truth_cache`)."""
+    memory and (`disk_cache`) on disk across processes (`explorer.sim.truth_cache`). A grid of more
+    voxels than the scene limit `max_truth_voxels` is refused (UserError naming the resolution): the
+    loader checked the scene at the map's resolution, a finer one may still be too much."""
+    usable = resolution_m > 0 and resolution_m != float("inf")
+    voxels = truth_voxels(scene.bounds_min, scene.bounds_max, resolution_m) if usable else float("inf")
+    if voxels > DEFAULT_LIMITS.max_truth_voxels:
+        raise UserError(f"resolution_m: {resolution_m:g} m voxels over the bounds of {scene.name} make "
+                        f"{voxels:.3g} voxels, more than the limit of {DEFAULT_LIMITS.max_truth_voxels} "
+                        "(max_truth_voxels)")
     key = _scene_key(scene, resolution_m)
     if key in _CACHE:
         return _CACHE[key]
