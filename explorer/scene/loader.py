@@ -2,8 +2,10 @@
 
 A scene is a bundled name (a folder under the repository's `scenes/`, or under a folder listed in
 the `EXPLORER_SCENES_DIR` environment variable, `os.pathsep`-separated), a folder holding
-`scene.yaml`, or a path to a yaml file. Procedural networks are meshed once per spec and cached (in
-memory and as a .ply under `~/.cache/mine-explorer/meshes`, or `EXPLORER_CACHE_DIR`, when writable).
+`scene.yaml`, or a path to a yaml file. Procedural networks are meshed once per spec and cached, in
+memory (the most recent, up to MESH_MEMO_BYTES) and as a .ply under `meshes/` in the caches' shared
+folder (`explorer.common.disk_cache`, size-capped), when writable. `cache=False` loads a scene without
+reading or leaving anything in either (a server validating an upload it may refuse).
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import threading
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +22,7 @@ import open3d as o3d
 import trimesh
 import yaml
 
+from explorer.common import disk_cache
 from explorer.errors import SceneError, UnknownNameError
 from explorer.log import get_logger
 from explorer.scene import network as network_mesher
@@ -41,7 +46,9 @@ from explorer.scene.model import Hazard, MissionPreset, NetworkSpec, RobotSpec, 
 log = get_logger(__name__)
 
 BUNDLED_SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
-_MESH_MEMO: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+MESH_MEMO_BYTES = 256 * 1024**2  # meshes kept in memory, most recently used first
+_MESH_MEMO: OrderedDict[str, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+_MEMO_LOCK = threading.Lock()
 
 
 def scene_dirs() -> list[Path]:
@@ -78,13 +85,14 @@ def resolve_scene_path(name_or_path: str | Path) -> Path:
     raise SceneError(text, None, "no such file or folder")
 
 
-def load_scene(name_or_path: str | Path, limits: SceneLimits = DEFAULT_LIMITS) -> Scene:
+def load_scene(name_or_path: str | Path, limits: SceneLimits = DEFAULT_LIMITS, cache: bool = True) -> Scene:
     """Load, validate and mesh a scene. Raises SceneError naming the file and the field on bad input,
-    and on a scene that would cost more than `limits` allow (checked before anything is meshed)."""
+    and on a scene that would cost more than `limits` allow (checked before anything is meshed).
+    `cache`: use the mesh caches (False: neither read nor write them)."""
     path = resolve_scene_path(name_or_path)
     file = str(path)
     data = _read_yaml(path, limits)
-    return scene_from_dict(data, file=file, base_dir=path.parent, source=path, limits=limits)
+    return scene_from_dict(data, file=file, base_dir=path.parent, source=path, limits=limits, cache=cache)
 
 
 def _read_yaml(path: Path, limits: SceneLimits) -> object:
@@ -106,7 +114,7 @@ def _read_yaml(path: Path, limits: SceneLimits) -> object:
 
 
 def scene_from_dict(data: object, file: str = "<scene>", base_dir: Path | None = None,
-                    source: Path | None = None, limits: SceneLimits = DEFAULT_LIMITS) -> Scene:
+                    source: Path | None = None, limits: SceneLimits = DEFAULT_LIMITS, cache: bool = True) -> Scene:
     """Validate the parsed yaml `data` and build the Scene (meshing a network if there is one). What
     the scene would cost is checked against `limits` before the mesh is built or loaded."""
     c = Checker(file, limits)
@@ -130,7 +138,7 @@ def scene_from_dict(data: object, file: str = "<scene>", base_dir: Path | None =
     if "network" in data:
         spec = parse_network(c, data["network"])
         check_network_cost(c, spec, bounds)
-        vertices, faces = mesh_network_cached(spec, bounds)
+        vertices, faces = mesh_network_cached(spec, bounds) if cache else network_mesher.mesh_network(spec, bounds)
         check_triangles(c, len(faces), "network")
     else:
         vertices, faces = _load_mesh_file(c, data["mesh"], base_dir or Path.cwd())
@@ -187,8 +195,7 @@ def check_start(c: Checker, scene: Scene) -> None:
 
 
 def _cache_dir() -> Path:
-    root = os.environ.get("EXPLORER_CACHE_DIR")
-    return Path(root) if root else Path.home() / ".cache" / "mine-explorer" / "meshes"
+    return disk_cache.cache_root() / "meshes"
 
 
 def _spec_key(spec: NetworkSpec, bounds: tuple[np.ndarray, np.ndarray] | None) -> str:
@@ -206,14 +213,17 @@ def mesh_network_cached(spec: NetworkSpec, bounds: tuple[np.ndarray, np.ndarray]
                         ) -> tuple[np.ndarray, np.ndarray]:
     """`network.mesh_network` behind an in-memory and an on-disk (.ply) cache keyed by the spec's hash."""
     key = _spec_key(spec, bounds)
-    if key in _MESH_MEMO:
-        return _MESH_MEMO[key]
+    with _MEMO_LOCK:
+        if key in _MESH_MEMO:
+            _MESH_MEMO.move_to_end(key)
+            return _MESH_MEMO[key]
     path = _cache_dir() / f"network-{key}.ply"
     result = None
     if path.is_file():
         try:
             mesh = trimesh.load_mesh(str(path), process=False)
             result = (np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64))
+            disk_cache.touch(path)
         except Exception as exc:  # a damaged cache file: rebuild it
             log.warning("ignoring unreadable mesh cache %s: %s", path, exc)
     if result is None:
@@ -223,10 +233,22 @@ def mesh_network_cached(spec: NetworkSpec, bounds: tuple[np.ndarray, np.ndarray]
             tmp = path.with_suffix(f".{os.getpid()}.tmp")
             trimesh.Trimesh(*result, process=False).export(str(tmp), file_type="ply")
             tmp.replace(path)
+            disk_cache.evict()
         except OSError as exc:
             log.debug("mesh cache not written (%s)", exc)
-    _MESH_MEMO[key] = result
+    _remember(key, result)
     return result
+
+
+def _remember(key: str, mesh: tuple[np.ndarray, np.ndarray]) -> None:
+    """Keep `mesh` in memory, dropping the least recently used ones beyond MESH_MEMO_BYTES."""
+    with _MEMO_LOCK:
+        _MESH_MEMO[key] = mesh
+        _MESH_MEMO.move_to_end(key)
+        total = sum(v.nbytes + f.nbytes for v, f in _MESH_MEMO.values())
+        while total > MESH_MEMO_BYTES and len(_MESH_MEMO) > 1:
+            _, (v, f) = _MESH_MEMO.popitem(last=False)
+            total -= v.nbytes + f.nbytes
 
 
 def scene_from_mesh(

@@ -9,8 +9,9 @@ number. A file that is missing, unreadable, truncated or written under another k
 ground truth is recomputed and written again (atomically: a temporary file renamed into place). A
 cache that cannot be written (read-only home) costs nothing but the recomputation.
 
-Where: `$EXPLORER_CACHE_DIR/ground-truth` when that variable is set (the mesh cache's variable),
-else `~/.cache/mine-explorer/ground-truth`.
+Where: `ground-truth/` in the caches' shared folder (`explorer.common.disk_cache`: the console's data
+dir, else `$EXPLORER_CACHE_DIR`, else `~/.cache/mine-explorer`), whose size cap evicts the least
+recently used files of every cache; a hit counts as a use.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 import open3d as o3d
 import scipy
 
+from explorer.common import disk_cache
 from explorer.log import get_logger
 
 log = get_logger(__name__)
@@ -38,8 +40,7 @@ _SOURCES = (Path(__file__).with_name("ground_truth.py"),
 
 def cache_dir() -> Path:
     """The folder of the ground-truth files (not created here)."""
-    root = os.environ.get("EXPLORER_CACHE_DIR")
-    return (Path(root) if root else Path.home() / ".cache" / "mine-explorer") / "ground-truth"
+    return disk_cache.cache_root() / "ground-truth"
 
 
 def code_version() -> str:
@@ -79,7 +80,8 @@ def load(key: str) -> dict | None:
             fields["origin"] = np.asarray(data["origin"], dtype=np.float64).reshape(3)
             fields["resolution_m"] = float(data["resolution_m"])
             fields.update({name: float(data[name]) for name in _VOLUMES})
-            return fields
+        disk_cache.touch(path)
+        return fields
     except Exception as exc:  # a damaged or truncated file of any kind: recompute
         log.warning("ignoring unreadable ground-truth cache %s: %s", path, exc)
         return None
@@ -105,6 +107,7 @@ def store(key: str, fields: dict) -> None:
             tmp.unlink(missing_ok=True)
         return
     prune(path.parent)
+    disk_cache.evict()
 
 
 def prune(folder: Path, keep: int = MAX_FILES) -> int:

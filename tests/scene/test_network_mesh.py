@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -67,11 +68,11 @@ def test_mine_has_three_portals() -> None:
 
 def test_mesh_cache_file_is_written_and_reused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("EXPLORER_CACHE_DIR", str(tmp_path))
-    monkeypatch.setattr(scene_loader, "_MESH_MEMO", {})
+    monkeypatch.setattr(scene_loader, "_MESH_MEMO", OrderedDict())
     v1, f1 = scene_loader.mesh_network_cached(SPEC, None)
-    files = list(tmp_path.glob("network-*.ply"))
+    files = list(tmp_path.glob("meshes/network-*.ply"))
     assert len(files) == 1
-    monkeypatch.setattr(scene_loader, "_MESH_MEMO", {})
+    monkeypatch.setattr(scene_loader, "_MESH_MEMO", OrderedDict())
     v2, f2 = scene_loader.mesh_network_cached(SPEC, None)
     np.testing.assert_allclose(v1, v2, atol=1e-5)
     np.testing.assert_array_equal(f1, f2)
