@@ -17,10 +17,12 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
+from explorer.common import disk_cache
 from explorer.errors import UnknownNameError, UserError
 from explorer.log import get_logger
 
 from . import routes_missions, routes_scenes, routes_stream, routes_system
+from .body_limit import BodyLimit
 from .deps import Console
 from .records import Records
 from .runner import MissionFactory, MissionRunner, real_mission
@@ -67,8 +69,10 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
     `scene3d` is the viser scene (server.scene3d.Scene3D) or None; `warm_scene` computes the default
     scene's ground truth and preview in the background so the first page load is quick."""
     settings.ensure_dirs()
+    disk_cache.configure(settings.cache_dir, settings.max_cache_bytes)  # meshes and ground truth too
     records = Records(settings.records_path)
-    catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes)
+    catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes,
+                           settings.max_cache_bytes)
     runner = MissionRunner(records, settings.missions_dir, mission_factory,
                            sinks=[scene3d] if scene3d is not None else [])
     console = Console(settings=settings, records=records, catalog=catalog, runner=runner, scene3d=scene3d)
@@ -79,6 +83,7 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
             threading.Thread(target=_warm, args=(catalog, settings.default_scene), daemon=True).start()
         yield
         runner.shutdown()
+        disk_cache.configure(None)
 
     # The stock Swagger page loads its scripts from a CDN; this machine is offline, so /docs is a small
     # page of our own (web/apidocs.html) that renders /openapi.json.
@@ -90,6 +95,7 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
         return FileResponse(WEB_DIR / "apidocs.html", media_type="text/html")
 
     app.state.console = console
+    app.add_middleware(BodyLimit, upload_bytes=settings.max_upload_bytes)
     _install_error_handlers(app)
     for module in (routes_system, routes_scenes, routes_stream, routes_missions):  # stream before {filename}
         app.include_router(module.router)

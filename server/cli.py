@@ -53,7 +53,11 @@ def run_serve(args: argparse.Namespace) -> int:
     except ValidationError as exc:
         raise UserError("; ".join(e["msg"] for e in exc.errors())) from None
     settings.ensure_dirs()
-    catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes)
+    from explorer.common import disk_cache
+
+    disk_cache.configure(settings.cache_dir, settings.max_cache_bytes)  # not ~/.cache: the data dir
+    catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes,
+                           settings.max_cache_bytes)
     scene = catalog.load(args.scene)  # a clear error now rather than a broken page later
 
     viser_server = viser.ViserServer(host=settings.host, port=settings.viser_port, label="Mine Explorer",

@@ -60,21 +60,18 @@ def scene_preview(name: str, console: ConsoleDep) -> FileResponse:
 async def upload_scene(request: Request, console: ConsoleDep, _: TokenDep) -> schemas.SceneSummary:
     """Multipart form with field `files`: one scene yaml plus the mesh files it names. The scene is
     validated with the core loader before it is stored in the data dir."""
-    limit = console.settings.max_upload_bytes
-    declared = request.headers.get("content-length")
-    if declared and declared.isdigit() and int(declared) > limit + 64 * 1024:
-        raise HTTPException(413, f"files: the upload is {declared} bytes, more than the limit of "
-                                 f"{limit} bytes")
-    form = await request.form(max_files=32)
-    uploads = [f for f in form.getlist("files") if isinstance(f, UploadFile)]
+    limit = console.settings.max_upload_bytes  # the body itself is cut off while it streams (body_limit)
     files: list[tuple[str, bytes]] = []
-    total = 0
-    for upload in uploads:
-        data = await upload.read(limit + 1 - total)
-        total += len(data)
-        if total > limit:
-            raise HTTPException(413, f"files: the upload is more than the limit of {limit} bytes")
-        files.append((upload.filename or "", data))
+    async with request.form(max_files=32, max_fields=32) as form:  # its spooled files go when it closes
+        total = 0
+        for upload in form.getlist("files"):
+            if not isinstance(upload, UploadFile):
+                raise HTTPException(422, "files: expected files (multipart/form-data), got a text field")
+            data = await upload.read(limit + 1 - total)
+            total += len(data)
+            if total > limit:
+                raise HTTPException(413, f"files: the upload is more than the limit of {limit} bytes")
+            files.append((upload.filename or "", data))
     try:
         name = await _in_thread(console.catalog.upload, files)
     except UploadError as exc:

@@ -1,21 +1,26 @@
 """The scenes the console offers: the bundled ones (`explorer.scene.list_scenes`) and the ones users
-uploaded into `data_dir/scenes/<name>/`. Loads through the core loader only, caches loaded scenes,
-their ground-truth volumes and preview PNGs, and validates uploads before anything is stored.
+uploaded into `data_dir/scenes/<name>/`. Loads through the core loader only, keeps the most recently
+used loaded scenes in memory, caches their ground-truth volumes and preview PNGs in the data dir's
+cache folder (size-capped with the core's caches: `explorer.common.disk_cache`), and validates
+uploads before anything is stored: a refused upload leaves no file and no cache entry behind.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import re
 import shutil
 import threading
 import uuid
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
+from explorer.common import disk_cache
 from explorer.errors import SceneError, UnknownNameError, UserError
 from explorer.log import get_logger
 from explorer.scene.model import Scene
@@ -25,6 +30,7 @@ log = get_logger(__name__)
 SCENE_NAME_RE = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 FILE_NAME_RE = re.compile(r"^[A-Za-z0-9_-][A-Za-z0-9_.-]{0,127}$")
 MAX_UPLOAD_FILES = 16
+MAX_LOADED_SCENES = 16  # loaded scenes kept in memory (a large one holds tens of MB of mesh)
 GROUND_TRUTH_RESOLUTION_M = 0.2
 
 
@@ -53,13 +59,16 @@ def check_scene_name(name: str) -> str:
 class SceneCatalog:
     """Bundled plus uploaded scenes, by name."""
 
-    def __init__(self, uploads_dir: Path, cache_dir: Path, max_upload_bytes: int) -> None:
+    def __init__(self, uploads_dir: Path, cache_dir: Path, max_upload_bytes: int,
+                 max_cache_bytes: int = disk_cache.DEFAULT_MAX_BYTES) -> None:
         self.uploads_dir = Path(uploads_dir)
         self.cache_dir = Path(cache_dir)
         self.max_upload_bytes = max_upload_bytes
+        self.max_cache_bytes = max_cache_bytes
         self._lock = threading.Lock()
-        self._scenes: dict[str, tuple[str, Scene]] = {}
+        self._scenes: OrderedDict[str, tuple[str, Scene]] = OrderedDict()
         self._gt_locks: dict[str, threading.Lock] = {}
+        self._incoming: set[str] = set()  # names of uploads being validated right now
 
     # -- names --------------------------------------------------------------------------------------
 
@@ -102,14 +111,21 @@ class SceneCatalog:
         key = f"{origin}:{stamp}"
         with self._lock:
             cached = self._scenes.get(name)
-        if cached is not None and cached[0] == key:
-            return cached[1]
+            if cached is not None and cached[0] == key:
+                self._scenes.move_to_end(name)
+                return cached[1]
         from explorer.scene import load_scene
 
         scene = load_scene(str(self.uploads_dir / name) if origin == "uploaded" else name)
+        self._remember(name, key, scene)
+        return scene
+
+    def _remember(self, name: str, key: str, scene: Scene) -> None:
         with self._lock:
             self._scenes[name] = (key, scene)
-        return scene
+            self._scenes.move_to_end(name)
+            while len(self._scenes) > MAX_LOADED_SCENES:
+                self._scenes.popitem(last=False)
 
     def _digest(self, scene: Scene) -> str:
         h = hashlib.sha1()
@@ -131,27 +147,38 @@ class SceneCatalog:
             lock = self._gt_locks.setdefault(name, threading.Lock())
         with lock:
             if path.is_file():
-                return GroundTruthVolumes(**json.loads(path.read_text()))
+                try:
+                    volumes = GroundTruthVolumes(**json.loads(path.read_text()))
+                    disk_cache.touch(path)
+                    return volumes
+                except (OSError, ValueError, TypeError):
+                    log.warning("ignoring unreadable ground-truth file %s", path)
             from explorer.sim.ground_truth import compute_ground_truth
 
             gt = compute_ground_truth(scene, resolution_m=GROUND_TRUTH_RESOLUTION_M)
             volumes = GroundTruthVolumes(float(gt.reachable_free_volume_m3),
                                          float(gt.feasible_free_volume_m3), GROUND_TRUTH_RESOLUTION_M)
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(volumes.__dict__))
+            tmp = path.with_name(f"{path.name}.{uuid.uuid4().hex[:6]}.tmp")
+            tmp.write_text(json.dumps(volumes.__dict__))
+            tmp.replace(path)
+            disk_cache.evict(self.cache_dir, self.max_cache_bytes)
             return volumes
 
     def preview_png(self, name: str) -> Path:
         """A top-view PNG from the core's scene preview, cached on disk by scene content."""
         scene = self.load(name)
         path = self.cache_dir / f"{name}-{self._digest(scene)}.preview.png"
-        if not path.is_file():
-            from explorer.scene.preview import render_preview
+        if path.is_file():
+            disk_cache.touch(path)
+            return path
+        from explorer.scene.preview import render_preview
 
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{uuid.uuid4().hex[:6]}.png")
-            render_preview(scene, tmp)
-            tmp.replace(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{uuid.uuid4().hex[:6]}.tmp.png")
+        render_preview(scene, tmp)
+        tmp.replace(path)
+        disk_cache.evict(self.cache_dir, self.max_cache_bytes)
         return path
 
     # -- upload -------------------------------------------------------------------------------------
@@ -164,8 +191,19 @@ class SceneCatalog:
         name = spec["name"]
         if name in self.bundled():
             raise UploadError(f"name: a bundled scene is already called {name!r}; choose another name", 409)
-        if (self.uploads_dir / name).exists():
-            raise UploadError(f"name: an uploaded scene {name!r} exists already", 409)
+        with self._lock:  # one upload of a name at a time: the others are told it exists (409)
+            if name in self._incoming or (self.uploads_dir / name).exists():
+                raise UploadError(f"name: an uploaded scene {name!r} exists already", 409)
+            self._incoming.add(name)
+        try:
+            return self._store(name, yaml_name, files)
+        finally:
+            with self._lock:
+                self._incoming.discard(name)
+
+    def _store(self, name: str, yaml_name: str, files: list[tuple[str, bytes]]) -> str:
+        """Write the files into a fresh folder, load them there (no cache touched), and move the folder
+        into place; whatever fails leaves nothing behind."""
         self.uploads_dir.mkdir(parents=True, exist_ok=True)
         incoming = self.uploads_dir / f".incoming-{uuid.uuid4().hex[:8]}"
         incoming.mkdir()
@@ -176,7 +214,7 @@ class SceneCatalog:
             try:
                 from explorer.scene import load_scene
 
-                load_scene(str(incoming / "scene.yaml"))
+                scene = load_scene(str(incoming / "scene.yaml"), cache=False)  # a refusal leaves no cache entry
             except SceneError as exc:
                 where = f"{exc.field}: " if exc.field else ""
                 raise UploadError(f"{yaml_name}: {where}{exc.detail}") from None
@@ -186,10 +224,15 @@ class SceneCatalog:
                 log.exception("scene loader failed on an upload")
                 why = f"{type(exc).__name__}: {exc}"
                 raise UploadError(f"{yaml_name}: the scene could not be loaded ({why})") from None
-            incoming.rename(self.uploads_dir / name)
+            try:
+                incoming.rename(self.uploads_dir / name)
+            except OSError:  # another process stored the name meanwhile (the folder is not empty)
+                raise UploadError(f"name: an uploaded scene {name!r} exists already", 409) from None
         finally:
             if incoming.exists():
                 shutil.rmtree(incoming, ignore_errors=True)
+        stored = self.uploads_dir / name / "scene.yaml"
+        self._remember(name, f"uploaded:{stored.stat().st_mtime_ns}", dataclasses.replace(scene, source=stored))
         log.info("stored uploaded scene %s", name)
         return name
 

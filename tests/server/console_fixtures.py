@@ -4,6 +4,7 @@ no clash with other packages' test folders)."""
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import socket
 import sys
@@ -73,3 +74,27 @@ def wait_for(predicate: Callable[[], bool], timeout_s: float = 30.0) -> None:
             return
         time.sleep(0.05)
     raise AssertionError("condition not met in time")
+
+
+@contextlib.contextmanager
+def live_server(app: object) -> Iterator[str]:
+    """`app` served by uvicorn in a thread on a free loopback port: yields its base URL. For the tests
+    that need a real socket (a chunked body sent as it is read, schemathesis, the soak)."""
+    import threading
+
+    import uvicorn
+
+    port = free_port()
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))  # type: ignore[arg-type]
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 30
+    while not server.started:
+        if time.monotonic() > deadline or not thread.is_alive():
+            raise AssertionError("uvicorn did not start")
+        time.sleep(0.02)
+    try:
+        yield f"http://127.0.0.1:{port}"
+    finally:
+        server.should_exit = True
+        thread.join(15)
