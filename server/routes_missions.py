@@ -8,7 +8,7 @@ import time
 import uuid
 from typing import Any
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter, HTTPException, Query
 from fastapi.responses import FileResponse
 
 from explorer.errors import SceneError, UnknownNameError, UserError
@@ -99,8 +99,7 @@ def start_mission(body: schemas.MissionCreate, console: ConsoleDep, _: TokenDep)
 
 
 @router.get("", response_model=list[schemas.MissionSummary])
-def list_missions(console: ConsoleDep, limit: int = 50) -> list[schemas.MissionSummary]:
-    limit = max(1, min(limit, 500))
+def list_missions(console: ConsoleDep, limit: int = Query(50, ge=1, le=500)) -> list[schemas.MissionSummary]:
     records = console.records.list(limit)
     return [schemas.MissionSummary(**_summary(r, console.runner.live(r.id))) for r in records]
 

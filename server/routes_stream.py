@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 import threading
 from collections.abc import AsyncIterator
 from pathlib import Path
 
-from fastapi import APIRouter, HTTPException, Request
+from fastapi import APIRouter, HTTPException, Query, Request
 from fastapi.responses import StreamingResponse
 
 from .deps import ConsoleDep
@@ -26,6 +27,8 @@ router = APIRouter(prefix="/api/missions", tags=["stream"])
 POLL_S = 0.1
 KEEPALIVE_S = 10.0
 BATCH = 500
+MAX_SEQ = 2**31 - 1
+_EVENT_ID = re.compile(r"[0-9]{1,10}")  # ASCII digits only: '²'.isdigit() is True, int('²') fails
 
 
 def _message(item: dict) -> str:
@@ -80,11 +83,12 @@ async def _replay(path: Path, since: int) -> AsyncIterator[str]:
 @router.get("/{mission_id}/events", response_class=StreamingResponse,
             responses={200: {"content": {"text/event-stream": {}}}})
 async def mission_events(mission_id: str, request: Request, console: ConsoleDep,
-                         since: int = 0) -> StreamingResponse:
-    last_id = request.headers.get("last-event-id")
-    if last_id and last_id.isdigit():
+                         since: int = Query(0, ge=0, le=MAX_SEQ)) -> StreamingResponse:
+    last_id = (request.headers.get("last-event-id") or "").strip()
+    if last_id:
+        if not _EVENT_ID.fullmatch(last_id) or int(last_id) >= MAX_SEQ:
+            raise HTTPException(400, f"Last-Event-ID: expected the number of an event, got {last_id[:20]!r}")
         since = int(last_id) + 1
-    since = max(0, since)
     live = console.runner.live(mission_id)
     if live is not None:
         stream = _follow(live, since, request, console.stopping)

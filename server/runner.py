@@ -5,7 +5,9 @@ It pulls events from `Mission.run()`, paces them to the speed factor on the even
 out to the REST state (a `LiveMission` snapshot the routes read without touching the core), the live
 stream (the snapshot's event list) and the viser scene. Abort and recall are handed to the mission
 between two events. The thread yields the GIL between events so the API stays responsive, and the
-heavy conversions (graph view, metrics) run here, throttled, never on the request path.
+heavy conversions (graph view, metrics) run here, throttled, never on the request path. A mission that
+flies longer than `max_wall_s` of wall time is aborted (and cut off `ABORT_GRACE_S` later), so that no
+mission, however slow its pace or its scene, holds the runner from every later start.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ RECORD_PERIOD_S = 3.0      # ... between SQLite updates of a running mission
 ABORT_GRACE_S = 5.0        # an aborted mission that has not ended after this is cut off
 MAX_BEHIND_S = 0.5         # when the mission falls this far behind the pace, the pace is re-anchored
 YIELD_PERIOD_S = 0.1       # the runner yields the GIL explicitly at most this often
+MAX_WALL_S = 3600.0        # the default wall-clock limit of one mission
 
 
 class EventSink(Protocol):
@@ -128,8 +131,9 @@ class MissionRunner:
     """Runs missions one at a time in a background thread."""
 
     def __init__(self, records: Records, missions_dir: Path, factory: MissionFactory = real_mission,
-                 sinks: list[EventSink] | None = None) -> None:
+                 sinks: list[EventSink] | None = None, max_wall_s: float = MAX_WALL_S) -> None:
         self.records = records
+        self.max_wall_s = float(max_wall_s)
         self.missions_dir = Path(missions_dir)
         self.factory = factory
         self.sinks = list(sinks or [])
@@ -220,11 +224,20 @@ class MissionRunner:
         forwarded_abort = forwarded_recall = False
         abort_at: float | None = None
         yielded_at = time.monotonic()
+        deadline = yielded_at + self.max_wall_s
+
+        def should_stop() -> bool:
+            return live.abort_requested or time.monotonic() > deadline
+
         for event in mission.run():
-            pacer.wait(float(event.time_s), lambda: live.abort_requested)
+            pacer.wait(float(event.time_s), should_stop)
             event_log.write(self._handle(live, mission, event, clocks) + "\n")
             if isinstance(event, EndEvent):
                 break
+            if not live.abort_requested and time.monotonic() > deadline:
+                log.warning("mission %s flew %.0f s of wall time: aborted", live.id, self.max_wall_s)
+                live.error = f"aborted after flying {self.max_wall_s:g} s of wall time (the server's limit)"
+                live.abort_requested = True
             if live.abort_requested and not forwarded_abort:
                 mission.request_abort()
                 forwarded_abort, abort_at = True, time.monotonic()

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from explorer.mission.config import STRATEGIES
 
 MissionLifecycle = Literal["running", "finished", "aborted", "failed", "interrupted"]
 RegionState = Literal["current", "explored", "unexplored", "infeasible"]
@@ -64,18 +66,34 @@ class SceneDetail(SceneSummary):
     ground_truth_resolution_m: float | None
 
 
+NAME_PATTERN = r"^[A-Za-z0-9_-]{1,64}$"
+SPEED_RANGE = (0.1, 10000.0)  # below it a mission's clock crawls (1e-38 held the runner for minutes)
+Strategy = Literal[STRATEGIES]  # type: ignore[valid-type]
+_SPEED_SCHEMA: dict[str, Any] = {"anyOf": [
+    {"const": 0}, {"type": "number", "minimum": SPEED_RANGE[0], "maximum": SPEED_RANGE[1]}, {"type": "null"}]}
+
+
 class MissionCreate(BaseModel):
     """A mission request. Give a scene `preset` or a `budget_s` (or neither: battery only).
-    `speed`: simulated seconds per wall second (1 = real time); null or 0 = as fast as possible."""
+    `speed`: simulated seconds per wall second (1 = real time), from 0.1 to 10000; null or 0 = as fast
+    as possible."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
-    scene: str = Field(min_length=1, max_length=64)
-    strategy: str = "semantic"
-    preset: str | None = None
-    budget_s: float | None = Field(None, gt=0, le=86400)
-    speed: float | None = Field(None, ge=0, le=10000)
+    scene: str = Field(pattern=NAME_PATTERN)
+    strategy: Strategy = "semantic"  # type: ignore[assignment]
+    preset: str | None = Field(None, pattern=NAME_PATTERN)
+    budget_s: float | None = Field(None, ge=0.001, le=86400)
+    speed: float | None = Field(None, json_schema_extra=_SPEED_SCHEMA)
     seed: int = Field(0, ge=0, le=2**31 - 1)
+
+    @field_validator("speed")
+    @classmethod
+    def _speed_in_range(cls, value: float | None) -> float | None:
+        if value is None or value == 0 or SPEED_RANGE[0] <= value <= SPEED_RANGE[1]:
+            return value
+        raise ValueError(f"expected 0 or null (as fast as possible) or a factor from {SPEED_RANGE[0]:g} to "
+                         f"{SPEED_RANGE[1]:g}, got {value:g}")
 
     @model_validator(mode="after")
     def _preset_or_budget(self) -> MissionCreate:
@@ -187,5 +205,5 @@ class LayerOut(BaseModel):
 
 
 class LayerUpdate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
     visible: bool

@@ -41,6 +41,7 @@ class Settings(BaseModel):
     max_cache_bytes:  what the caches under `data_dir/cache` (meshes, ground truth, previews) may
                       take on disk; the least recently used files are evicted beyond it.
     viser_url:        the URL the browser uses for the 3D view; None = same host, `viser_port`.
+    max_mission_wall_s: a mission still flying after this many wall-clock seconds is aborted.
     """
 
     model_config = ConfigDict(frozen=True)
@@ -54,6 +55,7 @@ class Settings(BaseModel):
     max_upload_bytes: int = Field(50 * 1024 * 1024, gt=0)
     max_cache_bytes: int = Field(1024**3, gt=0)
     viser_url: str | None = None
+    max_mission_wall_s: float = Field(3600.0, gt=0, le=7 * 86400)
 
     @field_validator("host")
     @classmethod

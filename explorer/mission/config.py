@@ -3,13 +3,15 @@ it flies with. They travel with the mission request, never in globals."""
 
 from __future__ import annotations
 
-import math
+import numbers
 from dataclasses import dataclass, field
 
 from explorer.errors import UnknownNameError, UserError
 from explorer.mission.policy import MissionPolicy
 
 STRATEGIES = ("semantic", "frontier", "nearest")
+MAX_SEED = 2**32 - 1  # numpy's and OMPL's seeds are unsigned 32-bit
+MAX_BUDGET_S = 86_400.0
 
 
 @dataclass(frozen=True)
@@ -36,7 +38,10 @@ class MissionConfig:
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
             raise UnknownNameError("strategy", self.strategy, list(STRATEGIES))
-        if self.budget_s is not None and not (self.budget_s > 0 and math.isfinite(self.budget_s)):
-            raise UserError(f"budget_s: expected a positive number of seconds or none, got {self.budget_s!r}")
-        if self.think_time_s is not None and not (self.think_time_s >= 0 and math.isfinite(self.think_time_s)):
-            raise UserError(f"think_time_s: expected >= 0, got {self.think_time_s!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral) or not 0 <= self.seed <= MAX_SEED:
+            raise UserError(f"seed: expected an integer from 0 to {MAX_SEED}, got {self.seed!r}")
+        if self.budget_s is not None and not (0 < self.budget_s <= MAX_BUDGET_S):
+            raise UserError(f"budget_s: expected a number of seconds from 0 to {MAX_BUDGET_S:g} or none, "
+                            f"got {self.budget_s!r}")
+        if self.think_time_s is not None and not (0 <= self.think_time_s <= 60):
+            raise UserError(f"think_time_s: expected 0 to 60 seconds, got {self.think_time_s!r}")
