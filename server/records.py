@@ -2,8 +2,10 @@
 
 One row per mission: its parameters, lifecycle state, end reason, metrics, final semantic graph (the
 core's JSON and the console's graph view), coverage curve and the path of its event log. A mission
-that was `running` when the server died is marked `interrupted` when the records are opened again.
-Each call opens its own connection: the runner thread and the request threads never share one.
+that was `running` when the server died is marked `interrupted` when the records are opened again, and
+recovered from its event log: a line the kill cut in half is dropped, and `event_count` is set to the
+events the log holds (the row is only written every few seconds, so it could say 0 of a log of 286
+lines). Each call opens its own connection: the runner thread and the request threads never share one.
 """
 
 from __future__ import annotations
@@ -98,10 +100,13 @@ class Records:
 
     def _mark_interrupted(self) -> int:
         with self._write_lock, self._connect() as db:
-            cur = db.execute(
-                "UPDATE missions SET state='interrupted', end_reason='server stopped while flying', "
-                "ended_at=COALESCE(ended_at, ?) WHERE state='running'", (time.time(),))
-            count = cur.rowcount
+            rows = db.execute("SELECT id, event_log FROM missions WHERE state='running'").fetchall()
+            for row in rows:
+                events = recover_event_log(Path(row["event_log"])) if row["event_log"] else 0
+                db.execute(
+                    "UPDATE missions SET state='interrupted', end_reason='server stopped while flying', "
+                    "ended_at=COALESCE(ended_at, ?), event_count=? WHERE id=?", (time.time(), events, row["id"]))
+            count = len(rows)
         if count:
             log.warning("%d mission(s) were flying when the server stopped: marked interrupted", count)
         return count
@@ -147,6 +152,30 @@ class Records:
                 "created_at, ended_at, metrics_json, coverage_curve_json, event_log, event_count "
                 "FROM missions ORDER BY created_at DESC LIMIT ?", (limit,)).fetchall()
         return [_from_row(row) for row in rows]
+
+
+def recover_event_log(path: Path) -> int:
+    """Cut a half-written last line off the event log at `path` (a server killed mid-write leaves one)
+    and return how many events (complete JSON lines) it holds; 0 when there is no log."""
+    try:
+        with path.open("rb+") as f:
+            data = f.read()
+            keep = data.rfind(b"\n") + 1  # 0 when not even the first line is complete
+            if keep < len(data):
+                f.truncate(keep)
+                log.warning("event log %s: dropped a half-written last line (%d bytes)", path, len(data) - keep)
+    except OSError:
+        return 0
+    count = 0
+    for line in data[:keep].splitlines():
+        if not line.strip():
+            continue
+        try:
+            json.loads(line)
+        except ValueError:
+            continue
+        count += 1
+    return count
 
 
 def _from_row(row: sqlite3.Row) -> MissionRecord:

@@ -68,7 +68,10 @@ async def _replay(path: Path, since: int) -> AsyncIterator[str]:
             for n, line in enumerate(f):
                 if n < since or not line.strip():
                     continue
-                item = json.loads(line)
+                try:
+                    item = json.loads(line)
+                except ValueError:  # a line a killed server left half-written (repaired on start)
+                    continue
                 item.setdefault("seq", n)
                 chunk.append(_message(item))
                 if len(chunk) >= BATCH:
