@@ -6,11 +6,28 @@ and the server's downloads call it). Contents: `map.ply` (occupied voxels), `gra
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 from explorer.knowledge import graph_to_facts, graph_to_json, write_graphml
+
+
+def finite_json(value: Any) -> Any:
+    """`value` (dicts, lists, tuples, numbers) with NaN and infinities replaced by None: JSON has neither,
+    and `json.dumps` would write `NaN` / `Infinity`, which JSON readers refuse."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_json(v) for v in value]
+    return value
+
+
+def _json(value: Any, **kwargs: Any) -> str:
+    return json.dumps(finite_json(value), allow_nan=False, **kwargs)
 
 
 def write_record(folder: Path, mission: Any, events: Iterable[dict[str, Any]] = ()) -> list[Path]:
@@ -20,7 +37,7 @@ def write_record(folder: Path, mission: Any, events: Iterable[dict[str, Any]] = 
     mission.map.export_ply(folder / "map.ply")
     written.append(folder / "map.ply")
     graph = mission.graph
-    (folder / "graph.json").write_text(json.dumps(graph_to_json(graph), indent=1))
+    (folder / "graph.json").write_text(_json(graph_to_json(graph), indent=1))
     write_graphml(graph, folder / "graph.graphml")
     (folder / "graph.lp").write_text(graph_to_facts(graph))
     written += [folder / "graph.json", folder / "graph.graphml", folder / "graph.lp"]
@@ -31,8 +48,8 @@ def write_record(folder: Path, mission: Any, events: Iterable[dict[str, Any]] = 
     written.append(folder / "trajectory.csv")
     with (folder / "events.jsonl").open("w") as f:
         for event in events:
-            f.write(json.dumps(event) + "\n")
+            f.write(_json(event) + "\n")
     written.append(folder / "events.jsonl")
-    (folder / "metrics.json").write_text(json.dumps(mission.metrics().to_dict(), indent=2))
+    (folder / "metrics.json").write_text(_json(mission.metrics().to_dict(), indent=2))
     written.append(folder / "metrics.json")
     return written

@@ -7,8 +7,8 @@ are imported only when it runs, so that `explorer --help` stays quick."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
+from explorer.cli.args import int_in, output_tree
 from explorer.errors import UserError
 
 SHUTDOWN_GRACE_S = 3  # how long open requests (live event streams) may finish after Ctrl+C / SIGTERM
@@ -18,11 +18,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("serve", help="run the browser mission console (REST API, live 3D view)",
                               description=__doc__)
     p.add_argument("--host", default="127.0.0.1", help="address to bind both servers to (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8000, help="console / REST API port (default 8000)")
-    p.add_argument("--viser-port", type=int, default=8080, help="3D view port (default 8080)")
+    p.add_argument("--port", type=int_in(1, 65535), default=8000, help="console / REST API port (default 8000)")
+    p.add_argument("--viser-port", type=int_in(1, 65535), default=8080, help="3D view port (default 8080)")
     p.add_argument("--scene", default="mine", help="the scene shown first (default mine)")
-    p.add_argument("--data-dir", type=Path, default=Path("out/console"),
-                   help="records, mission files and uploaded scenes (default out/console)")
+    p.add_argument("--data-dir", type=output_tree, default="out/console",
+                   help="records, mission files, uploaded scenes and caches (default out/console)")
     p.set_defaults(handler=run_serve)
 
 
@@ -52,7 +52,10 @@ def run_serve(args: argparse.Namespace) -> int:
                                  data_dir=args.data_dir, default_scene=args.scene)
     except ValidationError as exc:
         raise UserError("; ".join(e["msg"] for e in exc.errors())) from None
-    settings.ensure_dirs()
+    try:
+        settings.ensure_dirs()
+    except OSError as exc:
+        raise UserError(f"--data-dir {args.data_dir}: {exc.strerror or exc}") from None
     from explorer.common import disk_cache
 
     disk_cache.configure(settings.cache_dir, settings.max_cache_bytes)  # not ~/.cache: the data dir

@@ -5,17 +5,19 @@ update against a full recomputation at the end of the flight."""
 from __future__ import annotations
 
 import argparse
-import json
 
+from explorer.cli.args import dumps, int_in, number_in
 from explorer.errors import UserError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("map-bench", help="benchmark the occupancy map against OctoMap")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
-    parser.add_argument("--scans", type=int, default=40, help="scans along the fixed flight (default 40)")
-    parser.add_argument("--repeats", type=int, default=5, help="timed repetitions; medians are reported (default 5)")
-    parser.add_argument("--resolution", type=float, default=0.2, help="voxel size, metres (default 0.2)")
+    parser.add_argument("--scans", type=int_in(2, 10_000), default=40, help="scans along the fixed flight (default 40)")
+    parser.add_argument("--repeats", type=int_in(1, 1000), default=5,
+                        help="timed repetitions; medians are reported (default 5)")
+    parser.add_argument("--resolution", type=number_in(0.02, 2.0, unit=" of metres"), default=0.2,
+                        help="voxel size, metres (default 0.2)")
     parser.set_defaults(handler=map_bench_command)
 
 
@@ -35,7 +37,7 @@ def map_bench_command(args: argparse.Namespace) -> int:
 
     result = run_map_bench(args.scans, args.repeats, OccupancyParams(resolution_m=args.resolution))
     if args.json:
-        print(json.dumps(result, indent=2))
+        print(dumps(result, indent=2))
     else:
         width = max(len(k) for k in result)
         for key, value in result.items():

@@ -5,8 +5,8 @@ benchmarks/bench_planning.py)."""
 from __future__ import annotations
 
 import argparse
-import json
 
+from explorer.cli.args import dumps, int_in
 from explorer.planning import PLANNERS, planner_class
 
 
@@ -16,16 +16,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     listing.set_defaults(handler=planners_command)
     bench = subparsers.add_parser("plan-bench", help="median planning time and validity checks/s in a scene")
     bench.add_argument("--scene", default="mine", help="scene with a tunnel network (default: mine)")
-    bench.add_argument("--queries", type=int, default=30, help="number of planning queries (default 30)")
+    bench.add_argument("--queries", type=int_in(1, 10_000), default=30, help="number of planning queries (default 30)")
     bench.add_argument("--planner", default="RRTConnect", help="OMPL planner name (see `explorer planners`)")
-    bench.add_argument("--seed", type=int, default=0)
+    bench.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0)
     bench.add_argument("--json", action="store_true", help="print the full result as JSON")
     bench.set_defaults(handler=plan_bench_command)
 
 
 def planners_command(args: argparse.Namespace) -> int:
     names = list(PLANNERS)
-    print(json.dumps(names) if args.json else "\n".join(names))
+    print(dumps(names) if args.json else "\n".join(names))
     return 0
 
 
@@ -35,7 +35,7 @@ def plan_bench_command(args: argparse.Namespace) -> int:
     planner_class(args.planner)  # UnknownNameError (a UserError) before any work
     result = run_plan_bench(args.scene, max(int(args.queries), 1), args.planner, args.seed)
     if args.json:
-        print(json.dumps(result, indent=2))
+        print(dumps(result, indent=2))
     else:
         ms, checks = result["planning_ms"], result["validity_checks"]
         print(f"{result['scene']} / {result['planner']}: {result['queries']} queries, median {ms['median']:.1f} ms "

@@ -12,6 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
+from explorer.cli.args import dumps, int_in, number_in
 from explorer.errors import UserError
 from explorer.knowledge import Reasoner, RuleError, SemanticGraph, graph_from_json, read_graphml
 from explorer.knowledge.synthetic import random_mine_graph, straight_line_costs
@@ -22,9 +23,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("graph", nargs="?", help="semantic graph file (.json from to_json, or .graphml)")
     p.add_argument("--rules", action="append", default=[], help="operator rule file (.lp); repeatable")
     p.add_argument("--home", action="store_true", help="BestRgnHome (φ4) instead of NextBestRgn")
-    p.add_argument("--battery", type=float, default=None, help="battery_pct fact for operator rules")
+    p.add_argument("--battery", type=number_in(0, 100), default=None, help="battery_pct fact for operator rules")
     p.add_argument("--json", action="store_true", help="print the decision as JSON")
-    p.add_argument("--demo", type=int, default=None, metavar="N", help="use a random graph of N regions")
+    p.add_argument("--demo", type=int_in(1, 5000), default=None, metavar="N", help="use a random graph of N regions")
     p.set_defaults(handler=run_reason)
 
 
@@ -61,7 +62,7 @@ def run_reason(args: argparse.Namespace) -> int:
             raise UserError(str(exc)) from None
     decision = reasoner.best_region_home(graph, costs) if args.home else reasoner.next_best_region(graph, costs)
     if args.json:
-        print(json.dumps(decision.to_dict(), indent=2))
+        print(dumps(decision.to_dict(), indent=2))
         return 0
     cost = "" if decision.cost_m is None else f", cost {decision.cost_m:.2f} m"
     print(f"{decision.formula}: {decision.chosen or 'no region'}"

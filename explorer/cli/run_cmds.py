@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from explorer.cli.args import int_in, number_in, output_file, output_folder, write_json
 from explorer.common.events import EndEvent, StatusEvent
 from explorer.errors import UnknownNameError, UserError
 from explorer.export import write_record
 from explorer.mission import STRATEGIES, Mission, MissionConfig
+from explorer.mission.config import MAX_BUDGET_S, MAX_SEED
 from explorer.mission.metrics import table_header, table_row
 from explorer.scene import load_scene
 
@@ -22,18 +23,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("scene", help="bundled scene name or path to a scene folder / scene.yaml")
     run.add_argument("--mission", dest="preset", help="a mission preset of the scene (e.g. problem-2)")
     run.add_argument("--strategy", default="semantic", choices=STRATEGIES)
-    run.add_argument("--budget", type=float, help="flight-time budget in seconds (overrides the preset)")
-    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--budget", type=number_in(0, MAX_BUDGET_S, above=True, unit=" of seconds"),
+                     help="flight-time budget in seconds (overrides the preset)")
+    run.add_argument("--seed", type=int_in(0, MAX_SEED), default=0)
     run.add_argument("--planner", default="RRTConnect", help="OMPL geometric planner name")
-    run.add_argument("--think-time", type=float, help="fixed think time per decision (deterministic)")
-    run.add_argument("--json", dest="json_path", help="write the metrics as JSON to this file")
-    run.add_argument("--record", dest="record_dir", help="write map, graph, trajectory and events here")
+    run.add_argument("--think-time", type=number_in(0, 60, unit=" of seconds"),
+                     help="fixed think time per decision (deterministic)")
+    run.add_argument("--json", dest="json_path", type=output_file, help="write the metrics as JSON to this file")
+    run.add_argument("--record", dest="record_dir", type=output_folder,
+                     help="write map, graph, trajectory and events into this folder")
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.set_defaults(handler=run_command)
 
 
 
 def run_command(args: argparse.Namespace) -> int:
+    from explorer.planning import planner_class
+
+    planner_class(args.planner)  # an unknown planner is an error now, not after the first decision
     scene = load_scene(args.scene)
     preset = args.preset
     try:
@@ -65,8 +72,10 @@ def run_command(args: argparse.Namespace) -> int:
     print(f"end: {metrics.end_reason}; coverage {metrics.coverage:.3f}; returned home: {metrics.returned_home}; "
           f"entered hazard: {metrics.entered_hazard}; {metrics.speedup_vs_real_time:.0f}x real time")
     if args.json_path:
-        Path(args.json_path).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json_path).write_text(json.dumps(metrics.to_dict(), indent=2))
+        write_json(args.json_path, metrics.to_dict())
     if args.record_dir:
-        write_record(Path(args.record_dir), mission, events)
+        try:
+            write_record(Path(args.record_dir), mission, events)
+        except OSError as exc:
+            raise UserError(f"--record: cannot write {args.record_dir}: {exc.strerror or exc}") from None
     return 0 if metrics.returned_home else 1

@@ -4,13 +4,13 @@ to see what the drone would see from a point (range, hazards, gas), and optional
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from explorer.cli.args import dumps, int_in, output_file
 from explorer.common.scan import Scan
 from explorer.errors import UserError
 from explorer.scene.model import Scene
@@ -21,8 +21,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("scene", help="bundled scene name or path to a scene folder / scene.yaml")
     parser.add_argument("--at", required=True, metavar="X,Y,Z", help="sensor position, metres, world frame")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    parser.add_argument("-o", "--output", metavar="FILE.ply", help="write the returns as a PLY point cloud")
-    parser.add_argument("--seed", type=int, default=0, help="range-noise seed")
+    parser.add_argument("-o", "--output", metavar="FILE.ply", type=output_file,
+                        help="write the returns as a PLY point cloud")
+    parser.add_argument("--seed", type=int_in(0, 2**32 - 1), default=0, help="range-noise seed")
     parser.set_defaults(handler=scan_command)
 
 
@@ -97,7 +98,7 @@ def scan_command(args: argparse.Namespace) -> int:
         write_cloud(scan.points, Path(args.output))
         summary["output"] = str(args.output)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(dumps(summary, indent=2))
         return 0
     print(f"scan of {scene.name} at ({', '.join(f'{v:g}' for v in origin)}): "
           f"{summary['points']} returns of {summary['rays']} rays in {scan_time_ms:.1f} ms")

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from explorer.cli.args import dumps, int_in, number_in, output_file, output_folder
 from explorer.errors import UserError
 from explorer.scene import list_scenes, load_scene, resolve_scene_path
 from explorer.scene.generator import SIZES, generate_scene, write_scene
@@ -17,6 +17,7 @@ from explorer.scene.model import Scene
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     scenes = subparsers.add_parser("scenes", help="list the bundled scenes")
+    scenes.add_argument("--json", action="store_true", help="print the names and descriptions as JSON")
     scenes.set_defaults(handler=cmd_scenes)
 
     scene = subparsers.add_parser("scene", help="inspect, preview, export or generate a scene")
@@ -26,24 +27,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     info = sub.add_parser("info", help="bounds, hazards, presets and ground-truth volumes of a scene")
     info.add_argument("scene", metavar="SCENE", help="a bundled scene name or a path to a scene folder/yaml")
     info.add_argument("--json", action="store_true", help="print JSON")
-    info.add_argument("--resolution", type=float, default=0.2, help="ground-truth voxel size, metres")
+    info.add_argument("--resolution", type=number_in(0.01, 5.0, unit=" of metres"), default=0.2,
+                      help="ground-truth voxel size, metres")
     info.set_defaults(handler=cmd_info)
 
     preview = sub.add_parser("preview", help="write a top-view PNG of a scene")
     preview.add_argument("scene", metavar="SCENE")
-    preview.add_argument("-o", "--output", required=True, metavar="FILE.png")
+    preview.add_argument("-o", "--output", required=True, metavar="FILE.png", type=output_file)
     preview.set_defaults(handler=cmd_preview)
 
     mesh = sub.add_parser("mesh", help="write the wall mesh as built (procedural scenes too)")
     mesh.add_argument("scene", metavar="SCENE")
-    mesh.add_argument("-o", "--output", required=True, metavar="FILE.ply", help=".ply, .obj, .stl or .glb")
+    mesh.add_argument("-o", "--output", required=True, metavar="FILE.ply", type=output_file,
+                      help=".ply, .obj, .stl or .glb")
     mesh.set_defaults(handler=cmd_mesh)
 
     gen = sub.add_parser("generate", help="write a new random mine scene folder")
-    gen.add_argument("--seed", type=int, required=True)
+    gen.add_argument("--seed", type=int_in(0, 2**32 - 1), required=True)
     gen.add_argument("--size", choices=list(SIZES), default="medium")
     gen.add_argument("--name", default=None, help="scene name (default generated-SIZE-SEED)")
-    gen.add_argument("-o", "--output", required=True, metavar="DIR")
+    gen.add_argument("-o", "--output", required=True, metavar="DIR", type=output_folder)
     gen.set_defaults(handler=cmd_generate)
 
 
@@ -53,13 +56,20 @@ def _help(parser: argparse.ArgumentParser) -> int:
 
 
 def cmd_scenes(args: argparse.Namespace) -> int:
+    listing = []
     for name in list_scenes():
         try:
             data = yaml.safe_load(resolve_scene_path(name).read_text(encoding="utf-8")) or {}
             description = data.get("description", "") if isinstance(data, dict) else ""
-        except (OSError, yaml.YAMLError):
+        except (OSError, ValueError, yaml.YAMLError):
             description = "(unreadable scene.yaml)"
-        print(f"{name:<16} {description}")
+        listing.append({"name": name, "description": str(description or ""),
+                        "path": str(resolve_scene_path(name).parent)})
+    if args.json:
+        print(dumps(listing, indent=2))
+        return 0
+    for item in listing:
+        print(f"{item['name']:<16} {item['description']}")
     return 0
 
 
@@ -91,11 +101,17 @@ def scene_info(scene: Scene, resolution_m: float = 0.2) -> dict:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    if args.resolution <= 0:
-        raise UserError(f"--resolution must be > 0, got {args.resolution}")
-    info = scene_info(load_scene(args.scene), args.resolution)
+    from explorer.scene.limits import DEFAULT_LIMITS, truth_voxels
+
+    scene = load_scene(args.scene)
+    voxels = truth_voxels(scene.bounds_min, scene.bounds_max, args.resolution)
+    if voxels > DEFAULT_LIMITS.max_truth_voxels:
+        raise UserError(f"--resolution: {args.resolution:g} m voxels over the bounds of {scene.name} make "
+                        f"{voxels:.3g} voxels, more than the limit of {DEFAULT_LIMITS.max_truth_voxels} "
+                        "(max_truth_voxels); choose a coarser resolution")
+    info = scene_info(scene, args.resolution)
     if args.json:
-        print(json.dumps(info, indent=2))
+        print(dumps(info, indent=2))
         return 0
     print(f"{info['name']}: {info['description']}")
     print(f"  bounds      {_v(info['bounds_min'])} .. {_v(info['bounds_max'])} m")
