@@ -25,8 +25,10 @@ from . import routes_missions, routes_scenes, routes_stream, routes_system
 from .body_limit import BodyLimit
 from .deps import Console
 from .records import Records
+from .routes_fallback import fallback_route
 from .runner import MissionFactory, MissionRunner, real_mission
 from .scene_catalog import SceneCatalog
+from .schemas import NAME_PATTERN
 from .settings import Settings
 
 log = get_logger(__name__)
@@ -39,6 +41,9 @@ def _field_errors(exc: RequestValidationError) -> str:
     for err in exc.errors():
         loc = [str(p) for p in err.get("loc", ()) if p not in ("body", "query", "path")]
         msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
+        if err.get("type") == "string_pattern_mismatch" and (err.get("ctx") or {}).get("pattern") == NAME_PATTERN:
+            shown = str(err.get("input", ""))[:40]
+            msg = f"expected a name of letters, digits, '-' and '_' (at most 64), got {shown!r}"
         parts.append(f"{'.'.join(loc) or 'request'}: {msg}")
     return "; ".join(parts)
 
@@ -95,13 +100,50 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
         return FileResponse(WEB_DIR / "apidocs.html", media_type="text/html")
 
     app.state.console = console
+    _truthful_openapi(app, settings)
     app.add_middleware(BodyLimit, upload_bytes=settings.max_upload_bytes)
     _install_error_handlers(app)
     for module in (routes_system, routes_scenes, routes_stream, routes_missions):  # stream before {filename}
         app.include_router(module.router)
+    app.router.routes.append(fallback_route(app.openapi, [routes_missions.unknown_file_detail]))
     if WEB_DIR.is_dir():
         app.mount("/", StaticFiles(directory=WEB_DIR, html=True), name="web")
     return app
+
+
+MUTATING = ("post", "put", "patch", "delete")
+
+
+def _truthful_openapi(app: FastAPI, settings: Settings) -> None:
+    """FastAPI's schema, corrected where it does not say what this API does. It declares a 422 of its
+    own validation-error shape (a list) for every operation with a path parameter; every operation that
+    can answer 422 declares our `{"detail": "..."}` instead, so the rest are removed with that shape.
+    When this server requires the token (off loopback), every mutating operation says so: it takes
+    `Authorization: Bearer <token>` or `X-Explorer-Token: <token>`; on loopback none is declared."""
+    build = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is not None:
+            return app.openapi_schema
+        schema = build()
+        for item in schema.get("paths", {}).values():
+            for method, operation in item.items():
+                responses = operation.get("responses", {})
+                if "HTTPValidationError" in str(responses.get("422", "")):
+                    del responses["422"]
+                if settings.requires_token and method in MUTATING:
+                    operation["security"] = [{"bearer": []}, {"header": []}]
+        components = schema.setdefault("components", {})
+        for name in ("HTTPValidationError", "ValidationError"):
+            components.get("schemas", {}).pop(name, None)
+        if settings.requires_token:
+            components["securitySchemes"] = {
+                "bearer": {"type": "http", "scheme": "bearer", "description": "the token `explorer serve` printed"},
+                "header": {"type": "apiKey", "in": "header", "name": "X-Explorer-Token"},
+            }
+        return schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
 
 
 def _warm(catalog: SceneCatalog, name: str) -> None:

@@ -40,11 +40,12 @@ def require_token(request: Request, console: ConsoleDep) -> None:
     expected = console.settings.token
     if expected is None:
         return
-    given = request.headers.get("x-explorer-token")
+    given = [request.headers.get("x-explorer-token") or ""]
     auth = request.headers.get("authorization", "")
-    if given is None and auth.lower().startswith("bearer "):
-        given = auth[7:].strip()
-    if not given or not secrets.compare_digest(given.encode(), expected.encode()):
+    if auth.lower().startswith("bearer "):
+        given.append(auth[7:].strip())
+    # either header may carry it (the schema offers both): one right token is enough
+    if not any(token and secrets.compare_digest(token.encode(), expected.encode()) for token in given):
         raise HTTPException(401, "token: this server requires the token printed when it started "
                                  "(send it as 'Authorization: Bearer <token>')")
 

@@ -4,12 +4,14 @@ ones from the records."""
 
 from __future__ import annotations
 
+import re
 import time
 import uuid
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import APIRouter, HTTPException, Query
 from fastapi.responses import FileResponse
+from starlette.convertors import Convertor, register_url_convertor
 
 from explorer.errors import SceneError, UnknownNameError, UserError
 from explorer.mission.config import STRATEGIES, MissionConfig
@@ -81,7 +83,8 @@ def _config(console: Console, body: schemas.MissionCreate) -> tuple[Any, Mission
         raise HTTPException(422, str(exc)) from None
 
 
-@router.post("", response_model=schemas.MissionCreated, status_code=201)
+@router.post("", response_model=schemas.MissionCreated, status_code=201,
+             responses=schemas.error_responses(400, 401, 403, 409, 413, 422))
 def start_mission(body: schemas.MissionCreate, console: ConsoleDep, _: TokenDep) -> schemas.MissionCreated:
     current = console.runner.current
     if console.runner.busy() and current is not None:
@@ -98,7 +101,7 @@ def start_mission(body: schemas.MissionCreate, console: ConsoleDep, _: TokenDep)
                                   events_url=f"/api/missions/{mission_id}/events")
 
 
-@router.get("", response_model=list[schemas.MissionSummary])
+@router.get("", response_model=list[schemas.MissionSummary], responses=schemas.error_responses(400, 422))
 def list_missions(console: ConsoleDep, limit: int = Query(50, ge=1, le=500)) -> list[schemas.MissionSummary]:
     records = console.records.list(limit)
     return [schemas.MissionSummary(**_summary(r, console.runner.live(r.id))) for r in records]
@@ -106,7 +109,7 @@ def list_missions(console: ConsoleDep, limit: int = Query(50, ge=1, le=500)) -> 
 
 # The two routes the console polls while a mission flies are async: no thread hand-off, so they
 # answer quickly even while the runner thread is busy (they only read snapshots and one SQLite row).
-@router.get("/{mission_id}", response_model=schemas.MissionDetail)
+@router.get("/{mission_id}", response_model=schemas.MissionDetail, responses=schemas.error_responses(400, 404))
 async def mission_detail(mission_id: str, console: ConsoleDep) -> schemas.MissionDetail:
     return _detail(console, _record(console, mission_id))
 
@@ -125,17 +128,19 @@ def _control(console: Console, mission_id: str, action: str) -> schemas.ControlO
                                               "state": state, "message": message})
 
 
-@router.post("/{mission_id}/abort", response_model=schemas.ControlOut)
+@router.post("/{mission_id}/abort", response_model=schemas.ControlOut,
+             responses=schemas.error_responses(400, 401, 403, 404, 413))
 def abort_mission(mission_id: str, console: ConsoleDep, _: TokenDep) -> schemas.ControlOut:
     return _control(console, mission_id, "abort")
 
 
-@router.post("/{mission_id}/recall", response_model=schemas.ControlOut)
+@router.post("/{mission_id}/recall", response_model=schemas.ControlOut,
+             responses=schemas.error_responses(400, 401, 403, 404, 413))
 def recall_mission(mission_id: str, console: ConsoleDep, _: TokenDep) -> schemas.ControlOut:
     return _control(console, mission_id, "recall")
 
 
-@router.get("/{mission_id}/graph", response_model=schemas.GraphOut)
+@router.get("/{mission_id}/graph", response_model=schemas.GraphOut, responses=schemas.error_responses(400, 404))
 async def mission_graph(mission_id: str, console: ConsoleDep) -> schemas.GraphOut:
     record = _record(console, mission_id)
     live = console.runner.live(mission_id)
@@ -145,7 +150,7 @@ async def mission_graph(mission_id: str, console: ConsoleDep) -> schemas.GraphOu
     return schemas.GraphOut(mission_id=mission_id, **view)
 
 
-@router.get("/{mission_id}/report", response_model=schemas.ReportOut)
+@router.get("/{mission_id}/report", response_model=schemas.ReportOut, responses=schemas.error_responses(400, 404))
 def mission_report(mission_id: str, console: ConsoleDep) -> schemas.ReportOut:
     record = _record(console, mission_id)
     live = console.runner.live(mission_id)
@@ -158,12 +163,41 @@ def mission_report(mission_id: str, console: ConsoleDep) -> schemas.ReportOut:
                              coverage_curve=list(curve))
 
 
-@router.get("/{mission_id}/{filename}", response_class=FileResponse)
-def mission_file(mission_id: str, filename: str, console: ConsoleDep) -> FileResponse:
+DownloadFile = Literal[tuple(DOWNLOADS)]  # type: ignore[valid-type]
+
+
+class DownloadName(Convertor):
+    """The `{filename:download}` path segment: one of DOWNLOADS. A route that took any name would also
+    answer GET /api/missions/ID/abort, and its Allow header would claim a GET that is not there."""
+
+    regex = "|".join(re.escape(name) for name in DOWNLOADS)
+
+    def convert(self, value: str) -> str:
+        return value
+
+    def to_string(self, value: str) -> str:
+        return value
+
+
+register_url_convertor("download", DownloadName())
+
+
+def unknown_file_detail(path: str) -> str | None:
+    """The 404 detail of GET /api/missions/ID/NAME for a NAME that is no download (no route takes it)."""
+    if not path.startswith(router.prefix + "/"):
+        return None
+    parts = path.removeprefix(router.prefix).strip("/").split("/")
+    if len(parts) != 2 or parts[1] in DOWNLOADS or parts[1] in ("abort", "recall", "graph", "report", "events"):
+        return None
+    return f"file: no {parts[1]!r} for a mission; expected one of: {', '.join(DOWNLOADS)}"
+
+
+@router.get("/{mission_id}/{filename:download}", response_class=FileResponse,
+            responses={200: {"content": {media: {"schema": {"type": "string", "format": "binary"}}
+                                         for media in sorted(set(DOWNLOADS.values()))}},
+                       **schemas.error_responses(400, 404, 409)})
+def mission_file(mission_id: str, filename: DownloadFile, console: ConsoleDep) -> FileResponse:  # type: ignore[valid-type]
     record = _record(console, mission_id)
-    if filename not in DOWNLOADS:
-        known = ", ".join(DOWNLOADS)
-        raise HTTPException(404, f"file: no {filename!r} for a mission; expected one of: {known}")
     if console.runner.busy() and console.runner.live(mission_id) is not None:
         raise HTTPException(409, f"{filename}: written when mission {mission_id} ends")
     path = console.settings.missions_dir / record.id / filename

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException, Request
+from typing import Annotated
+
+from fastapi import APIRouter, HTTPException, Path, Request
 from fastapi.responses import FileResponse
 from starlette.datastructures import UploadFile
 
@@ -15,6 +17,7 @@ from .scene_catalog import UploadError
 
 log = get_logger(__name__)
 router = APIRouter(prefix="/api/scenes", tags=["scenes"])
+SceneName = Annotated[str, Path(pattern=schemas.NAME_PATTERN, description="a scene's name")]
 
 
 def _load_or_fail(console: ConsoleDep, name: str):  # noqa: ANN202
@@ -24,7 +27,13 @@ def _load_or_fail(console: ConsoleDep, name: str):  # noqa: ANN202
         raise HTTPException(422, f"scene {name}: {exc}") from None
 
 
-@router.get("", response_model=list[schemas.SceneSummary])
+UPLOAD_FORM = {"requestBody": {"required": True, "content": {"multipart/form-data": {"schema": {
+    "type": "object", "required": ["files"], "properties": {"files": {
+        "type": "array", "items": {"type": "string", "format": "binary"}, "minItems": 1, "maxItems": 16,
+        "description": "one scene yaml (any name ending .yaml or .yml) and the mesh files it names"}}}}}}}
+
+
+@router.get("", response_model=list[schemas.SceneSummary], responses=schemas.error_responses(400))
 def list_scenes(console: ConsoleDep) -> list[schemas.SceneSummary]:
     out = []
     for name, origin in console.catalog.names():
@@ -35,8 +44,8 @@ def list_scenes(console: ConsoleDep) -> list[schemas.SceneSummary]:
     return out
 
 
-@router.get("/{name}", response_model=schemas.SceneDetail)
-def scene_detail(name: str, console: ConsoleDep) -> schemas.SceneDetail:
+@router.get("/{name}", response_model=schemas.SceneDetail, responses=schemas.error_responses(400, 404, 422))
+def scene_detail(name: SceneName, console: ConsoleDep) -> schemas.SceneDetail:
     origin = console.catalog.origin(name)
     scene = _load_or_fail(console, name)
     try:
@@ -48,15 +57,16 @@ def scene_detail(name: str, console: ConsoleDep) -> schemas.SceneDetail:
 
 
 @router.get("/{name}/preview.png", response_class=FileResponse,
-            responses={200: {"content": {"image/png": {}}}})
-def scene_preview(name: str, console: ConsoleDep) -> FileResponse:
+            responses={200: {"content": {"image/png": {}}}, **schemas.error_responses(400, 404, 422)})
+def scene_preview(name: SceneName, console: ConsoleDep) -> FileResponse:
     console.catalog.origin(name)
     _load_or_fail(console, name)
     path = console.catalog.preview_png(name)
     return FileResponse(path, media_type="image/png", headers={"Cache-Control": "max-age=300"})
 
 
-@router.post("", response_model=schemas.SceneSummary, status_code=201)
+@router.post("", response_model=schemas.SceneSummary, status_code=201, openapi_extra=UPLOAD_FORM,
+             responses=schemas.error_responses(400, 401, 403, 409, 413, 422))
 async def upload_scene(request: Request, console: ConsoleDep, _: TokenDep) -> schemas.SceneSummary:
     """Multipart form with field `files`: one scene yaml plus the mesh files it names. The scene is
     validated with the core loader before it is stored in the data dir."""

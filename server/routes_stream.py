@@ -19,6 +19,7 @@ from pathlib import Path
 from fastapi import APIRouter, HTTPException, Query, Request
 from fastapi.responses import StreamingResponse
 
+from . import schemas
 from .deps import ConsoleDep
 from .runner import LiveMission
 
@@ -84,7 +85,8 @@ async def _replay(path: Path, since: int) -> AsyncIterator[str]:
 
 
 @router.get("/{mission_id}/events", response_class=StreamingResponse,
-            responses={200: {"content": {"text/event-stream": {}}}})
+            responses={200: {"content": {"text/event-stream": {"schema": {"type": "string"}}}},
+                       **schemas.error_responses(400, 404, 422)})
 async def mission_events(mission_id: str, request: Request, console: ConsoleDep,
                          since: int = Query(0, ge=0, le=MAX_SEQ)) -> StreamingResponse:
     last_id = (request.headers.get("last-event-id") or "").strip()

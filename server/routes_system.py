@@ -10,7 +10,7 @@ from .deps import ConsoleDep, TokenDep
 router = APIRouter(prefix="/api", tags=["system"])
 
 
-@router.get("/health", response_model=schemas.Health)
+@router.get("/health", response_model=schemas.Health, responses=schemas.error_responses(400))
 async def health(console: ConsoleDep) -> schemas.Health:
     runner = console.runner
     current = runner.current
@@ -29,12 +29,13 @@ def _scene3d(console: ConsoleDep):  # noqa: ANN202
     return console.scene3d
 
 
-@router.get("/scene3d/layers", response_model=list[schemas.LayerOut])
+@router.get("/scene3d/layers", response_model=list[schemas.LayerOut], responses=schemas.error_responses(400, 404))
 def layers(console: ConsoleDep) -> list[schemas.LayerOut]:
     return [schemas.LayerOut(**layer) for layer in _scene3d(console).layers()]
 
 
-@router.put("/scene3d/layers/{name}", response_model=schemas.LayerOut)
+@router.put("/scene3d/layers/{name}", response_model=schemas.LayerOut,
+            responses=schemas.error_responses(400, 401, 403, 404, 413, 422))
 def set_layer(name: str, body: schemas.LayerUpdate, console: ConsoleDep, _: TokenDep) -> schemas.LayerOut:
     view = _scene3d(console)
     known = [layer["name"] for layer in view.layers()]

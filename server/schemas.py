@@ -20,7 +20,28 @@ TABLE_I_COLUMNS = (
 
 
 class ErrorOut(BaseModel):
+    """Every error answer: `detail` is one line naming the field or header and what was expected."""
+
     detail: str
+
+
+ERROR_MEANINGS = {
+    400: "A malformed request: a Host header that is not this server's name, a Content-Length that is not "
+         "a number, a Last-Event-ID that is not an event number, a body that is not multipart.",
+    401: "The token is missing or wrong (required when the server listens off loopback).",
+    403: "The request came from a page of another web origin (Origin / Sec-Fetch-Site), which may not change "
+         "anything here.",
+    404: "No such scene, mission, file or layer.",
+    409: "A conflict: a mission is still flying, a scene of that name exists, a file is written when its "
+         "mission ends.",
+    413: "The request body is over its size limit (the limit is named).",
+    422: "A value is invalid; `detail` names the field and what was expected.",
+}
+
+
+def error_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """The `responses` of a route for the error `codes` it may answer, each `{"detail": "..."}`."""
+    return {code: {"model": ErrorOut, "description": ERROR_MEANINGS[code]} for code in codes}
 
 
 class Health(BaseModel):
@@ -78,7 +99,9 @@ class MissionCreate(BaseModel):
     `speed`: simulated seconds per wall second (1 = real time), from 0.1 to 10000; null or 0 = as fast
     as possible."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True, json_schema_extra={
+        "not": {"required": ["preset", "budget_s"], "properties": {"preset": {"type": "string"},
+                                                                  "budget_s": {"type": "number"}}}})
 
     scene: str = Field(pattern=NAME_PATTERN)
     strategy: Strategy = "semantic"  # type: ignore[assignment]

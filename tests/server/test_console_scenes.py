@@ -73,7 +73,7 @@ def test_unknown_scene_is_404_naming_it(client):  # noqa: F811
 def test_scene_name_with_odd_characters_is_refused(client):  # noqa: F811
     r = client.get("/api/scenes/bad name!")
     assert r.status_code == 422
-    assert "scene" in r.json()["detail"]
+    assert r.json()["detail"] == "name: expected a name of letters, digits, '-' and '_' (at most 64), got 'bad name!'"
 
 
 def test_upload_a_valid_scene_then_use_it(client):  # noqa: F811
