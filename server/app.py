@@ -24,6 +24,7 @@ from explorer.log import get_logger
 from . import routes_missions, routes_scenes, routes_stream, routes_system
 from .body_limit import BodyLimit
 from .deps import Console
+from .guard import RequestGuard, server_names
 from .records import Records
 from .routes_fallback import fallback_route
 from .runner import MissionFactory, MissionRunner, real_mission
@@ -102,6 +103,7 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
     app.state.console = console
     _truthful_openapi(app, settings)
     app.add_middleware(BodyLimit, upload_bytes=settings.max_upload_bytes)
+    app.add_middleware(RequestGuard, names=server_names(settings.host, settings.allowed_hosts))  # outermost
     _install_error_handlers(app)
     for module in (routes_system, routes_scenes, routes_stream, routes_missions):  # stream before {filename}
         app.include_router(module.router)

@@ -21,6 +21,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--port", type=int_in(1, 65535), default=8000, help="console / REST API port (default 8000)")
     p.add_argument("--viser-port", type=int_in(1, 65535), default=8080, help="3D view port (default 8080)")
     p.add_argument("--scene", default="mine", help="the scene shown first (default mine)")
+    p.add_argument("--allowed-host", dest="allowed_hosts", action="append", default=[], metavar="NAME",
+                   help="a host name browsers may use for this server besides its addresses, localhost and "
+                        "the machine's name (repeatable)")
     p.add_argument("--data-dir", type=output_tree, default="out/console",
                    help="records, mission files, uploaded scenes and caches (default out/console)")
     p.set_defaults(handler=run_serve)
@@ -37,7 +40,7 @@ def run_serve(args: argparse.Namespace) -> int:
     from server.app import StoppingServer, create_app
     from server.scene3d import Scene3D
     from server.scene_catalog import SceneCatalog
-    from server.settings import make_settings
+    from server.settings import is_loopback, make_settings
 
     for label, port in (("--port", args.port), ("--viser-port", args.viser_port)):
         with socket.socket() as probe:
@@ -49,7 +52,8 @@ def run_serve(args: argparse.Namespace) -> int:
                 raise UserError(f"{label} {port}: cannot listen on {args.host}:{port} ({why})") from None
     try:
         settings = make_settings(host=args.host, port=args.port, viser_port=args.viser_port,
-                                 data_dir=args.data_dir, default_scene=args.scene)
+                                 data_dir=args.data_dir, default_scene=args.scene,
+                                 allowed_hosts=tuple(args.allowed_hosts))
     except ValidationError as exc:
         raise UserError("; ".join(e["msg"] for e in exc.errors())) from None
     try:
@@ -65,7 +69,7 @@ def run_serve(args: argparse.Namespace) -> int:
 
     viser_server = viser.ViserServer(host=settings.host, port=settings.viser_port, label="Mine Explorer",
                                      verbose=False)
-    scene3d = Scene3D(viser_server)
+    scene3d = Scene3D(viser_server, read_only=not is_loopback(settings.host))  # viser takes no token
     scene3d.begin(scene)
     app = create_app(settings, scene3d=scene3d, warm_scene=True)
     sys.setswitchinterval(0.001)  # hand the GIL to request threads often while the mission computes

@@ -7,6 +7,11 @@ height, occupied voxels, frontier clusters, regions coloured by state with label
 boxes once a sensor reported them. Nodes are created once and their handles kept; events only update
 the pending data (cheap, in the runner thread) and a flush at most `flush_hz` times a second applies
 what changed inside `server.atomic()`. Heavy layers (cloud, voxels) are re-sent at most every 2 s.
+
+`read_only`: viser's websocket takes no token, so a server reachable from other machines offers no
+GUI inputs at all (no layer checkboxes, no cut-away slider): whoever connects sees the view and can
+change nothing; layers are switched through the token-guarded REST API
+(`PUT /api/scene3d/layers/{name}`). `explorer serve` makes the view read-only off loopback.
 """
 
 from __future__ import annotations
@@ -50,8 +55,9 @@ class Scene3D:
     """The viser scene of the console. Methods are called from the runner thread (begin, on_event,
     end), from request threads (layers, set_layer_visible) and from viser's GUI callbacks."""
 
-    def __init__(self, server: viser.ViserServer, flush_hz: float = 6.0) -> None:
+    def __init__(self, server: viser.ViserServer, flush_hz: float = 6.0, read_only: bool = False) -> None:
         self.server = server
+        self.read_only = read_only
         self.flush_period_s = 1.0 / flush_hz
         self.flushes = 0
         self._lock = threading.RLock()
@@ -76,11 +82,15 @@ class Scene3D:
     # -- layers ---------------------------------------------------------------------------------------
 
     def _build_gui(self) -> None:
+        self._layer_list: Any = None
         with self.server.gui.add_folder("Layers"):
-            for name, _, label, default in LAYERS:
-                box = self.server.gui.add_checkbox(label, initial_value=default)
-                box.on_update(self._checkbox_callback(name))
-                self._checkboxes[name] = box
+            if self.read_only:
+                self._layer_list = self.server.gui.add_markdown(self._layer_text())
+            else:
+                for name, _, label, default in LAYERS:
+                    box = self.server.gui.add_checkbox(label, initial_value=default)
+                    box.on_update(self._checkbox_callback(name))
+                    self._checkboxes[name] = box
         self._status = self.server.gui.add_markdown("*No mission yet.*")
         self._cut_slider: Any = None
         self._cut_z: float | None = None
@@ -88,11 +98,18 @@ class Scene3D:
         self._recut = False
         self._mission: Any = None
 
+    def _layer_text(self) -> str:
+        """The read-only view's list of layers (switched in the console, with the token)."""
+        lines = [f"- {label}: {'shown' if self._visible[name] else 'hidden'}" for name, _, label, _ in LAYERS]
+        return "\n".join(["*Read-only view: layers are switched through the console.*", *lines])
+
     def _make_cut_slider(self, scene: Scene) -> None:
         """A cut-away height: map points above it are hidden so the tunnels can be seen from above."""
         lo, hi = float(scene.bounds_min[2]), float(scene.bounds_max[2])
         self._z_range = (lo, hi)
         self._cut_z = min(hi, float(scene.start[2]) + 0.7)
+        if self.read_only:
+            return
         if self._cut_slider is not None:
             self._cut_slider.remove()
         self._cut_slider = self.server.gui.add_slider("Ceiling cut (z, m)", min=round(lo, 1), max=round(hi, 1) + 0.1,
@@ -130,6 +147,8 @@ class Scene3D:
             box = self._checkboxes.get(name)
             if box is not None and box.value != visible:
                 box.value = visible
+            if self._layer_list is not None:
+                self._layer_list.content = self._layer_text()
         return next(layer for layer in self.layers() if layer["name"] == name)
 
     # -- the scene ------------------------------------------------------------------------------------

@@ -42,6 +42,8 @@ class Settings(BaseModel):
                       take on disk; the least recently used files are evicted beyond it.
     viser_url:        the URL the browser uses for the 3D view; None = same host, `viser_port`.
     max_mission_wall_s: a mission still flying after this many wall-clock seconds is aborted.
+    allowed_hosts:    host names (besides IP addresses, localhost and this machine's name) that
+                      requests may carry in their Host header (server.guard: DNS rebinding).
     """
 
     model_config = ConfigDict(frozen=True)
@@ -56,6 +58,7 @@ class Settings(BaseModel):
     max_cache_bytes: int = Field(1024**3, gt=0)
     viser_url: str | None = None
     max_mission_wall_s: float = Field(3600.0, gt=0, le=7 * 86400)
+    allowed_hosts: tuple[str, ...] = ()
 
     @field_validator("host")
     @classmethod

@@ -22,6 +22,8 @@ from scripted_mission import ScriptedMission  # noqa: E402
 from server.app import create_app  # noqa: E402
 from server.settings import Settings  # noqa: E402
 
+BASE_URL = "http://127.0.0.1"  # TestClient's default Host, testserver, is no name of this server
+
 
 def free_port() -> int:
     """A loopback TCP port nobody listens on right now."""
@@ -42,7 +44,7 @@ def make_client(tmp_path: Path) -> Iterator[Callable[..., TestClient]]:
     def make(factory: Callable | None = None, data_dir: Path | None = None, **settings: object) -> TestClient:
         cfg = Settings(data_dir=data_dir or tmp_path / "data", default_scene="tjunction", **settings)
         app = create_app(cfg, mission_factory=factory or scripted())
-        client = TestClient(app)
+        client = TestClient(app, base_url=BASE_URL)
         client.__enter__()
         clients.append(client)
         return client

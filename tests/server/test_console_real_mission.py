@@ -29,7 +29,7 @@ def flown(tmp_path_factory):
     viser_server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     scene3d = Scene3D(viser_server)
     app = create_app(Settings(data_dir=data, default_scene="tjunction"), scene3d=scene3d)
-    with TestClient(app) as client:
+    with TestClient(app, base_url="http://127.0.0.1") as client:
         mission_id = client.post("/api/missions", json={"scene": "tjunction", "strategy": "semantic",
                                                         "preset": "unlimited", "seed": 1, "speed": 2}).json()["id"]
         seen_times, seen_regions = set(), set()
@@ -122,7 +122,7 @@ def _flying_a_while(client: TestClient, mission_id: str, seconds: float) -> None
 
 def test_abort_stops_the_real_mission_where_it_is(tmp_path: Path):
     app = create_app(Settings(data_dir=tmp_path / "abort", default_scene="tjunction"))
-    with TestClient(app) as client:
+    with TestClient(app, base_url="http://127.0.0.1") as client:
         mission_id = client.post("/api/missions", json={"scene": "tjunction"}).json()["id"]
         _flying_a_while(client, mission_id, 5.0)
         assert client.post(f"/api/missions/{mission_id}/abort").json()["accepted"] is True
@@ -133,7 +133,7 @@ def test_abort_stops_the_real_mission_where_it_is(tmp_path: Path):
 
 def test_recall_brings_the_real_drone_home(tmp_path: Path):
     app = create_app(Settings(data_dir=tmp_path / "recall", default_scene="tjunction"))
-    with TestClient(app) as client:
+    with TestClient(app, base_url="http://127.0.0.1") as client:
         mission_id = client.post("/api/missions", json={"scene": "tjunction", "strategy": "nearest"}).json()["id"]
         _flying_a_while(client, mission_id, 5.0)
         assert client.post(f"/api/missions/{mission_id}/recall").json()["accepted"] is True
