@@ -191,3 +191,31 @@ def test_a_chunked_upload_is_cut_off_at_the_limit_while_it_streams(tmp_path):
     # the server stopped reading at the limit (plus the framing allowance and what was in flight),
     # not after the 50 MB the client was ready to send
     assert sent < limit + 64 * 1024 + 4 * 1024 * 1024, sent
+
+
+def test_fuzzed_uploads_are_answered_4xx_or_201_never_500(tmp_path):
+    from fastapi.testclient import TestClient
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    from server.app import create_app
+    from server.settings import Settings
+
+    app = create_app(Settings(data_dir=tmp_path / "data", default_scene="tjunction", max_upload_bytes=4096))
+    names = st.one_of(st.sampled_from(["scene.yaml", "room.obj", "a.yml", "../x.yaml", "", ".hidden", "s.YAML"]),
+                      st.text(max_size=20))
+    bodies = st.one_of(st.binary(max_size=600), st.sampled_from([
+        NETWORK_YAML.format(name="fz", start_x=2).encode(), LONG_TUNNEL.encode(), b"name: [\n", b"\xff\xfe",
+        b"name: x\nmesh: room.obj\nstart: [0, 0, 1]\n", b"x" * 5000]))
+
+    with TestClient(app, base_url="http://127.0.0.1") as c:
+        @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+        @given(st.lists(st.tuples(names, bodies), min_size=0, max_size=4))
+        def upload(parts):
+            files = [("files", (name, data)) for name, data in parts]
+            r = c.post("/api/scenes", files=files) if files else c.post("/api/scenes", data={"other": "x"})
+            assert r.status_code in (201, 400, 409, 413, 422), r.text
+            assert isinstance(r.json()["detail" if r.status_code != 201 else "name"], str)
+
+        upload()
+        assert not [p for p in (tmp_path / "data" / "scenes").iterdir() if p.name.startswith(".incoming")]
