@@ -12,6 +12,9 @@ mission, however slow its pace or its scene, holds the runner from every later s
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import functools
 import threading
 import time
 from collections.abc import Callable
@@ -217,6 +220,8 @@ class MissionRunner:
             live.end_reason = live.end_reason or "failed"
         finally:
             self._finish(live, mission, folder)
+            mission = None  # the last reference: what it held goes before the heap is trimmed
+            release_free_memory()
 
     def _fly(self, live: LiveMission, mission: Any, event_log: Any) -> None:
         pacer = Pacer(live.request.speed)
@@ -347,6 +352,27 @@ class _Clocks:
     graph_dirty: bool = False
     message: str = ""
     path_length_m: float | None = None
+
+
+def release_free_memory() -> None:
+    """Hand the C heap's free pages back to the system (glibc's malloc_trim, about 1 ms, without the GIL;
+    nothing where there is none). Why: a mission allocates and frees hundreds of MB in the runner thread
+    while request threads allocate beside it; glibc keeps the freed pages in its arenas, and a
+    long-running server's RSS grew with every mission (13 MB a mission on `mine` in the first dozen),
+    though no Python object outlived its mission. No gc.collect() here: a full collection holds the
+    GIL for 0.1-0.7 s, which every request would wait for; the mission's few hundred cyclic objects go
+    at the next automatic collection."""
+    trim = _malloc_trim()
+    if trim is not None:
+        trim(0)
+
+
+@functools.cache
+def _malloc_trim() -> Callable[[int], int] | None:
+    try:
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return None
 
 
 def _safely(fn: Callable[..., None], *args: Any) -> None:
