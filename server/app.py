@@ -78,7 +78,7 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
     disk_cache.configure(settings.cache_dir, settings.max_cache_bytes)  # meshes and ground truth too
     records = Records(settings.records_path)
     catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes,
-                           settings.max_cache_bytes)
+                           settings.max_cache_bytes, settings.max_uploaded_scenes)
     runner = MissionRunner(records, settings.missions_dir, mission_factory,
                            sinks=[scene3d] if scene3d is not None else [], max_wall_s=settings.max_mission_wall_s)
     console = Console(settings=settings, records=records, catalog=catalog, runner=runner, scene3d=scene3d)

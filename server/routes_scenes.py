@@ -66,7 +66,7 @@ def scene_preview(name: SceneName, console: ConsoleDep) -> FileResponse:
 
 
 @router.post("", response_model=schemas.SceneSummary, status_code=201, openapi_extra=UPLOAD_FORM,
-             responses=schemas.error_responses(400, 401, 403, 409, 413, 422))
+             responses=schemas.error_responses(400, 401, 403, 409, 413, 422, 507))
 async def upload_scene(request: Request, console: ConsoleDep, _: TokenDep) -> schemas.SceneSummary:
     """Multipart form with field `files`: one scene yaml plus the mesh files it names. The scene is
     validated with the core loader before it is stored in the data dir."""

@@ -60,8 +60,9 @@ class SceneCatalog:
     """Bundled plus uploaded scenes, by name."""
 
     def __init__(self, uploads_dir: Path, cache_dir: Path, max_upload_bytes: int,
-                 max_cache_bytes: int = disk_cache.DEFAULT_MAX_BYTES) -> None:
+                 max_cache_bytes: int = disk_cache.DEFAULT_MAX_BYTES, max_uploaded_scenes: int = 200) -> None:
         self.uploads_dir = Path(uploads_dir)
+        self.max_uploaded_scenes = max_uploaded_scenes
         self.cache_dir = Path(cache_dir)
         self.max_upload_bytes = max_upload_bytes
         self.max_cache_bytes = max_cache_bytes
@@ -194,6 +195,9 @@ class SceneCatalog:
         with self._lock:  # one upload of a name at a time: the others are told it exists (409)
             if name in self._incoming or (self.uploads_dir / name).exists():
                 raise UploadError(f"name: an uploaded scene {name!r} exists already", 409)
+            if len(self.uploaded()) + len(self._incoming) >= self.max_uploaded_scenes:
+                raise UploadError(f"files: this server keeps {self.max_uploaded_scenes} uploaded scenes at most "
+                                  "(max_uploaded_scenes); remove one from its data dir first", 507)
             self._incoming.add(name)
         try:
             return self._store(name, yaml_name, files)

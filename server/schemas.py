@@ -36,6 +36,7 @@ ERROR_MEANINGS = {
          "mission ends.",
     413: "The request body is over its size limit (the limit is named).",
     422: "A value is invalid; `detail` names the field and what was expected.",
+    507: "The server keeps as many uploaded scenes as it may (max_uploaded_scenes); remove one from its data dir.",
 }
 
 

@@ -38,6 +38,7 @@ class Settings(BaseModel):
     default_scene:    the scene the console selects and shows first.
     token:            required on mutating endpoints when `host` is not loopback; None = no check.
     max_upload_bytes: the total size an uploaded scene (yaml plus meshes) may have.
+    max_uploaded_scenes: how many uploaded scenes the data dir keeps (each up to `max_upload_bytes`).
     max_cache_bytes:  what the caches under `data_dir/cache` (meshes, ground truth, previews) may
                       take on disk; the least recently used files are evicted beyond it.
     viser_url:        the URL the browser uses for the 3D view; None = same host, `viser_port`.
@@ -56,6 +57,7 @@ class Settings(BaseModel):
     token: str | None = None
     max_upload_bytes: int = Field(50 * 1024 * 1024, gt=0)
     max_cache_bytes: int = Field(1024**3, gt=0)
+    max_uploaded_scenes: int = Field(200, ge=0)
     viser_url: str | None = None
     max_mission_wall_s: float = Field(3600.0, gt=0, le=7 * 86400)
     allowed_hosts: tuple[str, ...] = ()

@@ -100,6 +100,13 @@ def test_the_cache_stays_within_its_cap(make_client, tmp_path, outside_cache):  
     assert c.get("/api/scenes/s0").json()["reachable_free_volume_m3"] > 10  # evicted, computed again
 
 
+def test_the_number_of_uploaded_scenes_is_capped(make_client):  # noqa: F811
+    c = make_client(max_uploaded_scenes=2)
+    assert [_upload(c, NETWORK_YAML.format(name=f"n{i}", start_x=2)).status_code for i in range(2)] == [201, 201]
+    r = _upload(c, NETWORK_YAML.format(name="n2", start_x=2))
+    assert r.status_code == 507 and "max_uploaded_scenes" in r.json()["detail"]
+
+
 def test_ten_simultaneous_uploads_of_one_name_give_one_201_and_nine_409(client):  # noqa: F811
     text = NETWORK_YAML.format(name="race", start_x=2)
     barrier = threading.Barrier(10)
