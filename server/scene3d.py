@@ -110,8 +110,10 @@ class Scene3D:
         self._cut_z = min(hi, float(scene.start[2]) + 0.7)
         if self.read_only:
             return
-        if self._cut_slider is not None:
-            self._cut_slider.remove()
+        if self._cut_slider is not None:  # one slider for every mission: a removed one stays in viser's buffer
+            self._cut_slider.min, self._cut_slider.max = round(lo, 1), round(hi, 1) + 0.1
+            self._cut_slider.value = round(self._cut_z, 1)
+            return
         self._cut_slider = self.server.gui.add_slider("Ceiling cut (z, m)", min=round(lo, 1), max=round(hi, 1) + 0.1,
                                                       step=0.1, initial_value=round(self._cut_z, 1),
                                                       hint="hide map points above this height")
