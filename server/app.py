@@ -17,14 +17,19 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
+from explorer.common import disk_cache
 from explorer.errors import UnknownNameError, UserError
 from explorer.log import get_logger
 
 from . import routes_missions, routes_scenes, routes_stream, routes_system
+from .body_limit import BodyLimit
 from .deps import Console
+from .guard import RequestGuard, server_names
 from .records import Records
+from .routes_fallback import fallback_route
 from .runner import MissionFactory, MissionRunner, real_mission
 from .scene_catalog import SceneCatalog
+from .schemas import NAME_PATTERN
 from .settings import Settings
 
 log = get_logger(__name__)
@@ -37,6 +42,9 @@ def _field_errors(exc: RequestValidationError) -> str:
     for err in exc.errors():
         loc = [str(p) for p in err.get("loc", ()) if p not in ("body", "query", "path")]
         msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
+        if err.get("type") == "string_pattern_mismatch" and (err.get("ctx") or {}).get("pattern") == NAME_PATTERN:
+            shown = str(err.get("input", ""))[:40]
+            msg = f"expected a name of letters, digits, '-' and '_' (at most 64), got {shown!r}"
         parts.append(f"{'.'.join(loc) or 'request'}: {msg}")
     return "; ".join(parts)
 
@@ -67,10 +75,12 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
     `scene3d` is the viser scene (server.scene3d.Scene3D) or None; `warm_scene` computes the default
     scene's ground truth and preview in the background so the first page load is quick."""
     settings.ensure_dirs()
+    disk_cache.configure(settings.cache_dir, settings.max_cache_bytes)  # meshes and ground truth too
     records = Records(settings.records_path)
-    catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes)
+    catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes,
+                           settings.max_cache_bytes, settings.max_uploaded_scenes)
     runner = MissionRunner(records, settings.missions_dir, mission_factory,
-                           sinks=[scene3d] if scene3d is not None else [])
+                           sinks=[scene3d] if scene3d is not None else [], max_wall_s=settings.max_mission_wall_s)
     console = Console(settings=settings, records=records, catalog=catalog, runner=runner, scene3d=scene3d)
 
     @asynccontextmanager
@@ -79,6 +89,7 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
             threading.Thread(target=_warm, args=(catalog, settings.default_scene), daemon=True).start()
         yield
         runner.shutdown()
+        disk_cache.configure(None)
 
     # The stock Swagger page loads its scripts from a CDN; this machine is offline, so /docs is a small
     # page of our own (web/apidocs.html) that renders /openapi.json.
@@ -90,12 +101,51 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
         return FileResponse(WEB_DIR / "apidocs.html", media_type="text/html")
 
     app.state.console = console
+    _truthful_openapi(app, settings)
+    app.add_middleware(BodyLimit, upload_bytes=settings.max_upload_bytes)
+    app.add_middleware(RequestGuard, names=server_names(settings.host, settings.allowed_hosts))  # outermost
     _install_error_handlers(app)
     for module in (routes_system, routes_scenes, routes_stream, routes_missions):  # stream before {filename}
         app.include_router(module.router)
+    app.router.routes.append(fallback_route(app.openapi, [routes_missions.unknown_file_detail]))
     if WEB_DIR.is_dir():
         app.mount("/", StaticFiles(directory=WEB_DIR, html=True), name="web")
     return app
+
+
+MUTATING = ("post", "put", "patch", "delete")
+
+
+def _truthful_openapi(app: FastAPI, settings: Settings) -> None:
+    """FastAPI's schema, corrected where it does not say what this API does. It declares a 422 of its
+    own validation-error shape (a list) for every operation with a path parameter; every operation that
+    can answer 422 declares our `{"detail": "..."}` instead, so the rest are removed with that shape.
+    When this server requires the token (off loopback), every mutating operation says so: it takes
+    `Authorization: Bearer <token>` or `X-Explorer-Token: <token>`; on loopback none is declared."""
+    build = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is not None:
+            return app.openapi_schema
+        schema = build()
+        for item in schema.get("paths", {}).values():
+            for method, operation in item.items():
+                responses = operation.get("responses", {})
+                if "HTTPValidationError" in str(responses.get("422", "")):
+                    del responses["422"]
+                if settings.requires_token and method in MUTATING:
+                    operation["security"] = [{"bearer": []}, {"header": []}]
+        components = schema.setdefault("components", {})
+        for name in ("HTTPValidationError", "ValidationError"):
+            components.get("schemas", {}).pop(name, None)
+        if settings.requires_token:
+            components["securitySchemes"] = {
+                "bearer": {"type": "http", "scheme": "bearer", "description": "the token `explorer serve` printed"},
+                "header": {"type": "apiKey", "in": "header", "name": "X-Explorer-Token"},
+            }
+        return schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
 
 
 def _warm(catalog: SceneCatalog, name: str) -> None:

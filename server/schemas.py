@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from explorer.mission.config import STRATEGIES
 
 MissionLifecycle = Literal["running", "finished", "aborted", "failed", "interrupted"]
 RegionState = Literal["current", "explored", "unexplored", "infeasible"]
@@ -18,7 +20,29 @@ TABLE_I_COLUMNS = (
 
 
 class ErrorOut(BaseModel):
+    """Every error answer: `detail` is one line naming the field or header and what was expected."""
+
     detail: str
+
+
+ERROR_MEANINGS = {
+    400: "A malformed request: a Host header that is not this server's name, a Content-Length that is not "
+         "a number, a Last-Event-ID that is not an event number, a body that is not multipart.",
+    401: "The token is missing or wrong (required when the server listens off loopback).",
+    403: "The request came from a page of another web origin (Origin / Sec-Fetch-Site), which may not change "
+         "anything here.",
+    404: "No such scene, mission, file or layer.",
+    409: "A conflict: a mission is still flying, a scene of that name exists, a file is written when its "
+         "mission ends.",
+    413: "The request body is over its size limit (the limit is named).",
+    422: "A value is invalid; `detail` names the field and what was expected.",
+    507: "The server keeps as many uploaded scenes as it may (max_uploaded_scenes); remove one from its data dir.",
+}
+
+
+def error_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """The `responses` of a route for the error `codes` it may answer, each `{"detail": "..."}`."""
+    return {code: {"model": ErrorOut, "description": ERROR_MEANINGS[code]} for code in codes}
 
 
 class Health(BaseModel):
@@ -64,18 +88,36 @@ class SceneDetail(SceneSummary):
     ground_truth_resolution_m: float | None
 
 
+NAME_PATTERN = r"^[A-Za-z0-9_-]{1,64}$"
+SPEED_RANGE = (0.1, 10000.0)  # below it a mission's clock crawls (1e-38 held the runner for minutes)
+Strategy = Literal[STRATEGIES]  # type: ignore[valid-type]
+_SPEED_SCHEMA: dict[str, Any] = {"anyOf": [
+    {"const": 0}, {"type": "number", "minimum": SPEED_RANGE[0], "maximum": SPEED_RANGE[1]}, {"type": "null"}]}
+
+
 class MissionCreate(BaseModel):
     """A mission request. Give a scene `preset` or a `budget_s` (or neither: battery only).
-    `speed`: simulated seconds per wall second (1 = real time); null or 0 = as fast as possible."""
+    `speed`: simulated seconds per wall second (1 = real time), from 0.1 to 10000; null or 0 = as fast
+    as possible."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True, json_schema_extra={
+        "not": {"required": ["preset", "budget_s"], "properties": {"preset": {"type": "string"},
+                                                                  "budget_s": {"type": "number"}}}})
 
-    scene: str = Field(min_length=1, max_length=64)
-    strategy: str = "semantic"
-    preset: str | None = None
-    budget_s: float | None = Field(None, gt=0, le=86400)
-    speed: float | None = Field(None, ge=0, le=10000)
+    scene: str = Field(pattern=NAME_PATTERN)
+    strategy: Strategy = "semantic"  # type: ignore[assignment]
+    preset: str | None = Field(None, pattern=NAME_PATTERN)
+    budget_s: float | None = Field(None, ge=0.001, le=86400)
+    speed: float | None = Field(None, json_schema_extra=_SPEED_SCHEMA)
     seed: int = Field(0, ge=0, le=2**31 - 1)
+
+    @field_validator("speed")
+    @classmethod
+    def _speed_in_range(cls, value: float | None) -> float | None:
+        if value is None or value == 0 or SPEED_RANGE[0] <= value <= SPEED_RANGE[1]:
+            return value
+        raise ValueError(f"expected 0 or null (as fast as possible) or a factor from {SPEED_RANGE[0]:g} to "
+                         f"{SPEED_RANGE[1]:g}, got {value:g}")
 
     @model_validator(mode="after")
     def _preset_or_budget(self) -> MissionCreate:
@@ -187,5 +229,5 @@ class LayerOut(BaseModel):
 
 
 class LayerUpdate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
     visible: bool
