@@ -1,5 +1,5 @@
 """The real console in headless Chromium (Playwright, /usr/bin/chromium; no browser is downloaded):
-open it, load `tjunction`, start a real mission, watch the status and the graph change, click a
+open it, load `mine`, start a real mission, watch the status and the graph change, click a
 region and read why it was or was not chosen, abort. Screenshots of the console and of the 3D view
 go to test-artifacts/."""
 
@@ -100,7 +100,7 @@ def test_console_start_watch_inspect_abort(console_url, new_page):
     page.goto(console_url["console"])
     expect = playwright_api.expect
     expect(page.locator("#server-badge")).to_have_text("online", timeout=20_000)
-    page.select_option("#scene-select", "tjunction")
+    page.select_option("#scene-select", "mine")  # a mission of minutes at 1x: still flying when Abort is clicked
     expect(page.locator("#scene-facts")).to_contain_text("reachable free", timeout=30_000)
     expect(page.locator("#scene-preview")).to_be_visible(timeout=30_000)
 
