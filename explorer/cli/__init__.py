@@ -29,6 +29,7 @@ COMMAND_MODULES = (
     "explorer.cli.reason_cmds",
     "explorer.cli.run_cmds",
     "explorer.cli.bench_cmds",
+    "explorer.cli.params_cmd",
 )
 PLUGIN_GROUP = "explorer.commands"
 

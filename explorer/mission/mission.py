@@ -82,8 +82,8 @@ def assemble(scene: Scene, config: MissionConfig) -> tuple[WorldModel, Explorati
     home = np.asarray(scene.start, dtype=np.float64).copy()
     sensor = ToFSensor(scene, seed=config.seed)
     drone = Drone(home.copy(), spec, home=home.copy())
-    vmap = VoxelMap(scene.bounds_min, scene.bounds_max)
-    world = WorldModel.create(vmap, spec.radius_m, sensor.spec.range_m, policy.world)
+    vmap = VoxelMap(scene.bounds_min, scene.bounds_max, policy.occupancy)
+    world = WorldModel.create(vmap, spec.radius_m, sensor.spec.range_m, policy.world, policy.regions)
     planner = MotionPlanner(vmap, spec.radius_m, planner=config.planner,
                             time_limit_s=policy.navigation.planning_time_s or 0.5, seed=config.seed,
                             deterministic=config.think_time_s is not None)

@@ -4,10 +4,15 @@ measurement that chose it (docs/parameters.md lists them all). A mission carries
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 from dataclasses import dataclass, field
+from typing import Any
 
 from explorer.knowledge import TourParams
+from explorer.mapping import OccupancyParams
 from explorer.planning import NavParams
+from explorer.regions import RegionParams
 from explorer.world import WorldParams
 
 
@@ -114,3 +119,37 @@ class MissionPolicy:
                                                                     planning_time_s=0.5))
     world: WorldParams = field(default_factory=WorldParams)
     tour: TourParams = field(default_factory=TourParams)
+    occupancy: OccupancyParams = field(default_factory=OccupancyParams)
+    regions: RegionParams = field(default_factory=RegionParams)
+
+
+def policy_markdown(policy: MissionPolicy | None = None) -> str:
+    """Every tuned number of `policy` (the defaults by default) as Markdown: per policy its class's
+    docstring (units, and the measurements that chose them) and a table of its fields. This is
+    docs/parameters.md; `explorer params` prints it."""
+    policy = policy or MissionPolicy()
+    out = ["# Parameters", "",
+           "Every tuned number of a mission, by policy: `MissionConfig.policy` holds them (a frozen",
+           "dataclass each; `explorer.mission.policy`). Made by `explorer params`, which prints the",
+           "defaults; each policy's text says what its numbers mean, their units and what chose them.", ""]
+    for f in dataclasses.fields(policy):
+        out += _group(f.name, getattr(policy, f.name))
+    return "\n".join(out).rstrip() + "\n"
+
+
+def _group(name: str, params: Any) -> list[str]:
+    cls = type(params)
+    lines = [f"## `{name}`: {cls.__name__}", "", "```text", inspect.cleandoc(cls.__doc__ or ""), "```", "",
+             "| field | default |", "|---|---|"]
+    nested = []
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if dataclasses.is_dataclass(value):
+            nested.append((f"{name}.{f.name}", value))
+            lines.append(f"| `{f.name}` | see `{name}.{f.name}` below |")
+        else:
+            lines.append(f"| `{f.name}` | `{value!r}` |")
+    lines.append("")
+    for sub_name, sub in nested:
+        lines += _group(sub_name, sub)
+    return lines

@@ -13,7 +13,7 @@ from explorer.common.scan import Scan
 from explorer.knowledge import SemanticGraph
 from explorer.log import get_logger
 from explorer.mapping import FrontierTracker, SurfaceMemory, VoxelMap
-from explorer.regions import RegionTracker
+from explorer.regions import RegionParams, RegionTracker
 from explorer.world.hazards import HazardMemory
 from explorer.world.sensing import ClosestApproach, ScanOrigins
 
@@ -56,12 +56,12 @@ class WorldModel:
 
     @classmethod
     def create(cls, vmap: VoxelMap, robot_radius_m: float, sensor_range_m: float,
-               params: WorldParams | None = None) -> WorldModel:
+               params: WorldParams | None = None, region_params: RegionParams | None = None) -> WorldModel:
         """An empty world model over `vmap` for a drone of `robot_radius_m` with a camera of
         `sensor_range_m` (metres)."""
         params = params or WorldParams()
         return cls(vmap=vmap, frontiers=FrontierTracker(vmap), surfaces=SurfaceMemory.for_map(vmap),
-                   regions=RegionTracker(vmap, robot_radius_m, sensor_range_m),
+                   regions=RegionTracker(vmap, robot_radius_m, sensor_range_m, region_params),
                    hazards=HazardMemory(cell_m=params.hazard_cell_m,
                                         margin_m=params.hazard_margin_m(robot_radius_m)),
                    scan_origins=ScanOrigins(params.scan_origin_spacing_m))
