@@ -164,4 +164,8 @@ def mesh_network(
         mesh = trimesh.Trimesh(moved, mesh.faces, process=False)
     log.debug("meshed network: %d tunnels, %d chambers -> %d triangles", len(spec.tunnels),
               len(spec.chambers), len(mesh.faces))
-    return np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
+    # Vertices at float32 precision: the mesh cache keeps them as a float32 PLY, and a fresh mesh must be
+    # the same as a cached one to the bit, or a mission's rays (and so its flight) would depend on
+    # whether the cache was warm (they did: up to 4.5e-7 m apart, and a pinned mission flew another way).
+    vertices = np.asarray(mesh.vertices, dtype=np.float32).astype(np.float64)
+    return vertices, np.asarray(mesh.faces, dtype=np.int64)
