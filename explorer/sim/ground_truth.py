@@ -1,22 +1,29 @@
 """Ground truth of a scene, for scoring only: which free space the robot can reach and which of it is
 feasible. Nothing the drone decides may read this module.
 
-Method (resolution `res`, default 0.2 m, robot radius `r`), on the voxel grid over the scene bounds:
+Robot-aware: a robot centre counts only where the drone may fly it, at least the flight clearance `c`
+from every wall: the robot's radius plus the margins its planner keeps (`flight_clearance_m`, the same
+sum as `explorer.planning.validity.ValidityChecker.required_clearance_m`: radius + safety margin + half
+a map voxel). A crevice the sphere would fit but the planner never enters is not counted as space to
+explore; only the part of it within reach of a flyable centre is.
+
+Method (resolution `res`, default 0.2 m, flight clearance `c`), on the voxel grid over the scene bounds:
 1. The distance from each voxel centre to the wall mesh (open3d `compute_distance`), evaluated
    coarse-to-fine: a 1.6 m cell whose centre distance decides all of its voxels is not refined
    (the distance is 1-Lipschitz), so only voxels near walls are queried one by one. Each voxel is
-   classed CLEAR (distance >= r: a robot centre fits), NEAR (res/2 < distance < r) or WALL (<= res/2).
+   classed CLEAR (distance >= c: a robot centre may be flown there), NEAR (res/2 < distance < c) or
+   WALL (<= res/2).
 2. Reachable robot centres: the 6-connected component of CLEAR voxels that holds `start`.
    No signed distance is used (meshes may be open); walls stop the flood because they are WALL.
-3. Reachable free space = the swept free space: voxels within `r + 2 res` of a reachable centre that
+3. Reachable free space = the swept free space: voxels within `c + 2 res` of a reachable centre that
    lie inside the walls. "Inside" is the 6-connected component of NEAR/CLEAR voxels holding `start`
    (a step between two voxels farther than res/2 from every wall cannot cross one), plus the WALL
    voxels next to it whose centre a ray from that neighbour reaches without crossing a wall. The extra
-   `2 res` over the radius makes up for the grid quantising the reachable centres; a closed box
+   `2 res` over the clearance makes up for the grid quantising the reachable centres; a closed box
    gives its volume within about 1 %.
 4. Feasible: the same from the reachable centres that avoid every blocking hazard box (flammable gas,
    or vision other than clear), minus the voxels inside those boxes. Space behind a passage narrower
-   than the robot is not reachable at all, so it is not feasible either.
+   than twice the flight clearance is not reachable at all, so it is not feasible either.
 """
 
 from __future__ import annotations
@@ -44,6 +51,14 @@ _SIX = ndimage.generate_binary_structure(3, 1)
 _CUBE = ndimage.generate_binary_structure(3, 3)
 _CACHE: dict[str, GroundTruth] = {}
 _CACHE_SIZE = 8
+SAFETY_MARGIN_M = 0.1  # the planner's default (ValidityChecker.safety_margin_m)
+
+
+def flight_clearance_m(radius_m: float, map_resolution_m: float, safety_margin_m: float = SAFETY_MARGIN_M) -> float:
+    """Least distance (metres) from a wall at which the drone's planner lets its centre be: the robot's
+    radius, the planner's safety margin and half a map voxel of discretisation allowance, as
+    `ValidityChecker.required_clearance_m` sums them (less its float16 epsilon)."""
+    return float(radius_m) + float(safety_margin_m) + 0.5 * float(map_resolution_m)
 
 
 @dataclass
@@ -53,7 +68,7 @@ class GroundTruth:
 
     origin: np.ndarray
     resolution_m: float
-    reachable: np.ndarray  # reachable free space (swept by the robot, inside the walls)
+    reachable: np.ndarray  # reachable free space (swept by the flown robot, inside the walls)
     feasible: np.ndarray  # the part of it reachable without entering a blocking hazard
     reachable_centres: np.ndarray  # voxels where the robot's centre can be, reachable from start
     feasible_centres: np.ndarray
@@ -63,6 +78,7 @@ class GroundTruth:
     reachable_free_volume_m3: float
     feasible_free_volume_m3: float
     interior_volume_m3: float
+    clearance_m: float = 0.0  # the flight clearance the centres keep from walls (module docstring)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -288,36 +304,42 @@ def _scene_key(scene: Scene, res: float) -> str:
     return h.hexdigest()
 
 
-def compute_ground_truth(scene: Scene, resolution_m: float = 0.2, disk_cache: bool = True) -> GroundTruth:
-    """The reachable and feasible free space of `scene`, cached per scene content and resolution in
-    memory and (`disk_cache`) on disk across processes (`explorer.sim.truth_cache`). A grid of more
-    voxels than the scene limit `max_truth_voxels` is refused (UserError naming the resolution): the
-    loader checked the scene at the map's resolution, a finer one may still be too much."""
+def compute_ground_truth(scene: Scene, resolution_m: float = 0.2, disk_cache: bool = True,
+                         clearance_m: float | None = None) -> GroundTruth:
+    """The reachable and feasible free space of `scene`, cached per scene content, resolution and
+    clearance in memory and (`disk_cache`) on disk across processes (`explorer.sim.truth_cache`). A grid
+    of more voxels than the scene limit `max_truth_voxels` is refused (UserError naming the resolution):
+    the loader checked the scene at the map's resolution, a finer one may still be too much.
+
+    clearance_m: how far from walls a robot centre must stay to count (metres); default
+    `flight_clearance_m(radius, resolution_m)`, the planner's clearance on a map of that resolution.
+    The bare radius gives what the sphere alone could reach (the figure before flight clearance)."""
     usable = resolution_m > 0 and resolution_m != float("inf")
     voxels = truth_voxels(scene.bounds_min, scene.bounds_max, resolution_m) if usable else float("inf")
     if voxels > DEFAULT_LIMITS.max_truth_voxels:
         raise UserError(f"resolution_m: {resolution_m:g} m voxels over the bounds of {scene.name} make "
                         f"{voxels:.3g} voxels, more than the limit of {DEFAULT_LIMITS.max_truth_voxels} "
                         "(max_truth_voxels)")
-    key = _scene_key(scene, resolution_m)
+    clearance = flight_clearance_m(scene.robot.radius_m, resolution_m) if clearance_m is None else float(clearance_m)
+    key = _scene_key(scene, resolution_m) + f"-c{clearance:.6f}"
     if key in _CACHE:
         return _CACHE[key]
     cached = truth_cache.load(key) if disk_cache else None
     if cached is not None:
-        gt = GroundTruth(**cached)
+        gt = GroundTruth(**cached, clearance_m=clearance)
     else:
-        gt = _compute(scene, resolution_m)
+        gt = _compute(scene, resolution_m, clearance)
         if disk_cache:
-            truth_cache.store(key, {name: getattr(gt, name) for name in _FIELDS})
+            truth_cache.store(key, {name: getattr(gt, name) for name in _FIELDS if name != "clearance_m"})
     if len(_CACHE) >= _CACHE_SIZE:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = gt
     return gt
 
 
-def _compute(scene: Scene, resolution_m: float) -> GroundTruth:
+def _compute(scene: Scene, resolution_m: float, clearance_m: float) -> GroundTruth:
     """The ground truth from the mesh, steps 1-4 of the module docstring (uncached)."""
-    res, radius = float(resolution_m), float(scene.robot.radius_m)
+    res, clearance = float(resolution_m), float(clearance_m)
     origin = np.asarray(scene.bounds_min, dtype=np.float64)
     shape = _grid_shape(scene, res)
     rc = o3d.t.geometry.RaycastingScene()
@@ -329,7 +351,7 @@ def _compute(scene: Scene, resolution_m: float) -> GroundTruth:
         def region(points: np.ndarray, margin_m: float) -> np.ndarray:
             return point_in_network(spec, points, bounds, margin_m=-(margin_m + spec.roughness_m))
 
-    classes, walls = classify_voxels(rc, origin, shape, res, radius, region)
+    classes, walls = classify_voxels(rc, origin, shape, res, clearance, region)
     for axis in range(3):  # the last voxel layer may poke out of the bounds: counted, never flooded through
         beyond = origin[axis] + (np.arange(shape[axis]) + 0.5) * res > scene.bounds_max[axis] + 1e-6
         index = [slice(None)] * 3
@@ -341,7 +363,7 @@ def _compute(scene: Scene, resolution_m: float) -> GroundTruth:
     clear = classes == CLEAR
     interior = _component_at(clear | (classes == NEAR), seed)
     hazard = hazard_mask(scene, origin, shape, res)
-    reach_m = radius + 2 * res
+    reach_m = clearance + 2 * res
     centres = _component_at(clear, seed)
     feasible_centres = _component_at(clear & ~hazard, seed)
     reachable, reachable_m3 = swept_free_space(centres, classes, walls, interior, origin, res, reach_m, rc)
@@ -353,5 +375,5 @@ def _compute(scene: Scene, resolution_m: float) -> GroundTruth:
         feasible_centres=feasible_centres, interior=interior, hazard=hazard,
         reachable_free_volume_m3=reachable_m3,
         feasible_free_volume_m3=feasible_m3,
-        interior_volume_m3=interior_m3,
+        interior_volume_m3=interior_m3, clearance_m=clearance,
     )
