@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,12 +12,13 @@ import yaml
 from explorer.cli.args import dumps, int_in, number_in, output_file, output_folder
 from explorer.errors import UserError
 from explorer.scene import list_scenes, load_scene, resolve_scene_path
+from explorer.scene.format import NAME_PATTERN
 from explorer.scene.generator import SIZES, generate_scene, write_scene
 from explorer.scene.model import Scene
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    scenes = subparsers.add_parser("scenes", help="list the bundled scenes")
+    scenes = subparsers.add_parser("scenes", help="list the bundled scenes and the corpus (corpus:NAME)")
     scenes.add_argument("--json", action="store_true", help="print the names and descriptions as JSON")
     scenes.set_defaults(handler=cmd_scenes)
 
@@ -49,6 +51,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     gen.add_argument("-o", "--output", required=True, metavar="DIR", type=output_folder)
     gen.set_defaults(handler=cmd_generate)
 
+    imp = sub.add_parser("import", help="turn a wall mesh (PLY, OBJ, STL, GLB, DAE) into a scene folder")
+    imp.add_argument("mesh", metavar="MESH", help="the wall mesh file")
+    imp.add_argument("--start", default=None, metavar="X,Y,Z",
+                     help="home, metres in the scene frame (default: the roomiest point inside the mesh)")
+    imp.add_argument("--up", choices=("z", "y", "x"), default=None,
+                     help="the mesh's up axis (default: as the file says; glTF y, COLLADA its <up_axis>, else z)")
+    imp.add_argument("--units", default=None, metavar="UNIT", help="m, cm, mm, ft, in or metres per unit "
+                     "(default: as the file says, COLLADA its <unit>, else metres)")
+    imp.add_argument("--name", default=None, help="scene name (default: from the file name)")
+    imp.add_argument("-o", "--output", required=True, metavar="DIR")
+    imp.set_defaults(handler=cmd_import)
+
 
 def _help(parser: argparse.ArgumentParser) -> int:
     parser.print_help()
@@ -70,6 +84,16 @@ def cmd_scenes(args: argparse.Namespace) -> int:
         return 0
     for item in listing:
         print(f"{item['name']:<16} {item['description']}")
+    from explorer.scene.corpus import is_built, load_catalogue, load_splits
+
+    entries = load_catalogue()
+    if entries:
+        splits = load_splits()
+        split_of = {n: split for split, names in splits.items() for n in names}
+        print("\ncorpus (use as corpus:NAME; `python scripts/fetch_corpus.py` fetches the mesh scenes):")
+        for name, entry in entries.items():
+            status = "" if is_built(entry) else " [not fetched]"
+            print(f"corpus:{name:<24} {split_of.get(name, '-'):<7} {entry.description}{status}")
     return 0
 
 
@@ -157,6 +181,48 @@ def cmd_mesh(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise UserError(f"cannot write {out}: {exc}") from None
     print(f"wrote {out} ({len(scene.faces)} triangles)")
+    return 0
+
+
+def _parse_start(text: str | None) -> np.ndarray | None:
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(np.isfinite(values)):
+        raise UserError(f"--start: expected X,Y,Z in metres (three numbers), got {text!r}")
+    return np.array(values)
+
+
+def _parse_units(text: str | None) -> str | float | None:
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        return text
+    if not value > 0:
+        raise UserError(f"--units: expected a positive number of metres per unit or a unit name, got {text!r}")
+    return value
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    from explorer.scene.importer import import_mesh
+
+    if args.name is not None and not NAME_PATTERN.match(args.name):
+        raise UserError(f"--name: expected letters, digits, '-' and '_', got {args.name!r}")
+    result = import_mesh(args.mesh, args.output, start=_parse_start(args.start), up=args.up,
+                         units=_parse_units(args.units), name=args.name)
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    leak = result.leak_message()
+    if leak:
+        print(f"warning: {leak}", file=sys.stderr)
+    where = ", ".join(f"{v:.2f}" for v in result.start)
+    room = "" if result.start_clearance_m is None else f" ({result.start_clearance_m:.1f} m from the nearest wall)"
+    print(f"wrote {result.scene_yaml}: start [{where}]{room}")
     return 0
 
 
