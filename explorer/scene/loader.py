@@ -1,10 +1,11 @@
 """Finding, reading and meshing scenes: `load_scene(name_or_path) -> Scene`, `list_scenes()`.
 
 A scene is a bundled name (a folder under the repository's `scenes/`, or under a folder listed in
-the `EXPLORER_SCENES_DIR` environment variable, `os.pathsep`-separated), a folder holding
-`scene.yaml`, or a path to a yaml file. Procedural networks are meshed once per spec and cached, in
-memory (the most recent, up to MESH_MEMO_BYTES) and as a .ply under `meshes/` in the caches' shared
-folder (`explorer.common.disk_cache`, size-capped), when writable. `cache=False` loads a scene without
+the `EXPLORER_SCENES_DIR` environment variable, `os.pathsep`-separated), `corpus:NAME` for a scene of
+the corpus (`explorer.scene.corpus`), a folder holding `scene.yaml`, or a path to a yaml file.
+Procedural networks are meshed once per spec and cached, in memory (the most recent, up to
+MESH_MEMO_BYTES) and as a .ply under `meshes/` in the caches' shared folder
+(`explorer.common.disk_cache`, size-capped), when writable. `cache=False` loads a scene without
 reading or leaving anything in either (a server validating an upload it may refuse).
 """
 
@@ -26,6 +27,7 @@ from explorer.common import disk_cache
 from explorer.errors import SceneError, UnknownNameError
 from explorer.log import get_logger
 from explorer.scene import network as network_mesher
+from explorer.scene.corpus import CORPUS_PREFIX, corpus_scene_path
 from explorer.scene.format import (
     DEFAULT_MISSIONS,
     NAME_PATTERN,
@@ -68,6 +70,9 @@ def list_scenes() -> list[str]:
 
 def resolve_scene_path(name_or_path: str | Path) -> Path:
     """The scene.yaml a name or path refers to. Raises UnknownNameError / SceneError."""
+    text = str(name_or_path)
+    if text.startswith(CORPUS_PREFIX):
+        return corpus_scene_path(text[len(CORPUS_PREFIX):])
     path = Path(name_or_path).expanduser()
     if path.is_dir():
         if not (path / "scene.yaml").is_file():
@@ -75,7 +80,6 @@ def resolve_scene_path(name_or_path: str | Path) -> Path:
         return path / "scene.yaml"
     if path.is_file():
         return path
-    text = str(name_or_path)
     if NAME_PATTERN.match(text):
         for folder in scene_dirs():
             candidate = folder / text / "scene.yaml"
