@@ -1,0 +1,185 @@
+"""The corpus benchmark (`explorer bench --corpus`): every strategy on every scene of a corpus split,
+with no budget (the battery only), one whole mission per worker process.
+
+Per mission it measures what completion is judged by: coverage of the feasible space, the end reason,
+the frontier left in the drone's own map at the end (and how much of it lies where the drone could
+have flown and seen, by ground truth: scoring only), home, hazards entered, path length, time, and
+pacing (`pacing_count`).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from explorer.common.events import Event, MapUpdateEvent, PlanEvent
+
+PACING_RADIUS_M = 1.0  # a flight whose goal is this close to an earlier flight's goal ...
+PACING_GAIN_M3 = 0.5  # ... and that added less than this to the known volume, is pacing
+EARLY_COVERAGE = 0.95  # an `explored` end below this coverage (or with reachable frontier left) is early
+
+
+@dataclass(frozen=True)
+class Flight:
+    """One planned flight: `goal` (3,) metres, simulated `time_s` of its plan, and `gain_m3`, the known
+    volume (free + occupied) the map gained from this plan to the next one (or to the end)."""
+
+    goal: tuple[float, float, float]
+    time_s: float
+    gain_m3: float
+
+
+def flights_from_events(events: Iterable[Event]) -> list[Flight]:
+    """The flights of a mission's events: every PlanEvent with an exact plan starts one; the known volume
+    is read from the MapUpdateEvents."""
+    known = 0.0
+    open_flight: tuple[tuple[float, float, float], float, float] | None = None
+    out: list[Flight] = []
+    for event in events:
+        if isinstance(event, MapUpdateEvent):
+            known = float(event.free_volume_m3 + event.occupied_volume_m3)
+        elif isinstance(event, PlanEvent) and event.status == "EXACT":
+            if open_flight is not None:
+                out.append(Flight(open_flight[0], open_flight[1], known - open_flight[2]))
+            goal = tuple(float(v) for v in np.asarray(event.goal, dtype=np.float64).reshape(3))
+            open_flight = (goal, float(event.time_s), known)  # type: ignore[assignment]
+    if open_flight is not None:
+        out.append(Flight(open_flight[0], open_flight[1], known - open_flight[2]))
+    return out
+
+
+def pacing_count(flights: list[Flight], radius_m: float = PACING_RADIUS_M, gain_m3: float = PACING_GAIN_M3) -> int:
+    """Flights whose goal lies within `radius_m` of an earlier flight's goal and that gained less than
+    `gain_m3` of known volume: the drone went back to where it had already been sent, for nothing."""
+    count = 0
+    goals = np.array([f.goal for f in flights], dtype=np.float64).reshape(-1, 3)
+    for i, flight in enumerate(flights):
+        if i and flight.gain_m3 < gain_m3 and np.min(np.linalg.norm(goals[:i] - goals[i], axis=1)) <= radius_m:
+            count += 1
+    return count
+
+
+@dataclass
+class CorpusRow:
+    """One mission of the corpus benchmark. Volumes m3, times simulated seconds, lengths metres."""
+
+    scene: str
+    split: str
+    strategy: str
+    seed: int = 0
+    coverage: float = 0.0
+    end_reason: str = ""
+    explored_early: bool = False
+    frontier_voxels_left: int = 0
+    frontier_voxels_reachable: int = 0  # of them, in the feasible space by ground truth (scoring only)
+    returned_home: bool = False
+    hazards_entered: int = 0  # blocking hazard boxes the trajectory passed through
+    entered_infeasible: bool = False
+    path_length_m: float = 0.0
+    exploration_time_s: float = 0.0
+    battery_left_s: float = 0.0
+    flights: int = 0
+    pacing_count: int = 0
+    feasible_m3: float = 0.0
+    wall_time_s: float = 0.0
+    error: str = ""
+    extra: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def hazards_entered(trajectory: np.ndarray, scene, step_m: float = 0.1) -> int:
+    """How many of the scene's blocking hazard boxes the (k, 4) trajectory (t, x, y, z) passed through."""
+    from explorer.sim.ground_truth import blocks_robot
+
+    pts = np.asarray(trajectory, dtype=np.float64).reshape(-1, 4)[:, 1:]
+    if not len(pts):
+        return 0
+    samples = [pts[:1]]
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step_m)))
+        samples.append(a + (b - a) * (np.arange(1, n + 1)[:, None] / n))
+    every = np.vstack(samples)
+    return sum(1 for hz in scene.hazards if blocks_robot(hz) and bool(hz.box.contains(every).any()))
+
+
+def _observe(events: Iterator[Event]) -> Iterator[Event]:
+    """Only the events pacing needs are kept (a scan event holds a point cloud)."""
+    for event in events:
+        if isinstance(event, MapUpdateEvent | PlanEvent):
+            yield event
+
+
+def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
+    """One whole mission of corpus scene `job[0]` (split job[1], strategy job[2], seed job[3]); the
+    worker's entry point. A scene that cannot be loaded gives a row with its `error`."""
+    from explorer.errors import UserError
+    from explorer.mission.config import MissionConfig
+    from explorer.mission.mission import Mission
+    from explorer.scene import load_scene
+
+    name, split, strategy, seed = job
+    row = CorpusRow(scene=name, split=split, strategy=strategy, seed=seed)
+    t0 = time.perf_counter()
+    try:
+        scene = load_scene(f"corpus:{name}")
+    except UserError as exc:
+        row.error = str(exc)
+        return row
+    mission = Mission(scene, MissionConfig(strategy=strategy, budget_s=None, seed=seed))
+    kept = list(_observe(mission.run()))
+    m = mission.metrics()
+    truth = mission.truth
+    ctx = mission.ctx
+    idx = ctx.frontiers.frontier_voxel_indices()
+    points = np.asarray(ctx.vmap.index_to_world(idx), dtype=np.float64).reshape(-1, 3)
+    reachable = int(np.count_nonzero(truth.is_feasible_at(points))) if len(points) else 0
+    flights = flights_from_events(kept)
+    row.coverage, row.end_reason, row.returned_home = m.coverage, m.end_reason, m.returned_home
+    row.frontier_voxels_left, row.frontier_voxels_reachable = int(len(idx)), reachable
+    row.explored_early = m.end_reason.startswith("explored") and (m.coverage < EARLY_COVERAGE or reachable > 0)
+    row.hazards_entered = hazards_entered(mission.trajectory, scene)
+    row.entered_infeasible = m.entered_hazard
+    row.path_length_m, row.exploration_time_s, row.battery_left_s = m.path_length_m, m.exploration_time_s, \
+        m.battery_left_s
+    row.flights, row.pacing_count = len(flights), pacing_count(flights)
+    row.feasible_m3 = float(truth.feasible_free_volume_m3)
+    row.wall_time_s = time.perf_counter() - t0
+    return row
+
+
+def _expected_cost(name: str) -> int:
+    """A rank of how long a scene's missions take: generated small, medium, mesh scenes, large."""
+    for rank, prefix in enumerate(("gen-small-", "gen-medium-")):
+        if name.startswith(prefix):
+            return rank
+    return 3 if name.startswith("gen-large-") else 2
+
+
+def corpus_jobs(names_by_split: dict[str, list[str]], strategies: tuple[str, ...], seeds: int = 1
+                ) -> list[tuple[str, str, str, int]]:
+    """(scene, split, strategy, seed) for every scene of every split given, every strategy and seed; the
+    quick scenes first, so that a long run stopped part way has flown the most missions."""
+    jobs = [(name, split, strategy, seed) for split, names in names_by_split.items() for name in names
+            for strategy in strategies for seed in range(seeds)]
+    return sorted(jobs, key=lambda job: _expected_cost(job[0]))
+
+
+def run_corpus_bench(jobs: list[tuple[str, str, str, int]], workers: int = 1,
+                     progress: Callable[[CorpusRow], None] | None = None) -> list[CorpusRow]:
+    """Fly every job, one fresh process per mission (as `explorer.bench.missions.run_bench` does)."""
+    rows: list[CorpusRow] = []
+    if not jobs:
+        return rows
+    with multiprocessing.get_context("spawn").Pool(max(1, workers), maxtasksperchild=1) as pool:
+        for row in pool.imap_unordered(fly_corpus_one, jobs):
+            rows.append(row)
+            if progress:
+                progress(row)
+    order = {job: i for i, job in enumerate(jobs)}
+    return sorted(rows, key=lambda r: order[(r.scene, r.split, r.strategy, r.seed)])

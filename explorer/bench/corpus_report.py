@@ -1,0 +1,72 @@
+"""Writes the corpus benchmark's results: `corpus_table.md` (one row per mission, then a summary per
+split and strategy) and `corpus_results.csv` (every field of every row)."""
+
+from __future__ import annotations
+
+import csv
+import statistics
+from pathlib import Path
+
+from explorer.bench.corpus_bench import EARLY_COVERAGE, CorpusRow
+
+CSV_FIELDS = ("scene", "split", "strategy", "seed", "coverage", "end_reason", "explored_early",
+              "frontier_voxels_left", "frontier_voxels_reachable", "returned_home", "hazards_entered",
+              "entered_infeasible", "path_length_m", "exploration_time_s", "battery_left_s", "flights",
+              "pacing_count", "feasible_m3", "wall_time_s", "error")
+_HEADER = ("| scene | split | strategy | coverage | end | frontier left (reachable) | home | hazards | "
+           "path m | time s | pacing | flights |")
+
+
+def _row_md(r: CorpusRow) -> str:
+    if r.error:
+        return f"| {r.scene} | {r.split} | {r.strategy} | - | error: {r.error} | - | - | - | - | - | - | - |"
+    end = r.end_reason + (" (early)" if r.explored_early else "")
+    hazards = str(r.hazards_entered) + (" +infeasible" if r.entered_infeasible else "")
+    return (f"| {r.scene} | {r.split} | {r.strategy} | {r.coverage:.3f} | {end} | {r.frontier_voxels_left} "
+            f"({r.frontier_voxels_reachable}) | {'yes' if r.returned_home else 'NO'} | {hazards} | "
+            f"{r.path_length_m:.0f} | {r.exploration_time_s:.0f} | {r.pacing_count} | {r.flights} |")
+
+
+def summary_lines(rows: list[CorpusRow]) -> list[str]:
+    """Per split and strategy: missions, median and least coverage, how many reached 0.95, ended home,
+    ended `explored` early, entered a hazard, and the pacing flights in all."""
+    lines = ["| split | strategy | missions | median coverage | least | >= 0.95 | home | explored early | "
+             "hazard entered | pacing (sum) |", "|---|---|---|---|---|---|---|---|---|---|"]
+    keys = sorted({(r.split, r.strategy) for r in rows if not r.error})
+    for split, strategy in keys:
+        group = [r for r in rows if r.split == split and r.strategy == strategy and not r.error]
+        cov = [r.coverage for r in group]
+        lines.append(f"| {split} | {strategy} | {len(group)} | {statistics.median(cov):.3f} | {min(cov):.3f} | "
+                     f"{sum(c >= EARLY_COVERAGE for c in cov)} | {sum(r.returned_home for r in group)} | "
+                     f"{sum(r.explored_early for r in group)} | "
+                     f"{sum(r.hazards_entered > 0 or r.entered_infeasible for r in group)} | "
+                     f"{sum(r.pacing_count for r in group)} |")
+    return lines
+
+
+def table_markdown(rows: list[CorpusRow], title: str = "Corpus benchmark") -> str:
+    lines = [f"# {title}", "",
+             "No budget: each mission runs until its strategy ends it or the battery does. Coverage is of "
+             "the feasible space (what the drone's sphere can reach with its planner's clearance, swept, "
+             "outside blocking hazards). Frontier left: frontier voxels of the drone's own map at the end, "
+             "and in brackets how many of them lie in the feasible space by ground truth. `(early)`: ended "
+             f"`explored` below {EARLY_COVERAGE} coverage or with reachable frontier left. Pacing: flights whose "
+             "goal lies within 1 m of an earlier flight's goal and that gained under 0.5 m3 of known volume.",
+             "", "## Summary", "", *summary_lines(rows), "", "## Missions", "", _HEADER,
+             "|" + "---|" * (_HEADER.count("|") - 1)]
+    lines += [_row_md(r) for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_corpus_outputs(out: Path, rows: list[CorpusRow]) -> tuple[Path, Path]:
+    """Write `corpus_table.md` and `corpus_results.csv` under `out`; returns their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    table, results = out / "corpus_table.md", out / "corpus_results.csv"
+    table.write_text(table_markdown(rows), encoding="utf-8")
+    with results.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=CSV_FIELDS)
+        writer.writeheader()
+        for r in rows:
+            d = r.to_dict()
+            writer.writerow({k: (f"{d[k]:.4f}" if isinstance(d[k], float) else d[k]) for k in CSV_FIELDS})
+    return table, results

@@ -1,0 +1,61 @@
+"""The corpus benchmark: pacing counted from events, and a tiny corpus flown end to end."""
+
+from __future__ import annotations
+
+import csv
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from explorer.bench.corpus_bench import Flight, flights_from_events, pacing_count
+from explorer.cli import main
+from explorer.common.events import MapUpdateEvent, PlanEvent
+from explorer.scene.loader import BUNDLED_SCENES_DIR
+
+
+def test_flights_take_their_gain_from_the_map_updates() -> None:
+    events = [MapUpdateEvent(0.0, free_volume_m3=10.0, occupied_volume_m3=2.0),
+              PlanEvent(1.0, status="EXACT", goal=np.array([1.0, 0.0, 0.0])),
+              MapUpdateEvent(2.0, free_volume_m3=30.0, occupied_volume_m3=4.0),
+              PlanEvent(3.0, status="NOT_FOUND", goal=np.array([9.0, 0.0, 0.0])),
+              PlanEvent(4.0, status="EXACT", goal=np.array([1.2, 0.0, 0.0])),
+              MapUpdateEvent(5.0, free_volume_m3=30.2, occupied_volume_m3=4.0)]
+    flights = flights_from_events(events)
+    assert [f.goal for f in flights] == [(1.0, 0.0, 0.0), (1.2, 0.0, 0.0)]
+    assert [round(f.gain_m3, 3) for f in flights] == [22.0, 0.2]
+
+
+def test_pacing_is_a_return_to_an_old_goal_for_nothing() -> None:
+    flights = [Flight((0, 0, 0), 0, 50.0), Flight((5, 0, 0), 1, 0.1), Flight((0.5, 0, 0), 2, 0.2),
+               Flight((5.2, 0.3, 0), 3, 3.0), Flight((0, 0, 0.9), 4, 0.4), Flight((20, 0, 0), 5, 0.0)]
+    # the third (0.5 m from the first, 0.2 m3) and the fifth (0.9 m, 0.4 m3) pace; the fourth gained 3 m3,
+    # the sixth is a new place
+    assert pacing_count(flights) == 2
+
+
+@pytest.mark.slow
+def test_a_tiny_corpus_bench_writes_its_table(tmp_path: Path, monkeypatch, capsys) -> None:
+    corpus = tmp_path / "corpus"
+    built = corpus / "built" / "tiny-corridor"
+    built.mkdir(parents=True)
+    data = yaml.safe_load((BUNDLED_SCENES_DIR / "corridor" / "scene.yaml").read_text())
+    data["name"] = "tiny-corridor"
+    (built / "scene.yaml").write_text(yaml.safe_dump(data))
+    (corpus / "corpus.yaml").write_text(yaml.safe_dump({"meshes": {"tiny-corridor": {
+        "description": "the corridor", "source": {"repo": "example/none", "commit": "0" * 40, "licence": "CC0"},
+        "build": {"kind": "mesh", "file": "corridor.ply"}}}}))
+    (corpus / "splits.yaml").write_text(yaml.safe_dump({"tune": [], "report": ["tiny-corridor"]}))
+    monkeypatch.setenv("EXPLORER_CORPUS", str(corpus / "corpus.yaml"))
+    monkeypatch.delenv("EXPLORER_CORPUS_DIR", raising=False)
+    out = tmp_path / "out"
+    assert main(["bench", "--corpus", "--split", "report", "--strategies", "frontier", "--out", str(out)]) == 0
+    table = (out / "corpus_table.md").read_text()
+    assert "| tiny-corridor | report | frontier |" in table
+    rows = list(csv.DictReader((out / "corpus_results.csv").open()))
+    assert len(rows) == 1 and rows[0]["error"] == ""
+    assert float(rows[0]["coverage"]) > 0.9 and rows[0]["returned_home"] == "True"
+    assert int(rows[0]["hazards_entered"]) == 0 and int(rows[0]["flights"]) >= 1
+    shutil.rmtree(out)
