@@ -8,8 +8,8 @@ the distance from each voxel centre to the mesh (open3d). Neither needs a closed
   `ESCAPING_RAYS` others miss it: the two along the axis of an open tube (a tunnel tile, a section cut
   from a world) may escape. Outside a tunnel's shell (a tile has no rock around it) or above an open
   pit, the ray up or many others escape.
-- **Roomy start**: the enclosed voxel centre of largest wall distance (ties: the one nearest to the
-  mesh's centre); the drone starts in the middle of the largest space.
+- **Roomy start**: the enclosed voxel centre of largest wall distance (of those within half a voxel of
+  it, the one nearest to the grid's centre); the drone starts in the middle of the largest space.
 - **Leak**: the free voxels (farther than half a voxel diagonal from the mesh, so a step between two of
   them cannot cross a wall) connected to the start's voxel; where they touch the grid's outer layer the
   free space reaches the bounds. Each such opening is reported with its centre, its side of the bounds
@@ -102,22 +102,34 @@ def enclosed(rc: o3d.t.geometry.RaycastingScene, points: np.ndarray) -> np.ndarr
 
 
 def roomy_start(rc: o3d.t.geometry.RaycastingScene, grid: FreeSpaceGrid, min_clearance_m: float,
-                batch: int = 32768) -> tuple[np.ndarray, float] | None:
+                batch: int = 32768, max_ties: int = 200_000) -> tuple[np.ndarray, float] | None:
     """The enclosed voxel centre of largest distance to the mesh, at least `min_clearance_m` from it, and
-    that distance (metres); None when no voxel qualifies."""
+    that distance (metres); None when no voxel qualifies. Of the enclosed centres within half a voxel of
+    the largest distance (a room's mid-plane is all equally roomy), the one nearest to the grid's centre."""
     flat = grid.distance_m.ravel()
     candidates = np.flatnonzero(flat >= min_clearance_m)
     if not len(candidates):
         return None
     order = candidates[np.argsort(-flat[candidates], kind="stable")]
+    best: int | None = None
     for i in range(0, len(order), batch):
         chunk = order[i:i + batch]
-        pts = grid.centres(np.column_stack(np.unravel_index(chunk, grid.distance_m.shape)))
-        inside = enclosed(rc, pts)
+        inside = enclosed(rc, grid.centres(np.column_stack(np.unravel_index(chunk, grid.distance_m.shape))))
         if inside.any():
-            best = int(np.flatnonzero(inside)[0])
-            return pts[best], float(flat[chunk[best]])
-    return None
+            best = int(chunk[int(np.flatnonzero(inside)[0])])
+            break
+    if best is None:
+        return None
+    best_m = float(flat[best])
+    window = order[(flat[order] >= best_m - grid.resolution_m / 2) & (flat[order] <= best_m)][:max_ties]
+    pts = grid.centres(np.column_stack(np.unravel_index(window, grid.distance_m.shape)))
+    keep = enclosed(rc, pts)
+    pts, window = pts[keep], window[keep]
+    if not len(window):
+        return grid.centres(np.array(np.unravel_index(best, grid.distance_m.shape))), best_m
+    middle = grid.origin + np.array(grid.distance_m.shape) * grid.resolution_m / 2
+    pick = int(np.argmin(np.linalg.norm(pts - middle, axis=1)))
+    return pts[pick], float(flat[window[pick]])
 
 
 def openings(grid: FreeSpaceGrid, start: np.ndarray) -> list[Opening]:
