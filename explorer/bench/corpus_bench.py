@@ -4,7 +4,7 @@ with no budget (the battery only), one whole mission per worker process.
 Per mission it measures what completion is judged by: coverage of the feasible space, the end reason,
 the frontier left in the drone's own map at the end (and how much of it lies where the drone could
 have flown and seen, by ground truth: scoring only), home, hazards entered, path length, time, and
-pacing (`pacing_count`).
+pacing (`pacing_count`). A flight is one goal: re-plans towards the goal under way are part of it.
 """
 
 from __future__ import annotations
@@ -33,28 +33,33 @@ class Flight:
     gain_m3: float
 
 
-def flights_from_events(events: Iterable[Event]) -> list[Flight]:
-    """The flights of a mission's events: every PlanEvent with an exact plan starts one; the known volume
-    is read from the MapUpdateEvents."""
+def flights_from_events(events: Iterable[Event], same_goal_m: float = PACING_RADIUS_M) -> list[Flight]:
+    """The flights of a mission's events: a PlanEvent with an exact plan starts one, unless its goal is
+    within `same_goal_m` of the flight under way (a re-plan after a conflict continues that flight). The
+    known volume is read from the MapUpdateEvents."""
     known = 0.0
-    open_flight: tuple[tuple[float, float, float], float, float] | None = None
+    goal: np.ndarray | None = None
+    started_s, known_at_start = 0.0, 0.0
     out: list[Flight] = []
     for event in events:
         if isinstance(event, MapUpdateEvent):
             known = float(event.free_volume_m3 + event.occupied_volume_m3)
         elif isinstance(event, PlanEvent) and event.status == "EXACT":
-            if open_flight is not None:
-                out.append(Flight(open_flight[0], open_flight[1], known - open_flight[2]))
-            goal = tuple(float(v) for v in np.asarray(event.goal, dtype=np.float64).reshape(3))
-            open_flight = (goal, float(event.time_s), known)  # type: ignore[assignment]
-    if open_flight is not None:
-        out.append(Flight(open_flight[0], open_flight[1], known - open_flight[2]))
+            new_goal = np.asarray(event.goal, dtype=np.float64).reshape(3)
+            if goal is not None and float(np.linalg.norm(new_goal - goal)) <= same_goal_m:
+                continue
+            if goal is not None:
+                out.append(Flight(tuple(goal.tolist()), started_s, known - known_at_start))  # type: ignore[arg-type]
+            goal, started_s, known_at_start = new_goal, float(event.time_s), known
+    if goal is not None:
+        out.append(Flight(tuple(goal.tolist()), started_s, known - known_at_start))  # type: ignore[arg-type]
     return out
 
 
 def pacing_count(flights: list[Flight], radius_m: float = PACING_RADIUS_M, gain_m3: float = PACING_GAIN_M3) -> int:
     """Flights whose goal lies within `radius_m` of an earlier flight's goal and that gained less than
-    `gain_m3` of known volume: the drone went back to where it had already been sent, for nothing."""
+    `gain_m3` of known volume: the drone went back to where it had already been sent, for nothing.
+    (Re-plans to the goal under way are one flight: see `flights_from_events`.)"""
     count = 0
     goals = np.array([f.goal for f in flights], dtype=np.float64).reshape(-1, 3)
     for i, flight in enumerate(flights):
@@ -87,7 +92,7 @@ class CorpusRow:
     feasible_m3: float = 0.0
     wall_time_s: float = 0.0
     error: str = ""
-    extra: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)  # "flights": [[x, y, z, time_s, gain_m3]], to recount pacing
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -148,6 +153,7 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     row.path_length_m, row.exploration_time_s, row.battery_left_s = m.path_length_m, m.exploration_time_s, \
         m.battery_left_s
     row.flights, row.pacing_count = len(flights), pacing_count(flights)
+    row.extra = {"flights": [[*f.goal, f.time_s, f.gain_m3] for f in flights]}
     row.feasible_m3 = float(truth.feasible_free_volume_m3)
     row.wall_time_s = time.perf_counter() - t0
     return row

@@ -1,9 +1,11 @@
-"""Writes the corpus benchmark's results: `corpus_table.md` (one row per mission, then a summary per
-split and strategy) and `corpus_results.csv` (every field of every row)."""
+"""Writes the corpus benchmark's results: `corpus_table.md` (a summary per split and strategy, then one
+row per mission), `corpus_results.csv` (the fields of every row) and `corpus_flights.json` (every
+mission's flights: goal, time, known volume gained; pacing can be recounted from it)."""
 
 from __future__ import annotations
 
 import csv
+import json
 import statistics
 from pathlib import Path
 
@@ -51,7 +53,8 @@ def table_markdown(rows: list[CorpusRow], title: str = "Corpus benchmark") -> st
              "outside blocking hazards). Frontier left: frontier voxels of the drone's own map at the end, "
              "and in brackets how many of them lie in the feasible space by ground truth. `(early)`: ended "
              f"`explored` below {EARLY_COVERAGE} coverage or with reachable frontier left. Pacing: flights whose "
-             "goal lies within 1 m of an earlier flight's goal and that gained under 0.5 m3 of known volume.",
+             "goal lies within 1 m of an earlier flight's goal and that gained under 0.5 m3 of known volume "
+             "(re-plans towards the goal under way belong to its flight).",
              "", "## Summary", "", *summary_lines(rows), "", "## Missions", "", _HEADER,
              "|" + "---|" * (_HEADER.count("|") - 1)]
     lines += [_row_md(r) for r in rows]
@@ -69,4 +72,6 @@ def write_corpus_outputs(out: Path, rows: list[CorpusRow]) -> tuple[Path, Path]:
         for r in rows:
             d = r.to_dict()
             writer.writerow({k: (f"{d[k]:.4f}" if isinstance(d[k], float) else d[k]) for k in CSV_FIELDS})
+    flights = {f"{r.scene}/{r.strategy}/seed{r.seed}": r.extra.get("flights", []) for r in rows}
+    (out / "corpus_flights.json").write_text(json.dumps(flights), encoding="utf-8")
     return table, results

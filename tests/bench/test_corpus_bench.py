@@ -21,11 +21,13 @@ def test_flights_take_their_gain_from_the_map_updates() -> None:
               PlanEvent(1.0, status="EXACT", goal=np.array([1.0, 0.0, 0.0])),
               MapUpdateEvent(2.0, free_volume_m3=30.0, occupied_volume_m3=4.0),
               PlanEvent(3.0, status="NOT_FOUND", goal=np.array([9.0, 0.0, 0.0])),
-              PlanEvent(4.0, status="EXACT", goal=np.array([1.2, 0.0, 0.0])),
-              MapUpdateEvent(5.0, free_volume_m3=30.2, occupied_volume_m3=4.0)]
+              PlanEvent(4.0, status="EXACT", goal=np.array([5.0, 0.0, 0.0])),
+              MapUpdateEvent(5.0, free_volume_m3=30.2, occupied_volume_m3=4.0),
+              PlanEvent(6.0, status="EXACT", goal=np.array([5.5, 0.0, 0.0])),  # a re-plan: the same flight
+              MapUpdateEvent(7.0, free_volume_m3=31.0, occupied_volume_m3=4.0)]
     flights = flights_from_events(events)
-    assert [f.goal for f in flights] == [(1.0, 0.0, 0.0), (1.2, 0.0, 0.0)]
-    assert [round(f.gain_m3, 3) for f in flights] == [22.0, 0.2]
+    assert [f.goal for f in flights] == [(1.0, 0.0, 0.0), (5.0, 0.0, 0.0)]
+    assert [round(f.gain_m3, 3) for f in flights] == [22.0, 1.0]
 
 
 def test_pacing_is_a_return_to_an_old_goal_for_nothing() -> None:

@@ -10,8 +10,7 @@ import trimesh
 
 from explorer.cli import main
 from explorer.errors import UserError
-from explorer.scene import load_scene
-from explorer.scene import mesh_import
+from explorer.scene import load_scene, mesh_import
 from explorer.scene.importer import import_mesh
 from explorer.scene.mesh_import import read_wall_mesh
 
