@@ -160,11 +160,11 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
 
 
 def _expected_cost(name: str) -> int:
-    """A rank of how long a scene's missions take: generated small, medium, mesh scenes, large."""
-    for rank, prefix in enumerate(("gen-small-", "gen-medium-")):
+    """A rank of how long a scene's missions take: generated small, mesh scenes, medium, large."""
+    for rank, prefix in ((0, "gen-small-"), (2, "gen-medium-"), (3, "gen-large-")):
         if name.startswith(prefix):
             return rank
-    return 3 if name.startswith("gen-large-") else 2
+    return 1
 
 
 def corpus_jobs(names_by_split: dict[str, list[str]], strategies: tuple[str, ...], seeds: int = 1

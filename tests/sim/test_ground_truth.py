@@ -75,3 +75,55 @@ def test_cached_per_scene() -> None:
     scene = load_scene("tjunction")
     assert compute_ground_truth(scene) is compute_ground_truth(scene)
     assert compute_ground_truth(scene, 0.25) is not compute_ground_truth(scene)
+
+
+def test_the_flight_clearance_is_the_planners() -> None:
+    from explorer.mapping import VoxelMap
+    from explorer.planning.validity import ValidityChecker
+    from explorer.sim.ground_truth import flight_clearance_m
+
+    vmap = VoxelMap(np.zeros(3), np.full(3, 4.0))
+    checker = ValidityChecker(vmap, 0.3)
+    assert flight_clearance_m(0.3, vmap.resolution_m) == pytest.approx(checker.required_clearance_m, abs=2e-3)
+
+
+def room_with_slot(slot_width: float) -> trimesh.Trimesh:
+    """A closed 6 x 4 x 2.5 m room with a 3 m deep slot `slot_width` wide and 2.5 m tall off one side."""
+    room = trimesh.creation.box(extents=(6, 4, 2.5))
+    room.apply_translation((3, 2, 1.25))
+    slot = trimesh.creation.box(extents=(3.2, slot_width, 2.5))
+    slot.apply_translation((7.4, 2, 1.25))
+    return room.union(slot)
+
+
+def independent_feasible_m3(mesh: trimesh.Trimesh, start: np.ndarray, clearance_m: float, res: float = 0.1) -> float:
+    """The swept flyable volume counted another way: inside by ray parity (trimesh), wall distance by an
+    exact Euclidean distance transform, centres flooded from the start, swept by an exact ball."""
+    from scipy import ndimage
+
+    lo, hi = mesh.bounds[0] - res, mesh.bounds[1] + res
+    axes = [np.arange(a + res / 2, b, res) for a, b in zip(lo, hi, strict=True)]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1)
+    inside = mesh.contains(pts.reshape(-1, 3)).reshape(pts.shape[:3])
+    wall_distance = ndimage.distance_transform_edt(inside, sampling=res)
+    centres, _ = ndimage.label(wall_distance >= clearance_m)
+    seed = tuple(np.floor((start - lo) / res).astype(int))
+    reached = centres == centres[seed]
+    swept = ndimage.distance_transform_edt(~reached, sampling=res) <= clearance_m
+    return float(np.count_nonzero(swept & inside)) * res**3
+
+
+def test_a_slot_the_planner_never_enters_is_not_counted_but_its_mouth_is() -> None:
+    from explorer.sim.ground_truth import flight_clearance_m
+
+    mesh = room_with_slot(0.8)  # the sphere (0.6 m) fits, the planner (2 x 0.5 m) does not
+    start = np.array([3.0, 2.0, 1.25])
+    scene = scene_from_mesh("slot", mesh.vertices, mesh.faces, start)
+    sphere = compute_ground_truth(scene, clearance_m=0.3, disk_cache=False)
+    flown = compute_ground_truth(scene, disk_cache=False)
+    assert flown.clearance_m == pytest.approx(flight_clearance_m(0.3, 0.2))
+    assert sphere.feasible_free_volume_m3 == pytest.approx(6 * 4 * 2.5 + 3 * 0.8 * 2.5, rel=0.03)
+    assert flown.feasible_free_volume_m3 < sphere.feasible_free_volume_m3 - 3.5
+    assert not flown.is_feasible_at(np.array([[8.5, 2.0, 1.25]]))[0]  # deep in the slot
+    independent = independent_feasible_m3(mesh, start, flown.clearance_m)
+    assert flown.feasible_free_volume_m3 == pytest.approx(independent, rel=0.04)
