@@ -294,13 +294,16 @@ def hazard_mask(scene: Scene, origin: np.ndarray, shape: np.ndarray, res: float)
     return mask
 
 
-def _scene_key(scene: Scene, res: float) -> str:
+def _scene_key(scene: Scene, res: float, clearance_m: float | None = None) -> str:
+    """Hash of what the ground truth depends on: the scene's content, the resolution and the clearance
+    (default `flight_clearance_m(radius, res)`)."""
+    clearance = flight_clearance_m(scene.robot.radius_m, res) if clearance_m is None else float(clearance_m)
     h = hashlib.blake2b(digest_size=16)
     for arr in (scene.vertices, scene.faces, scene.start, scene.bounds_min, scene.bounds_max):
         h.update(np.ascontiguousarray(arr).tobytes())
     hazards = [(hz.box.min.tolist(), hz.box.max.tolist(), hz.gas, hz.vision) for hz in scene.hazards]
     h.update(repr(hazards).encode())
-    h.update(repr((scene.robot.radius_m, res, scene.network)).encode())
+    h.update(repr((scene.robot.radius_m, res, scene.network, round(clearance, 9))).encode())
     return h.hexdigest()
 
 
@@ -321,7 +324,7 @@ def compute_ground_truth(scene: Scene, resolution_m: float = 0.2, disk_cache: bo
                         f"{voxels:.3g} voxels, more than the limit of {DEFAULT_LIMITS.max_truth_voxels} "
                         "(max_truth_voxels)")
     clearance = flight_clearance_m(scene.robot.radius_m, resolution_m) if clearance_m is None else float(clearance_m)
-    key = _scene_key(scene, resolution_m) + f"-c{clearance:.6f}"
+    key = _scene_key(scene, resolution_m, clearance)
     if key in _CACHE:
         return _CACHE[key]
     cached = truth_cache.load(key) if disk_cache else None
