@@ -140,9 +140,9 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     kept = list(_observe(mission.run()))
     m = mission.metrics()
     truth = mission.truth
-    ctx = mission.ctx
-    idx = ctx.frontiers.frontier_voxel_indices()
-    points = np.asarray(ctx.vmap.index_to_world(idx), dtype=np.float64).reshape(-1, 3)
+    world = mission.world
+    idx = world.frontiers.frontier_voxel_indices()
+    points = np.asarray(world.vmap.index_to_world(idx), dtype=np.float64).reshape(-1, 3)
     reachable = int(np.count_nonzero(truth.is_feasible_at(points))) if len(points) else 0
     flights = flights_from_events(kept)
     row.coverage, row.end_reason, row.returned_home = m.coverage, m.end_reason, m.returned_home
