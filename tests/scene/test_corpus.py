@@ -53,3 +53,13 @@ def test_unknown_and_unfetched_corpus_scenes_say_what_to_do(tmp_path: Path, monk
     assert main(["scenes"]) == 0
     out = capsys.readouterr().out
     assert "corpus:lava-tube-indian" in out and "[not fetched]" in out and "corpus:gen-large-301" in out
+
+
+def test_fetch_script_smoke(capsys) -> None:
+    import runpy
+
+    script = runpy.run_path(str(Path(__file__).resolve().parents[2] / "scripts" / "fetch_corpus.py"))
+    assert script["main"](["--git", "no-equals-sign"]) == 2
+    assert "--git: expected OWNER/NAME=DIR" in capsys.readouterr().err
+    assert script["main"](["gen-small-101"]) == 2  # generated, not fetched
+    assert "is not a mesh scene of the corpus" in capsys.readouterr().err
