@@ -7,7 +7,10 @@ the distance from each voxel centre to the mesh (open3d). Neither needs a closed
   cube's faces, edges and corners, the ones straight up and straight down hit the mesh and at most
   `ESCAPING_RAYS` others miss it: the two along the axis of an open tube (a tunnel tile, a section cut
   from a world) may escape. Outside a tunnel's shell (a tile has no rock around it) or above an open
-  pit, the ray up or many others escape.
+  pit, the ray up or many others escape. And most of the surfaces hit must face the point (a wall
+  seen from the space it bounds): inside a closed solid (a rock pile that blocks a tunnel) every ray
+  hits, but the back of the faces. A mesh whose faces all point the other way has no start that way;
+  then the facing is not asked.
 - **Roomy start**: the enclosed voxel centre of largest wall distance (of those within half a voxel of
   it, the one nearest to the grid's centre); the drone starts in the middle of the largest space.
 - **Leak**: the free voxels (farther than half a voxel diagonal from the mesh, so a step between two of
@@ -91,18 +94,33 @@ def _directions() -> np.ndarray:
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
-def enclosed(rc: o3d.t.geometry.RaycastingScene, points: np.ndarray) -> np.ndarray:
-    """(n,) bool: which (n, 3) points the mesh encloses (see the module docstring)."""
+def enclosed(rc: o3d.t.geometry.RaycastingScene, points: np.ndarray, facing: bool = True) -> np.ndarray:
+    """(n,) bool: which (n, 3) points the mesh encloses (see the module docstring); `facing`: and most
+    of the faces hit face the point."""
     dirs = _directions()
     p = np.asarray(points, dtype=np.float64)
     rays = np.hstack([np.repeat(p, len(dirs), axis=0), np.tile(dirs, (len(p), 1))]).astype(np.float32)
-    hit = np.isfinite(rc.cast_rays(o3d.core.Tensor.from_numpy(rays))["t_hit"].numpy()).reshape(len(p), len(dirs))
+    cast = rc.cast_rays(o3d.core.Tensor.from_numpy(rays))
+    hit = np.isfinite(cast["t_hit"].numpy()).reshape(len(p), len(dirs))
     vertical = (np.abs(dirs[:, 2]) > 0.999)
-    return hit[:, vertical].all(axis=1) & ((~hit).sum(axis=1) <= ESCAPING_RAYS)
+    inside = hit[:, vertical].all(axis=1) & ((~hit).sum(axis=1) <= ESCAPING_RAYS)
+    if facing:
+        towards = np.einsum("ij,ij->i", cast["primitive_normals"].numpy(), rays[:, 3:]) < 0
+        front = (towards.reshape(len(p), len(dirs)) & hit).sum(axis=1)
+        inside &= 2 * front > hit.sum(axis=1)
+    return inside
 
 
 def roomy_start(rc: o3d.t.geometry.RaycastingScene, grid: FreeSpaceGrid, min_clearance_m: float,
                 batch: int = 32768, max_ties: int = 200_000) -> tuple[np.ndarray, float] | None:
+    """`roomy_start_facing` with the faces asked to face the start, else (a mesh whose faces all point
+    away) without."""
+    found = roomy_start_facing(rc, grid, min_clearance_m, True, batch, max_ties)
+    return found if found is not None else roomy_start_facing(rc, grid, min_clearance_m, False, batch, max_ties)
+
+
+def roomy_start_facing(rc: o3d.t.geometry.RaycastingScene, grid: FreeSpaceGrid, min_clearance_m: float,
+                       facing: bool, batch: int = 32768, max_ties: int = 200_000) -> tuple[np.ndarray, float] | None:
     """The enclosed voxel centre of largest distance to the mesh, at least `min_clearance_m` from it, and
     that distance (metres); None when no voxel qualifies. Of the enclosed centres within half a voxel of
     the largest distance (a room's mid-plane is all equally roomy), the one nearest to the grid's centre."""
@@ -114,7 +132,7 @@ def roomy_start(rc: o3d.t.geometry.RaycastingScene, grid: FreeSpaceGrid, min_cle
     best: int | None = None
     for i in range(0, len(order), batch):
         chunk = order[i:i + batch]
-        inside = enclosed(rc, grid.centres(np.column_stack(np.unravel_index(chunk, grid.distance_m.shape))))
+        inside = enclosed(rc, grid.centres(np.column_stack(np.unravel_index(chunk, grid.distance_m.shape))), facing)
         if inside.any():
             best = int(chunk[int(np.flatnonzero(inside)[0])])
             break
@@ -123,7 +141,7 @@ def roomy_start(rc: o3d.t.geometry.RaycastingScene, grid: FreeSpaceGrid, min_cle
     best_m = float(flat[best])
     window = order[(flat[order] >= best_m - grid.resolution_m / 2) & (flat[order] <= best_m)][:max_ties]
     pts = grid.centres(np.column_stack(np.unravel_index(window, grid.distance_m.shape)))
-    keep = enclosed(rc, pts)
+    keep = enclosed(rc, pts, facing)
     pts, window = pts[keep], window[keep]
     if not len(window):
         return grid.centres(np.array(np.unravel_index(best, grid.distance_m.shape))), best_m

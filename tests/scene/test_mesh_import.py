@@ -106,3 +106,16 @@ def test_import_cli_smoke(tmp_path: Path, capsys) -> None:
     assert "wrote" in captured.out and (tmp_path / "out" / "scene.yaml").is_file()
     assert "leaks" in captured.err and "z max" in captured.err
     assert load_scene(tmp_path / "out").name == "pit"
+
+
+def test_the_start_is_never_inside_a_solid_rock(tmp_path: Path) -> None:
+    hall = trimesh.creation.box(extents=(20.0, 6.0, 4.0))  # faces turned to the space inside, as scans are
+    hall.apply_translation((10.0, 3.0, 2.0))
+    hall.invert()
+    rock = trimesh.creation.box(extents=(5.0, 5.0, 3.8))  # a closed rock pile: 2.5 m of "room" inside it
+    rock.apply_translation((16.5, 3.0, 2.0))
+    path = tmp_path / "hall.ply"
+    trimesh.util.concatenate([hall, rock]).export(path)
+    result = import_mesh(path, tmp_path / "scene")
+    assert result.start[0] < 13.9  # in the hall (2 m of room), not inside the rock
+    assert result.start_clearance_m == pytest.approx(2.0, abs=0.3)
