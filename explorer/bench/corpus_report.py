@@ -51,7 +51,8 @@ def table_markdown(rows: list[CorpusRow], title: str = "Corpus benchmark") -> st
              "No budget: each mission runs until its strategy ends it or the battery does. Coverage is of "
              "the feasible space (what the drone's sphere can reach with its planner's clearance, swept, "
              "outside blocking hazards). Frontier left: frontier voxels of the drone's own map at the end, "
-             "and in brackets how many of them lie in the feasible space by ground truth. `(early)`: ended "
+             "and in brackets how many of them border unknown feasible space by ground truth (frontier the drone "
+             "could have flown to and looked into). `(early)`: ended "
              f"`explored` below {EARLY_COVERAGE} coverage or with reachable frontier left. Pacing: flights whose "
              "goal lies within 1 m of an earlier flight's goal and that gained under 0.5 m3 of known volume "
              "(re-plans towards the goal under way belong to its flight).",

@@ -60,4 +60,6 @@ def test_a_tiny_corpus_bench_writes_its_table(tmp_path: Path, monkeypatch, capsy
     assert len(rows) == 1 and rows[0]["error"] == ""
     assert float(rows[0]["coverage"]) > 0.9 and rows[0]["returned_home"] == "True"
     assert int(rows[0]["hazards_entered"]) == 0 and int(rows[0]["flights"]) >= 1
+    # frontier voxels stay at the portal and against the walls, but none borders unseen feasible space
+    assert int(rows[0]["frontier_voxels_left"]) > 0 and int(rows[0]["frontier_voxels_reachable"]) == 0
     shutil.rmtree(out)
