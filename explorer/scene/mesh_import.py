@@ -21,12 +21,13 @@ import numpy as np
 import trimesh
 
 from explorer.errors import UserError
+from explorer.scene.limits import DEFAULT_LIMITS
 
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".glb", ".gltf", ".dae")
 UNITS_M = {"m": 1.0, "cm": 0.01, "mm": 0.001, "ft": 0.3048, "in": 0.0254}
-MAX_TRIANGLES = 4_000_000  # beyond this the ray caster's BVH and the scene cache take gigabytes
-WARN_TRIANGLES = 1_000_000  # decimate above this: nothing the sensor resolves is lost at 1 degree, 10 m
-MAX_TRUTH_VOXELS = 150_000_000  # ground-truth grid at 0.2 m: about 1.5 GB of masks at this size
+MAX_TRIANGLES = DEFAULT_LIMITS.max_triangles  # the scene limits: a scene the loader would refuse is not written
+WARN_TRIANGLES = 500_000  # decimate above this: nothing the sensor resolves is lost at 1 degree, 10 m
+MAX_TRUTH_VOXELS = DEFAULT_LIMITS.max_truth_voxels
 WARN_TRUTH_VOXELS = 30_000_000
 TRUTH_RESOLUTION_M = 0.2
 LARGEST_PLAUSIBLE_M = 5000.0  # an underground space larger than 5 km on a side is a unit mistake
@@ -150,7 +151,7 @@ def check_wall_mesh(wall: WallMesh, name: str) -> None:
     n = len(wall.faces)
     if n > MAX_TRIANGLES:
         raise UserError(f"{name}: {n:,} triangles, more than the {MAX_TRIANGLES:,} a scene may hold; decimate it "
-                        "first (e.g. quadric decimation to under 1,000,000)")
+                        "first (e.g. quadric decimation)")
     lo, hi = wall.bounds
     extent = hi - lo
     voxels = truth_voxels(lo, hi)
