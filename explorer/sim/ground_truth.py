@@ -276,7 +276,8 @@ def hazard_mask(scene: Scene, origin: np.ndarray, shape: np.ndarray, res: float)
     return mask
 
 
-def _scene_key(scene: Scene, res: float) -> str:
+def scene_key(scene: Scene, res: float) -> str:
+    """A hash of everything the ground truth of `scene` at resolution `res` depends on."""
     h = hashlib.blake2b(digest_size=16)
     for arr in (scene.vertices, scene.faces, scene.start, scene.bounds_min, scene.bounds_max):
         h.update(np.ascontiguousarray(arr).tobytes())
@@ -289,7 +290,7 @@ def _scene_key(scene: Scene, res: float) -> str:
 def compute_ground_truth(scene: Scene, resolution_m: float = 0.2, disk_cache: bool = True) -> GroundTruth:
     """The reachable and feasible free space of `scene`, cached per scene content and resolution in
     memory and (`disk_cache`) on disk across processes (`explorer.sim.truth_cache`)."""
-    key = _scene_key(scene, resolution_m)
+    key = scene_key(scene, resolution_m)
     if key in _CACHE:
         return _CACHE[key]
     cached = truth_cache.load(key) if disk_cache else None

@@ -54,12 +54,12 @@ def test_a_damaged_file_is_recomputed_and_rewritten(box, tmp_path) -> None:
     gt_module._CACHE.clear()
     _same(compute_ground_truth(box), first)
     gt_module._CACHE.clear()
-    assert truth_cache.load(gt_module._scene_key(box, 0.2)) is not None  # written again, whole
+    assert truth_cache.load(gt_module.scene_key(box, 0.2)) is not None  # written again, whole
 
 
 def test_a_file_of_another_scene_is_not_used(box, tmp_path) -> None:
     compute_ground_truth(box)
-    key = gt_module._scene_key(box, 0.2)
+    key = gt_module.scene_key(box, 0.2)
     fields = truth_cache.load(key)
     assert fields is not None
     fields["interior_volume_m3"] = -1.0
@@ -74,10 +74,10 @@ def test_other_code_or_parameters_use_other_files(box, tmp_path, monkeypatch) ->
     compute_ground_truth(box)
     compute_ground_truth(box, 0.25)
     assert len(_files(tmp_path)) == 2
-    path = truth_cache.cache_path(gt_module._scene_key(box, 0.2))
+    path = truth_cache.cache_path(gt_module.scene_key(box, 0.2))
     monkeypatch.setattr(truth_cache, "FORMAT_VERSION", truth_cache.FORMAT_VERSION + 1)
-    assert truth_cache.cache_path(gt_module._scene_key(box, 0.2)) != path
-    assert truth_cache.load(gt_module._scene_key(box, 0.2)) is None
+    assert truth_cache.cache_path(gt_module.scene_key(box, 0.2)) != path
+    assert truth_cache.load(gt_module.scene_key(box, 0.2)) is None
 
 
 def test_an_unwritable_cache_only_costs_the_computation(box, tmp_path, monkeypatch) -> None:

@@ -1,0 +1,102 @@
+"""Oracle tours kept on disk between processes, as ground truth is (`explorer.sim.truth_cache`): a tour
+costs seconds for `mine` and a minute or two for a 1 km mine, and every mission's metrics need it.
+
+Why it is safe: the file name is a hash of the caller's key (the scene's ground-truth key, its sensor
+and the oracle's parameters) and of the code the tour depends on: the sources of this package, of the
+sensor's ray directions and cast, the ground truth's code version and the OR-Tools version. A missing,
+unreadable or foreign file is ignored and the tour computed again; a cache that cannot be written costs
+only the recomputation. The tour is stored as JSON (a few kB); its time is not stored (it is the
+tour's length over the scene's max speed, applied on loading).
+
+Where: `$EXPLORER_CACHE_DIR/oracle` when that variable is set, else `~/.cache/mine-explorer/oracle`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import ortools
+
+from explorer.log import get_logger
+from explorer.sim import truth_cache
+
+log = get_logger(__name__)
+
+FORMAT_VERSION = 1
+MAX_FILES = 64
+_PACKAGE = Path(__file__).parent
+_SIM = _PACKAGE.parent / "sim"
+
+
+def cache_dir() -> Path:
+    """The folder of the oracle files (not created here): beside the ground-truth folder."""
+    return truth_cache.cache_dir().parent / "oracle"
+
+
+def code_version() -> str:
+    """Hash of the code an oracle tour depends on."""
+    h = hashlib.blake2b(digest_size=12)
+    h.update(f"format {FORMAT_VERSION} ortools {ortools.__version__} truth {truth_cache.code_version()}".encode())
+    for src in [*sorted(_PACKAGE.glob("*.py")), _SIM / "sensor.py", _SIM / "embree_cast.py"]:
+        try:
+            h.update(src.read_bytes())
+        except OSError:
+            h.update(f"missing {src.name}".encode())
+    return h.hexdigest()
+
+
+def cache_path(key: str) -> Path:
+    full = hashlib.blake2b(f"{key} {code_version()}".encode(), digest_size=16).hexdigest()
+    return cache_dir() / f"oracle-{full}.json"
+
+
+def load(key: str) -> dict | None:
+    """The stored record for `key` (as `store` got it), or None when there is no valid file."""
+    path = cache_path(key)
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(data, dict) or data.get("key") != key or data.get("format") != FORMAT_VERSION:
+            log.warning("ignoring oracle cache %s: written for another scene", path)
+            return None
+        record = data["record"]
+        return record if isinstance(record, dict) else None
+    except (OSError, ValueError, KeyError) as exc:
+        log.warning("ignoring unreadable oracle cache %s: %s", path, exc)
+        return None
+
+
+def store(key: str, record: dict) -> None:
+    """Write `record` (JSON values) for `key`, atomically; failures are only logged."""
+    path = cache_path(key)
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(json.dumps({"key": key, "format": FORMAT_VERSION, "record": record}), encoding="utf-8")
+        tmp.replace(path)
+    except OSError as exc:
+        log.debug("oracle cache not written (%s)", exc)
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        return
+    prune(path.parent)
+
+
+def prune(folder: Path, keep: int = MAX_FILES) -> int:
+    """Delete all but the `keep` most recently written oracle files in `folder`; how many went."""
+    files = []
+    for f in folder.glob("oracle-*.json"):
+        with contextlib.suppress(OSError):
+            files.append((f.stat().st_mtime, f))
+    files.sort(key=lambda mf: mf[0], reverse=True)
+    removed = 0
+    for _, f in files[keep:]:
+        with contextlib.suppress(OSError):
+            f.unlink()
+            removed += 1
+    return removed
