@@ -27,6 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     info.add_argument("scene", metavar="SCENE", help="a bundled scene name or a path to a scene folder/yaml")
     info.add_argument("--json", action="store_true", help="print JSON")
     info.add_argument("--resolution", type=float, default=0.2, help="ground-truth voxel size, metres")
+    info.add_argument("--no-oracle", action="store_true",
+                      help="skip the oracle's tour (seconds for a bundled scene, a minute or two for a large mine)")
     info.set_defaults(handler=cmd_info)
 
     preview = sub.add_parser("preview", help="write a top-view PNG of a scene")
@@ -63,12 +65,13 @@ def cmd_scenes(args: argparse.Namespace) -> int:
     return 0
 
 
-def scene_info(scene: Scene, resolution_m: float = 0.2) -> dict:
-    """The facts `explorer scene info` prints, JSON-ready (lists and floats)."""
+def scene_info(scene: Scene, resolution_m: float = 0.2, oracle: bool = True) -> dict:
+    """The facts `explorer scene info` prints, JSON-ready (lists and floats). The oracle's fields
+    (`oracle_tour_m`, `oracle_time_s`, ...) are None when `oracle` is False or the scene has no tour."""
     from explorer.sim.ground_truth import compute_ground_truth
 
     gt = compute_ground_truth(scene, resolution_m)
-    return {
+    info = {
         "name": scene.name,
         "description": scene.description,
         "source": str(scene.source) if scene.source else None,
@@ -88,12 +91,30 @@ def scene_info(scene: Scene, resolution_m: float = 0.2) -> dict:
         "feasible_free_volume_m3": round(gt.feasible_free_volume_m3, 2),
         "interior_volume_m3": round(gt.interior_volume_m3, 2),
     }
+    info.update(_oracle_info(scene, gt) if oracle else dict.fromkeys(_ORACLE_FIELDS))
+    return info
+
+
+_ORACLE_FIELDS = ("oracle_tour_m", "oracle_time_s", "oracle_viewpoints", "oracle_coverage",
+                  "oracle_coverage_goal", "oracle_compute_s")
+
+
+def _oracle_info(scene: Scene, truth) -> dict:
+    """The oracle's figures of `scene` (scoring only: what a full-knowledge drone would fly)."""
+    from explorer.oracle import compute_oracle
+
+    tour = compute_oracle(scene, truth=truth)
+    if tour is None:
+        return dict.fromkeys(_ORACLE_FIELDS)
+    return {"oracle_tour_m": round(tour.tour_m, 2), "oracle_time_s": round(tour.time_s, 2),
+            "oracle_viewpoints": tour.n_viewpoints, "oracle_coverage": round(tour.coverage, 4),
+            "oracle_coverage_goal": tour.coverage_goal, "oracle_compute_s": round(tour.compute_time_s, 2)}
 
 
 def cmd_info(args: argparse.Namespace) -> int:
     if args.resolution <= 0:
         raise UserError(f"--resolution must be > 0, got {args.resolution}")
-    info = scene_info(load_scene(args.scene), args.resolution)
+    info = scene_info(load_scene(args.scene), args.resolution, oracle=not args.no_oracle)
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -103,6 +124,12 @@ def cmd_info(args: argparse.Namespace) -> int:
     print(f"  mesh        {info['mesh_triangles']} triangles" + (" (procedural)" if info["procedural"] else ""))
     print(f"  free space  reachable {info['reachable_free_volume_m3']:.1f} m3, feasible "
           f"{info['feasible_free_volume_m3']:.1f} m3 (voxels {args.resolution:g} m)")
+    if info["oracle_tour_m"] is not None:
+        print(f"  oracle      tour {info['oracle_tour_m']:.1f} m, {info['oracle_time_s']:.1f} s at "
+              f"{info['robot']['max_speed_mps']:g} m/s, {info['oracle_viewpoints']} viewpoint(s) besides home, "
+              f"coverage {info['oracle_coverage']:.3f} (computed in {info['oracle_compute_s']:.1f} s)")
+    elif not args.no_oracle:
+        print("  oracle      no tour (no feasible space, or home sees the coverage goal by itself)")
     for h in info["hazards"]:
         kinds = ", ".join(f"{k}={h[k]}" for k in ("gas", "vision") if h[k])
         print(f"  hazard      {h['name']}: {kinds}, box {_v(h['box']['min'])} .. {_v(h['box']['max'])}")

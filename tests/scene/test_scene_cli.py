@@ -33,6 +33,18 @@ def test_scene_info_text(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["scene", "info", "corridor"]) == 0
     out = capsys.readouterr().out
     assert "reachable" in out and "corridor" in out
+    assert "oracle      tour" in out and "m/s" in out
+
+
+def test_scene_info_gives_the_oracles_tour(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["scene", "info", "corridor", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert 8.0 < info["oracle_tour_m"] < 10.0  # into the dead end until its end wall is in range, and back
+    assert info["oracle_time_s"] == pytest.approx(info["oracle_tour_m"] / info["robot"]["max_speed_mps"], abs=0.02)
+    assert info["oracle_viewpoints"] >= 1 and info["oracle_coverage"] >= info["oracle_coverage_goal"] == 0.99
+    assert main(["scene", "info", "corridor", "--json", "--no-oracle"]) == 0
+    skipped = json.loads(capsys.readouterr().out)
+    assert skipped["oracle_tour_m"] is None and skipped["feasible_free_volume_m3"] == info["feasible_free_volume_m3"]
 
 
 def test_scene_preview_writes_a_png(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -54,7 +66,7 @@ def test_scene_generate_then_load(tmp_path: Path, capsys: pytest.CaptureFixture[
     folder = tmp_path / "gen"
     assert main(["scene", "generate", "--seed", "3", "--size", "small", "-o", str(folder)]) == 0
     assert (folder / "scene.yaml").is_file()
-    assert main(["scene", "info", str(folder), "--json"]) == 0
+    assert main(["scene", "info", str(folder), "--json", "--no-oracle"]) == 0
     assert "wrote" in capsys.readouterr().out
 
 
