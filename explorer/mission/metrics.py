@@ -4,6 +4,9 @@ Times are simulated seconds unless the name says `wall`. Volumes are m3 of the d
 `coverage` and `entered_hazard` are scored against ground truth, which the drone never reads.
 `coverage` is the share of the feasible free space (the voxels a perfect map at the same resolution
 marks free: see `explorer.mission.scoring.coverage_target`) that the drone's map marks free.
+`path_over_oracle` and `time_over_oracle` compare the mission with the full-knowledge oracle's tour
+(`explorer.oracle`, docs/oracle.md): flown path over the tour's length, exploration time over the
+tour's time at max speed; None when the scene has no oracle tour, or while the mission is not over.
 """
 
 from __future__ import annotations
@@ -25,7 +28,10 @@ TABLE_COLUMNS = (
     ("coverage", "Coverage"),
     ("planner_calls", "Planner calls"),
     ("returned_home", "Home"),
+    ("path_over_oracle", "Path / oracle"),
+    ("time_over_oracle", "Time / oracle"),
 )
+RATIO_COLUMNS = ("coverage", "path_over_oracle", "time_over_oracle")  # shown with two decimals
 
 
 @dataclass
@@ -67,6 +73,8 @@ class Metrics:
     frontier_left_voxels: int = 0
     frontier_left: dict[str, int] = field(default_factory=dict)
     coverage_curve: list[tuple[float, float]] = field(default_factory=list)
+    path_over_oracle: float | None = None
+    time_over_oracle: float | None = None
 
     @property
     def thinking_share(self) -> float:
@@ -100,10 +108,12 @@ def table_row(m: Metrics, label: str) -> str:
     cells = [label]
     for key, _ in TABLE_COLUMNS:
         value = getattr(m, key)
-        if isinstance(value, bool):
+        if value is None:
+            cells.append("-")
+        elif isinstance(value, bool):
             cells.append("yes" if value else "NO")
         elif isinstance(value, float):
-            cells.append(f"{value:.2f}" if key == "coverage" else f"{value:.0f}")
+            cells.append(f"{value:.2f}" if key in RATIO_COLUMNS else f"{value:.0f}")
         else:
             cells.append(str(value))
     return "| " + " | ".join(cells) + " |"

@@ -33,7 +33,7 @@ from explorer.mission.go_home import go_home
 from explorer.mission.memory import ExplorationMemory, GoalMemory
 from explorer.mission.metrics import Metrics, time_to_coverage
 from explorer.mission.network import current_region
-from explorer.mission.scoring import coverage, coverage_target, entered_hazard
+from explorer.mission.scoring import coverage, coverage_target, entered_hazard, oracle_ratios
 from explorer.mission.strategies import strategy
 from explorer.planning import HazardAwareValidity, MotionPlanner, Robot
 from explorer.scene.model import Scene
@@ -114,6 +114,7 @@ class Mission:
         self._end_reason: str | None = None
         self._returned_home = False
         self._finished = False
+        self._oracle_ratios: tuple[float | None, float | None] | None = None
 
     # ---------------------------------------------------------------- operator requests
     def request_abort(self) -> None:
@@ -230,6 +231,9 @@ class Mission:
         stats = robot.log.stats
         explored, infeasible = self._region_counts()
         report = self.frontier_report
+        if self._finished and self._oracle_ratios is None:  # scored once, after the flight (not in wall time)
+            self._oracle_ratios = oracle_ratios(self.scene, self.truth, robot.drone.path_length_m, robot.clock.time_s)
+        path_over_oracle, time_over_oracle = self._oracle_ratios or (None, None)
         return Metrics(
             scene=self.scene.name, strategy=self.config.strategy, preset=self.preset, budget_s=self.config.budget_s,
             seed=self.config.seed, frontier_time_s=compute[ComputeKind.FRONTIERS],
@@ -247,7 +251,8 @@ class Mission:
             regions_explored_twice=sum(1 for n in memory.explore_calls.values() if n > 1),
             end_reason=self._end_reason or "", wall_time_s=self._wall_s, coverage_curve=list(self.coverage_curve),
             sweeps=memory.sweeps, frontier_left_voxels=report.total_voxels if report else 0,
-            frontier_left={f.value: n for f, n in report.voxels.items() if n} if report else {})
+            frontier_left={f.value: n for f, n in report.voxels.items() if n} if report else {},
+            path_over_oracle=path_over_oracle, time_over_oracle=time_over_oracle)
 
     def _region_counts(self) -> tuple[int, int]:
         """(explored, infeasible) regions of the graph. Infeasible is what the rules say (phi1 rejects

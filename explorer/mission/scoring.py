@@ -1,12 +1,18 @@
-"""Scoring against ground truth (never read by the drone): coverage of the feasible free space and
-whether the drone ever flew inside a hazard or an infeasible region."""
+"""Scoring against ground truth (never read by the drone): coverage of the feasible free space,
+whether the drone ever flew inside a hazard or an infeasible region, and how the flight compares with
+the full-knowledge oracle's tour (`explorer.oracle`). This is the one module of the mission package
+that may import the oracle: it scores a mission after the fact."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from explorer.log import get_logger
 from explorer.mapping import VoxelMap
+from explorer.scene.model import Scene
 from explorer.sim.ground_truth import GroundTruth
+
+log = get_logger(__name__)
 
 
 def coverage_target(truth: GroundTruth) -> np.ndarray:
@@ -49,3 +55,21 @@ def entered_hazard(trajectory: np.ndarray, truth: GroundTruth, step_m: float = 0
         n = max(1, int(np.ceil(np.linalg.norm(b - a) / step_m)))
         samples.append(a + (b - a) * (np.arange(1, n + 1)[:, None] / n))
     return bool(np.any(truth.in_hazard_or_infeasible(np.vstack(samples))))
+
+
+def oracle_ratios(scene: Scene, truth: GroundTruth, path_length_m: float, exploration_time_s: float
+                  ) -> tuple[float | None, float | None]:
+    """(path_over_oracle, time_over_oracle): the mission's flown path over the oracle's tour length,
+    and its exploration time over the oracle's time at the robot's max speed. (None, None) when the
+    scene has no oracle tour (no feasible space, or home sees the coverage goal by itself) or it
+    cannot be computed."""
+    from explorer.oracle import compute_oracle  # the oracle loads OR-Tools: only when a mission is scored
+
+    try:
+        tour = compute_oracle(scene, truth=truth)
+    except (RuntimeError, ValueError, MemoryError) as exc:
+        log.warning("no oracle for %s: %s", scene.name, exc)
+        return None, None
+    if tour is None or tour.tour_m <= 0:
+        return None, None
+    return float(path_length_m) / tour.tour_m, float(exploration_time_s) / tour.time_s

@@ -1,10 +1,13 @@
-"""Scoring against ground truth: coverage of the feasible free space, and hazard entry."""
+"""Scoring against ground truth: coverage of the feasible free space, hazard entry, and the ratios to
+the oracle's tour."""
 
 import numpy as np
+import pytest
+import trimesh
 
 from explorer.mapping import VoxelMap
-from explorer.mission.scoring import coverage, coverage_target, entered_hazard
-from explorer.scene import load_scene
+from explorer.mission.scoring import coverage, coverage_target, entered_hazard, oracle_ratios
+from explorer.scene import load_scene, scene_from_mesh
 from explorer.sim.ground_truth import compute_ground_truth
 from explorer.sim.sensor import ToFSensor
 
@@ -47,3 +50,32 @@ def test_coverage_counted_in_place_equals_listing_the_free_voxels():
         listed = int(np.count_nonzero(target[idx[:, 0], idx[:, 1], idx[:, 2]]))
         assert vmap.free_voxels_in(target) == listed
         assert coverage(vmap, truth, target) == listed / int(np.count_nonzero(target))
+
+
+def test_a_finished_mission_is_measured_against_the_oracle(fly):
+    from explorer.oracle import compute_oracle
+
+    mission, events = fly("corridor", budget_s=30.0)
+    tour = compute_oracle(mission.scene, truth=mission.truth)
+    m = mission.metrics()
+    assert m.path_over_oracle == pytest.approx(m.path_length_m / tour.tour_m)
+    assert m.time_over_oracle == pytest.approx(m.exploration_time_s / tour.time_s)
+    assert events[-1].metrics["path_over_oracle"] == m.path_over_oracle
+    assert m.to_dict()["time_over_oracle"] == m.time_over_oracle
+
+
+def test_an_unfinished_mission_or_a_scene_without_a_tour_has_no_ratios():
+    from explorer.mission import Mission, MissionConfig
+
+    mission = Mission(load_scene("corridor"), MissionConfig(think_time_s=0.05, budget_s=10.0))
+    events = mission.run()
+    next(events)
+    unfinished = mission.metrics()
+    events.close()
+    mission.robot.sensor.close()
+    assert unfinished.path_over_oracle is None and unfinished.time_over_oracle is None
+    box = trimesh.creation.box(extents=[0.4, 0.4, 0.4])  # no room for the robot: no tour
+    box.apply_translation([0.2, 0.2, 0.2])
+    cupboard = scene_from_mesh("cupboard", box.vertices, box.faces, np.full(3, 0.2), bounds_min=np.zeros(3),
+                               bounds_max=np.full(3, 0.4))
+    assert oracle_ratios(cupboard, compute_ground_truth(cupboard, 0.2), 5.0, 5.0) == (None, None)
