@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 from explorer.mission.config import STRATEGIES, MissionConfig
 from explorer.mission.metrics import Metrics
+from explorer.oracle import OracleTour
 
 PROBLEMS: tuple[tuple[str, str], ...] = (
     ("mine", "problem-1"),
@@ -43,6 +44,19 @@ def fly_one(job: tuple[str, str, str, int]) -> Metrics:
     for _ in mission.run():
         pass
     return mission.metrics()
+
+
+def oracle_tours(spec: BenchSpec) -> dict[str, OracleTour | None]:
+    """The oracle's tour of every scene the benchmark flies, by scene name. Computed before the
+    missions, they are on disk when each mission's scoring asks for them."""
+    from explorer.oracle import compute_oracle
+    from explorer.scene import load_scene
+
+    tours: dict[str, OracleTour | None] = {}
+    for scene_name in dict.fromkeys(job[0] for job in spec.missions()):
+        scene = load_scene(scene_name)
+        tours[scene.name] = compute_oracle(scene)
+    return tours
 
 
 def run_bench(spec: BenchSpec, jobs: int = 1, progress: Callable[[Metrics], None] | None = None) -> list[Metrics]:

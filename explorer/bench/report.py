@@ -1,6 +1,11 @@
 """Writes a benchmark's results: `table.md` (Table I, one block per strategy, and the strategies side by
 side), `results.csv`, `coverage_curves.csv`, and PNG plots like the paper's Figures 7 (time per
-problem) and 8 (volume per problem), plus coverage curves."""
+problem) and 8 (volume per problem), plus coverage curves.
+
+Every mission is measured against its scene's full-knowledge oracle (`explorer.oracle`): Table I's
+`Path / oracle` and `Time / oracle` columns, and the oracle's own coverage curve (coverage reached
+along its tour at the drone's max speed) drawn into each coverage plot and written to
+`oracle_curves.csv`."""
 
 from __future__ import annotations
 
@@ -10,12 +15,13 @@ from collections import defaultdict
 from pathlib import Path
 
 from explorer.mission.metrics import Metrics, table_header, table_row
+from explorer.oracle import OracleTour
 
 CSV_FIELDS = ("scene", "preset", "strategy", "seed", "frontier_time_s", "reasoning_time_s", "planning_time_s",
               "execution_time_s", "regions_explored", "regions_infeasible", "regions_discovered",
               "volume_free_m3", "volume_occupied_m3", "volume_total_m3", "exploration_time_s", "coverage",
               "t90_s", "path_length_m", "planner_calls", "returned_home", "battery_left_s", "entered_hazard",
-              "regions_explored_twice", "end_reason", "wall_time_s")
+              "regions_explored_twice", "end_reason", "wall_time_s", "path_over_oracle", "time_over_oracle")
 
 
 def _median_metrics(group: list[Metrics]) -> Metrics:
@@ -44,27 +50,49 @@ def summarise(results: list[Metrics]) -> dict[tuple[str, str], Metrics]:
     return {key: _median_metrics(group) for key, group in groups.items()}
 
 
-def table_markdown(results: list[Metrics]) -> str:
+def _ratio(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f}"
+
+
+def oracle_lines(oracles: dict[str, OracleTour | None]) -> list[str]:
+    """One Markdown line per scene: the oracle's tour that the ratios divide by."""
+    lines = []
+    for scene, tour in sorted(oracles.items()):
+        if tour is None:
+            lines.append(f"- {scene}: no oracle tour (home sees the coverage goal, or no feasible space)")
+        else:
+            lines.append(f"- {scene}: {tour.tour_m:.1f} m, {tour.time_s:.1f} s at {tour.max_speed_mps:g} m/s, "
+                         f"{tour.n_viewpoints} viewpoints, coverage {tour.coverage:.3f}")
+    return lines
+
+
+def table_markdown(results: list[Metrics], oracles: dict[str, OracleTour | None] | None = None) -> str:
     summary = summarise(results)
     strategies = sorted({k[0] for k in summary}, key=["semantic", "frontier", "nearest"].index)
     problems = sorted({k[1] for k in summary})
     seeds = max((m.seed for m in results), default=0) + 1
     lines = ["# Table I, reproduced", "",
              f"Medians over {seeds} seed(s). Times are simulated seconds; the clock counts the drone's "
-             "thinking (frontier, reasoning, planning) as the paper's exploration time does.", ""]
+             "thinking (frontier, reasoning, planning) as the paper's exploration time does. "
+             "Path / oracle and Time / oracle: the flown path and the exploration time over the "
+             "full-knowledge oracle's tour of the scene and its time at max speed (docs/oracle.md).", ""]
+    if oracles:
+        lines += ["Oracle tours:", "", *oracle_lines(oracles), ""]
     for strategy in strategies:
         lines += [f"## {strategy}", "", table_header("Problem")]
         lines += [table_row(summary[(strategy, p)], p) for p in problems if (strategy, p) in summary]
         lines.append("")
     lines += ["## Side by side", "", "| Problem | " + " | ".join(
-        f"{s} free m3 | {s} time s | {s} planner calls | {s} coverage" for s in strategies) + " |",
-        "|---|" + "---|" * (4 * len(strategies))]
+        f"{s} free m3 | {s} time s | {s} planner calls | {s} coverage | {s} path / oracle | {s} time / oracle"
+        for s in strategies) + " |",
+        "|---|" + "---|" * (6 * len(strategies))]
     for p in problems:
         cells = [p]
         for s in strategies:
             m = summary.get((s, p))
             cells += ([f"{m.volume_free_m3:.0f}", f"{m.exploration_time_s:.0f}", str(m.planner_calls),
-                       f"{m.coverage:.2f}"] if m else ["-"] * 4)
+                       f"{m.coverage:.2f}", _ratio(m.path_over_oracle), _ratio(m.time_over_oracle)]
+                      if m else ["-"] * 6)
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -102,9 +130,10 @@ def median_curve(curves: list[list[tuple[float, float]]], step_s: float = 1.0) -
     return grid.tolist(), np.median(np.stack(sampled), axis=0).tolist()
 
 
-def write_plots(out: Path, results: list[Metrics]) -> None:
+def write_plots(out: Path, results: list[Metrics], oracles: dict[str, OracleTour | None] | None = None) -> None:
     """Figures 7 and 8 (median time and volume per problem and strategy, whiskers from the least to the
-    most over the seeds) and one coverage plot per problem (every seed thin, their median bold)."""
+    most over the seeds) and one coverage plot per problem (every seed thin, their median bold, and the
+    oracle's curve of the problem's scene dashed, when `oracles` has it)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -136,29 +165,59 @@ def write_plots(out: Path, results: list[Metrics]) -> None:
         plt.close(fig)
     for p in problems:
         fig, ax = plt.subplots(figsize=(7, 4))
-        for s in strategies:
-            curves = [m.coverage_curve for m in results if m.strategy == s and (m.preset or "") == p]
-            for curve in curves:
-                if curve:
-                    t, c = zip(*curve, strict=True)
-                    ax.plot(t, c, color=colours[s], alpha=0.2, linewidth=0.8)
-            grid, med = median_curve(curves)
-            if grid:
-                ax.plot(grid, med, color=colours[s], linewidth=2.0, label=f"{s} (median of {len(curves)})")
-        ax.set_xlabel("simulated time (s)")
-        ax.set_ylabel("coverage of feasible free space")
-        ax.set_title(f"{p}: every seed (thin) and their median (bold)")
-        ax.set_ylim(0, 1.02)
-        ax.legend()
-        ax.grid(alpha=0.3)
+        draw_coverage(ax, results, p, colours, oracles)
         fig.tight_layout()
         fig.savefig(out / f"coverage_{p}.png", dpi=110)
         plt.close(fig)
 
 
-def write_bench_outputs(out: Path, results: list[Metrics]) -> None:
+def draw_coverage(ax, results: list[Metrics], problem: str, colours: dict[str, str],
+                  oracles: dict[str, OracleTour | None] | None = None) -> None:
+    """Coverage against simulated time for one problem on the matplotlib axes `ax`: every mission thin,
+    each strategy's median bold, and the oracle's curve of the problem's scene dashed (a step at each of
+    its viewpoints, flown at the drone's max speed)."""
+    for s, colour in colours.items():
+        curves = [m.coverage_curve for m in results if m.strategy == s and (m.preset or "") == problem]
+        for curve in curves:
+            if curve:
+                t, c = zip(*curve, strict=True)
+                ax.plot(t, c, color=colour, alpha=0.2, linewidth=0.8)
+        grid, med = median_curve(curves)
+        if grid:
+            ax.plot(grid, med, color=colour, linewidth=2.0, label=f"{s} (median of {len(curves)})")
+    for scene in sorted({m.scene for m in results if (m.preset or "") == problem}):
+        tour = (oracles or {}).get(scene)
+        if tour is not None:
+            t, c = zip(*tour.coverage_curve(), strict=True)
+            ax.step(t, c, where="post", color="black", linestyle="--", linewidth=1.5,
+                    label=f"oracle ({tour.tour_m:.0f} m tour at {tour.max_speed_mps:g} m/s)")
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("coverage of feasible free space")
+    ax.set_title(f"{problem}: every seed (thin) and their median (bold)")
+    ax.set_ylim(0, 1.02)
+    ax.legend()
+    ax.grid(alpha=0.3)
+
+
+def write_oracle_curves_csv(path: Path, oracles: dict[str, OracleTour | None]) -> None:
+    """Each scene's oracle curve, one row per step: the dashed curve of the coverage plots."""
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(("scene", "distance_m", "time_s", "coverage"))
+        for scene, tour in sorted(oracles.items()):
+            if tour is None:
+                continue
+            for (d, _), (t, c) in zip(tour.curve_m, tour.coverage_curve(), strict=True):
+                writer.writerow((scene, f"{d:.2f}", f"{t:.2f}", f"{c:.4f}"))
+
+
+def write_bench_outputs(out: Path, results: list[Metrics], oracles: dict[str, OracleTour | None] | None = None
+                        ) -> None:
+    """All of the benchmark's files in `out`; `oracles` maps a scene name to its oracle tour."""
     out.mkdir(parents=True, exist_ok=True)
-    (out / "table.md").write_text(table_markdown(results))
+    (out / "table.md").write_text(table_markdown(results, oracles))
     write_csv(out / "results.csv", results)
     write_curves_csv(out / "coverage_curves.csv", results)
-    write_plots(out, results)
+    if oracles:
+        write_oracle_curves_csv(out / "oracle_curves.csv", oracles)
+    write_plots(out, results, oracles)

@@ -23,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def bench_command(args: argparse.Namespace) -> int:
-    from explorer.bench.missions import BenchSpec, run_bench
+    from explorer.bench.missions import BenchSpec, oracle_tours, run_bench
     from explorer.bench.report import write_bench_outputs
 
     strategies = [s for s in args.strategies.split(",") if s]
@@ -32,10 +32,13 @@ def bench_command(args: argparse.Namespace) -> int:
             raise UserError(f"--strategies: unknown strategy {s!r}; expected some of {', '.join(STRATEGIES)}")
     problems = [p for p in args.problems.split(",") if p]
     spec = BenchSpec(strategies=tuple(strategies), seeds=args.seeds, problems=tuple(problems))
+    oracles = oracle_tours(spec)  # before the missions, whose scoring then finds them in the disk cache
     results: list[Metrics] = run_bench(spec, jobs=args.jobs, progress=lambda m: print(
         f"{m.scene}/{m.preset}/{m.strategy}/seed{m.seed}: coverage {m.coverage:.2f}, "
-        f"{m.exploration_time_s:.0f}s, home={m.returned_home}", file=sys.stderr, flush=True))
+        f"{m.exploration_time_s:.0f}s, home={m.returned_home}"
+        + ("" if m.path_over_oracle is None else f", path / oracle {m.path_over_oracle:.2f}"),
+        file=sys.stderr, flush=True))
     out = Path(args.out)
-    write_bench_outputs(out, results)
+    write_bench_outputs(out, results, oracles)
     print(f"wrote {out / 'table.md'}, {out / 'results.csv'}, {out / 'coverage_curves.csv'} and plots in {out}")
     return 0

@@ -42,8 +42,13 @@ def test_bench_writes_table_csv_and_plots(tmp_path, monkeypatch):
     assert code == 0
     table = (tmp_path / "table.md").read_text()
     assert "## semantic" in table and "## nearest" in table and "Side by side" in table
+    assert "| Path / oracle | Time / oracle |" in table and "semantic path / oracle" in table
+    assert "- corridor: " in table  # the oracle tour the ratios divide by
     rows = list(csv.DictReader((tmp_path / "results.csv").open()))
     assert {r["strategy"] for r in rows} == {"semantic", "nearest"}
+    assert all(float(r["path_over_oracle"]) > 0 and float(r["time_over_oracle"]) > 0 for r in rows)
+    oracle = list(csv.DictReader((tmp_path / "oracle_curves.csv").open()))
+    assert {r["scene"] for r in oracle} == {"corridor"} and float(oracle[-1]["coverage"]) >= 0.99
     assert (tmp_path / "fig7_time.png").stat().st_size > 0 and (tmp_path / "fig8_volume.png").stat().st_size > 0
     assert (tmp_path / "coverage_unlimited.png").stat().st_size > 0
     curves = list(csv.DictReader((tmp_path / "coverage_curves.csv").open()))
@@ -62,3 +67,29 @@ def test_the_median_curve_holds_an_ended_mission_at_its_final_coverage():
     assert grid == [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
     assert med[0] == 0.0 and med[2] == 0.4 and med[-1] == 0.5  # the short mission stays at 0.4
     assert median_curve([]) == ([], [])
+
+
+def test_the_coverage_plot_draws_the_oracles_curve():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from explorer.bench.report import draw_coverage, table_markdown
+    from explorer.mission.metrics import Metrics
+    from explorer.oracle import compute_oracle
+    from explorer.scene import load_scene
+
+    tour = compute_oracle(load_scene("corridor"))
+    flown = Metrics(scene="corridor", strategy="nearest", preset="unlimited", coverage_curve=[(0.0, 0.5), (20.0, 0.99)],
+                    path_length_m=18.0, exploration_time_s=20.0, path_over_oracle=18.0 / tour.tour_m,
+                    time_over_oracle=20.0 / tour.time_s)
+    fig, ax = plt.subplots()
+    draw_coverage(ax, [flown], "unlimited", {"nearest": "C0"}, {"corridor": tour})
+    labels = ax.get_legend_handles_labels()[1]
+    plt.close(fig)
+    assert any(label.startswith("oracle (") for label in labels) and any("nearest" in x for x in labels)
+    oracle_line = next(line for line in ax.get_lines() if line.get_linestyle() == "--")
+    assert oracle_line.get_xdata()[-1] == tour.time_s and oracle_line.get_ydata()[-1] == tour.coverage
+    table = table_markdown([flown], {"corridor": tour})
+    assert f"| {18.0 / tour.tour_m:.2f} | {20.0 / tour.time_s:.2f} |" in table
