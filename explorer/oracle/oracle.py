@@ -119,7 +119,7 @@ class OracleTour:
         """The fields as plain JSON values (what the disk cache stores; `max_speed_mps` is the scene's)."""
         out = asdict(self)
         for name in ("viewpoints", "leg_m", "path", "curve_m"):
-            out[name] = np.asarray(out[name], dtype=np.float64).round(6).tolist()
+            out[name] = np.asarray(out[name], dtype=np.float64).tolist()
         out.pop("max_speed_mps")
         return out
 
