@@ -9,7 +9,7 @@ from pathlib import Path
 import explorer
 
 ROOT = Path(explorer.__file__).parent
-DECIDING = ("mission", "planning", "mapping", "regions", "knowledge", "common", "sim", "scene")
+DECIDING = ("mission", "planning", "mapping", "regions", "knowledge", "world", "common", "sim", "scene")
 SCORING = {ROOT / "mission" / "scoring.py"}  # attaches the oracle's ratios to a finished mission's metrics
 
 
