@@ -11,11 +11,12 @@ What it assumes (and so what a ratio to it means):
   feasible free voxels more than half a voxel from the walls) that the scans mark free.
 
 How (`compute_oracle`): candidate viewpoints one per `viewpoint_spacing_m` cell (`viewpoints`); what
-each sees (`visibility`); a greedy partial set cover of `coverage_goal` of the target with home's own
-scan given (`cover`); the shortest closed tour through home and the cover (`tour`: OR-Tools) over
-geodesic costs (`travel`); a local search that drops and moves viewpoints to shorten the tour while
-the cover holds (`refine`); the final tour again with guided local search; its legs pulled straight.
-The result is cached in memory and on disk (`explorer.oracle.cache`).
+each sees (`visibility`); two covers of `coverage_goal` of the target with home's own scan given, the
+greedy partial set cover (`cover`) and a tour grown by insertion (`refine.insertion_cover`); on each, a
+local search that drops, relocates, merges and slides viewpoints to shorten the tour while the cover
+holds, the tour re-solved by OR-Tools (`refine`, `tour`) over geodesic costs (`travel`); the shorter
+one solved again with guided local search; its legs pulled straight. Cached in memory and on disk
+(`explorer.oracle.cache`).
 """
 
 from __future__ import annotations
@@ -85,6 +86,9 @@ class OracleTour:
     curve_m:    (k + 2, 2) float64 [metres flown, coverage reached] at home, at each viewpoint, back home.
     coverage:   share of the coverage target the tour's scans see (>= coverage_goal unless no
                 candidate sees that much: then `reachable_coverage`, all that any candidate sees).
+    home_coverage: share home's own scan sees; candidates: how many lattice viewpoints were cast;
+    greedy_viewpoints: the size of the greedy set cover (before the tour's local search);
+    compute_time_s: wall seconds the tour took (ground truth not counted).
     """
 
     tour_m: float
