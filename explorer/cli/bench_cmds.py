@@ -69,7 +69,7 @@ def corpus_bench_command(args: argparse.Namespace) -> int:
 
 
 def bench_command(args: argparse.Namespace) -> int:
-    from explorer.bench.missions import BenchSpec, run_bench
+    from explorer.bench.missions import BenchSpec, oracle_tours, run_bench
     from explorer.bench.report import write_bench_outputs
 
     if args.corpus:
@@ -78,9 +78,12 @@ def bench_command(args: argparse.Namespace) -> int:
     problems = [p for p in args.problems.split(",") if p]
     out = Path(args.out)
     spec = BenchSpec(strategies=tuple(strategies), seeds=args.seeds, problems=tuple(problems))
+    oracles = oracle_tours(spec)  # before the missions, whose scoring then finds them in the disk cache
     results: list[Metrics] = run_bench(spec, jobs=args.jobs, progress=lambda m: print(
         f"{m.scene}/{m.preset}/{m.strategy}/seed{m.seed}: coverage {m.coverage:.2f}, "
-        f"{m.exploration_time_s:.0f}s, home={m.returned_home}", file=sys.stderr, flush=True))
-    write_bench_outputs(out, results)
+        f"{m.exploration_time_s:.0f}s, home={m.returned_home}"
+        + ("" if m.path_over_oracle is None else f", path / oracle {m.path_over_oracle:.2f}"),
+        file=sys.stderr, flush=True))
+    write_bench_outputs(out, results, oracles)
     print(f"wrote {out / 'table.md'}, {out / 'results.csv'}, {out / 'coverage_curves.csv'} and plots in {out}")
     return 0
