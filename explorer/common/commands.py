@@ -13,6 +13,7 @@ class StopKind(StrEnum):
     ABORT = "abort"
     RECALL = "recall"
     STEP_LIMIT = "steps"
+    BATTERY = "battery"  # the battery ran out in flight: the drone is down where it is
 
 
 class MissionStop(Exception):

@@ -34,6 +34,7 @@ class EndReason(StrEnum):
     ABORTED = "aborted"
     RECALLED = "recalled"
     STEP_LIMIT = "step_limit"  # the mission's hard cap on steps
+    BATTERY_EMPTY = "battery_empty"  # the battery ran out in flight (a fault: CheckPower misjudged)
     FAILED = "failed"
 
     def label(self, returned_home: bool) -> str:

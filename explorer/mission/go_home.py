@@ -7,6 +7,9 @@ from __future__ import annotations
 from collections.abc import Generator
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
 
 from explorer.common.events import Event, StatusEvent
 from explorer.common.results import EndReason, NavResult, Phase
@@ -17,6 +20,7 @@ from explorer.mission.memory import ExplorationMemory
 from explorer.mission.network import current_region, locate_robot, update_regions
 from explorer.mission.policy import MissionPolicy
 from explorer.planning import NavGoal, NavParams, Robot, navigate
+from explorer.planning.geodesic import GeodesicField
 from explorer.world import WorldModel
 
 log = get_logger(__name__)
@@ -73,15 +77,17 @@ def go_home(world: WorldModel, memory: ExplorationMemory, robot: Robot, reason: 
     if world.graph is not None and reasoner is not None:
         route_points = yield from best_region_home(world, memory, robot, reasoner, policy)
     homeward = robot.params.homeward()
-    for attempt in (lambda: [robot.home], lambda: [*route_points, robot.home], lambda: _retrace_points(robot)):
-        if robot.drone.at_home(0.5):
+    attempts = (lambda: [robot.home], lambda: [*route_points, robot.home], lambda: _field_points(robot),
+                lambda: _retrace_points(robot))
+    for attempt in attempts:
+        if robot.drone.at_home(robot.params.home_tolerance_m):
             break
         if robot.commands.abort.is_set():
             return False
         ok = yield from _fly_through(world, robot, attempt(), homeward)
         if ok:
             break
-    home = robot.drone.at_home(0.5)
+    home = robot.drone.at_home(robot.params.home_tolerance_m)
     locate_robot(world, memory, robot.drone.position)
     yield StatusEvent(robot.clock.time_s, phase=Phase.HOME if home else Phase.STRANDED,
                       message="home" if home else "could not reach home", current_region=current_region(world))
@@ -99,13 +105,43 @@ def _fly_through(world: WorldModel, robot: Robot, points: list[np.ndarray],
     return True
 
 
-def _retrace_points(robot: Robot) -> list[np.ndarray]:
-    """The flown trajectory backwards, thinned to one point every retrace_spacing_m, ending at home."""
-    spacing_m = robot.params.retrace_spacing_m
-    pts = [np.asarray(p[1:]) for p in reversed(robot.trajectory)]
+def _thinned(points: list[np.ndarray], spacing_m: float, home: np.ndarray) -> list[np.ndarray]:
+    """`points` with one kept every `spacing_m` metres (straight-line from the last kept), then home."""
     out: list[np.ndarray] = []
-    for p in pts:
+    for p in points:
         if not out or np.linalg.norm(p - out[-1]) >= spacing_m:
             out.append(p)
-    out.append(robot.home)
+    out.append(home)
     return out
+
+
+def _field_points(robot: Robot) -> list[np.ndarray]:
+    """The way home CheckPower priced: the field's shortest way through known free space from here,
+    thinned to a waypoint every retrace_spacing_m (each leg planned by the motion planner). Where one
+    long query home failed in a rough cave, short legs along this way succeed."""
+    field = GeodesicField(robot.planner.validity, robot.home, coarsen=robot.params.home_coarsen)
+    way = field.way_to_source(robot.drone.position)
+    return _thinned(list(way[1:]), robot.params.retrace_spacing_m, robot.home)
+
+
+def _retrace_points(robot: Robot) -> list[np.ndarray]:
+    """The shortest way home through the flown trajectory: its configurations joined one to the next
+    and wherever two of them (of any times) lie within half of retrace_spacing_m, so the loops and the
+    there-and-back excursions of a wandering flight are cut out; thinned to a point every
+    retrace_spacing_m, ending at home. Every point was flown; a mission that wandered for kilometres
+    does not fly them all again."""
+    spacing_m = robot.params.retrace_spacing_m
+    pts = np.asarray([p[1:] for p in robot.trajectory], dtype=np.float64).reshape(-1, 3)  # oldest first
+    if len(pts) < 2:
+        return _thinned(list(pts), spacing_m, robot.home)
+    pairs = cKDTree(pts).query_pairs(0.5 * spacing_m, output_type="ndarray")
+    steps = np.stack([np.arange(len(pts) - 1), np.arange(1, len(pts))], axis=1)
+    edges = np.concatenate([steps, pairs]) if len(pairs) else steps
+    lengths = np.linalg.norm(pts[edges[:, 0]] - pts[edges[:, 1]], axis=1) + 1e-9  # 0 would drop an edge
+    graph = coo_matrix((lengths, (edges[:, 0], edges[:, 1])), shape=(len(pts), len(pts))).tocsr()
+    _, previous = dijkstra(graph, directed=False, indices=len(pts) - 1, return_predecessors=True)
+    way, node = [], 0  # the first configuration is home's: walk back from it to here
+    while node >= 0:
+        way.append(pts[node])
+        node = int(previous[node])
+    return _thinned(way[::-1], spacing_m, robot.home)

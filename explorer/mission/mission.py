@@ -46,7 +46,7 @@ log = get_logger(__name__)
 
 COVERAGE_SAMPLE_S = 2.0  # simulated seconds between two samples of the coverage curve
 _STOPPED = {StopKind.ABORT: EndReason.ABORTED, StopKind.RECALL: EndReason.RECALLED,
-            StopKind.STEP_LIMIT: EndReason.STEP_LIMIT}
+            StopKind.STEP_LIMIT: EndReason.STEP_LIMIT, StopKind.BATTERY: EndReason.BATTERY_EMPTY}
 
 
 @dataclass
@@ -177,15 +177,15 @@ class Mission:
         except MissionStop as stop:
             stopped = stop.kind
             reason = _STOPPED[stop.kind]
-        if stopped is not StopKind.ABORT:
+        if stopped not in (StopKind.ABORT, StopKind.BATTERY):  # an aborted or a fallen drone stays where it is
             reasoner = self.reasoner if self.strategy.reasons_home else None
             try:
                 yield from self._observe(go_home(world, memory, robot, reason, policy, reasoner))
             except MissionStop as stop:
-                reason = EndReason.ABORTED if stop.kind is StopKind.ABORT else reason
+                reason = _STOPPED[stop.kind] if stop.kind in (StopKind.ABORT, StopKind.BATTERY) else reason
         robot.sensor.close()  # no scan after this: its look-ahead thread ends now
         self.frontier_report = classify_frontier(world, memory, robot, policy)  # what was left, and why
-        self._returned_home = robot.drone.at_home(0.5)
+        self._returned_home = robot.drone.at_home(robot.params.home_tolerance_m)
         self.phase = (Phase.FINISHED if self._returned_home
                       else Phase.ABORTED if reason is EndReason.ABORTED else Phase.STRANDED)
         self._end_reason = reason.label(self._returned_home)

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from explorer.common.clock import ComputeKind, compute_time
+from explorer.common.commands import MissionStop, StopKind
 from explorer.common.events import Event, FrontiersEvent, MapUpdateEvent, MoveEvent, ScanEvent
 from explorer.log import get_logger
 from explorer.mapping import FREE, MapUpdate
@@ -92,12 +93,17 @@ def recover_to(world: WorldModel, robot: Robot, target: np.ndarray, params: NavP
 
 def move_to_conf(robot: Robot, q: np.ndarray, stats: NavStats | None = None) -> Generator[Event, None, float]:
     """MoveToConf: fly straight to q (3,) at max speed; the clock advances by the flight time.
-    Yields the MoveEvent, returns the seconds flown. The caller has checked the segment."""
+    Yields the MoveEvent, returns the seconds flown. The caller has checked the segment. A battery that
+    runs out on the way brings the drone down there: MissionStop(BATTERY) after the MoveEvent."""
+    if robot.drone.battery_empty:
+        raise MissionStop(StopKind.BATTERY)
     seconds = robot.drone.move_to(q)
     robot.clock.advance(seconds)
     (stats or robot.log.stats).execution_time_s += seconds
     yield MoveEvent(robot.clock.time_s, position=robot.drone.position.copy(),
                     battery_remaining_s=robot.drone.battery_remaining_s, path_length_m=robot.drone.path_length_m)
+    if robot.drone.battery_empty and not robot.drone.at_home(robot.params.home_tolerance_m):
+        raise MissionStop(StopKind.BATTERY)
     return seconds
 
 

@@ -84,6 +84,35 @@ class GeodesicField:
                 result[n] = float(np.min(self.distance[cells[:, 0], cells[:, 1], cells[:, 2]] + offset))
         return result
 
+    def way_to_source(self, point: np.ndarray) -> np.ndarray:
+        """(k, 3) metres: the cell centres of the field's shortest way from `point` (3,) to the source,
+        starting at the point's best snapped cell (steepest descent of the distances, which strictly
+        fall along it); empty (0, 3) when the point is not connected. The way CheckPower priced, so a
+        drone that follows it home spends what CheckPower set aside."""
+        if self.empty:
+            return np.zeros((0, 3))
+        cells, offset = self._snap(np.asarray(point, dtype=np.float64)[None])[0]
+        if not len(cells):
+            return np.zeros((0, 3))
+        at = self.distance[cells[:, 0], cells[:, 1], cells[:, 2]] + offset
+        if not np.isfinite(at.min()):
+            return np.zeros((0, 3))
+        cell = cells[int(np.argmin(at))]
+        shape = np.array(self.distance.shape)
+        steps = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)
+                          if (i, j, k) != (0, 0, 0)], dtype=np.int64)
+        way = [cell]
+        while True:
+            near = cell + steps
+            near = near[np.all((near >= 0) & (near < shape), axis=1)]
+            dist = self.distance[near[:, 0], near[:, 1], near[:, 2]]
+            best = int(np.argmin(dist))
+            if not dist[best] < self.distance[tuple(cell)]:
+                break  # a seed cell: the source is at most the snap radius away
+            cell = near[best]
+            way.append(cell)
+        return self._cell_centres(np.array(way, dtype=np.int64))
+
 
 def _coarsen_any(mask: np.ndarray, factor: int) -> np.ndarray:
     """(ceil(nx/f), ceil(ny/f), ceil(nz/f)) bool: a cell is True when any of its voxels is. Always a new

@@ -44,7 +44,9 @@ class NavParams:
                         round_slack_m went round a loop, and is asked again once (mine-loops seed 1: 41 m
                         flown to a goal 6.9 m away by the valid voxels).
     homeward_planning_time_s: OMPL's time limit on the way home, where a failure strands the drone.
-    retrace_spacing_m:  the last way home, the flown trajectory backwards, is thinned to a point every this.
+    retrace_spacing_m:  the ways home along CheckPower's field and along the flown trajectory are thinned
+                        to a waypoint every this (metres).
+    home_tolerance_m:   the drone is home within this distance of its home point (metres).
     """
 
     max_replans: int = 5
@@ -69,6 +71,7 @@ class NavParams:
     round_slack_m: float = 8.0
     homeward_planning_time_s: float = 2.0
     retrace_spacing_m: float = 3.0
+    home_tolerance_m: float = 0.5
 
     def power(self, battery_s: float, path_m: float, home_m: float, speed_mps: float) -> PowerEstimate:
         """CheckPower's estimate with these reserves: `path_m` then `home_m` at `speed_mps`."""

@@ -77,16 +77,23 @@ class Drone:
         return float(speed_mps)
 
     def move_to(self, point: np.ndarray, speed_mps: float | None = None) -> float:
-        """Fly a straight segment to `point` (3,); returns its duration in seconds, which is added to
-        the flight time and drained from the battery. The move happens even if the battery runs out on
-        the way (the mission checks power before it commits; `battery_empty` tells it went wrong)."""
+        """Fly a straight segment towards `point` (3,); returns its duration in seconds, which is added
+        to the flight time and drained from the battery. A battery that runs out on the way ends the
+        flight there: the drone comes down at the point its last second of endurance reached
+        (`battery_empty` then tells; the mission checks power before it commits, so this is a fault)."""
         target = _point(point, "point")
         distance = float(np.linalg.norm(target - self.position))
         seconds = distance / self._speed(speed_mps)
+        if seconds > self.battery_remaining_s:
+            log.warning("battery exhausted: needed %.2f s, had %.2f s; the drone comes down", seconds,
+                        self.battery_remaining_s)
+            fraction = self.battery_remaining_s / seconds
+            target = self.position + fraction * (target - self.position)
+            distance, seconds = fraction * distance, self.battery_remaining_s
         self.position = target.copy()
         self.path_length_m += distance
         self.flight_time_s += seconds
-        self._drain(seconds)
+        self.battery_remaining_s = max(0.0, self.battery_remaining_s - seconds)
         return seconds
 
     def follow(self, path: np.ndarray, speed_mps: float | None = None) -> float:

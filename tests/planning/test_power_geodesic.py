@@ -76,3 +76,15 @@ def test_coarsening_marks_a_cell_when_any_voxel_is_passable(factor):
     out = _coarsen_any(mask, factor)
     assert out.dtype == bool and np.array_equal(out, expected)
     assert out is not mask and not np.shares_memory(out, mask)
+
+
+def test_the_way_to_the_source_follows_the_corridor_and_costs_what_the_field_says():
+    validity = ValidityChecker(l_corridor(), RADIUS)
+    start, corner_end = np.array([1.0, 1.1, 1.1]), np.array([11.2, 9.5, 1.1])
+    field = GeodesicField(validity, start)
+    way = field.way_to_source(corner_end)
+    assert np.linalg.norm(way[0] - corner_end) < 1.0 and np.linalg.norm(way[-1] - start) < 1.0
+    length = float(np.sum(np.linalg.norm(np.diff(way, axis=0), axis=1)))
+    assert length == pytest.approx(field.distance_at(corner_end[None])[0], abs=1.0)
+    assert np.all(validity.vmap.states_at(way) == FREE), "every cell of the way is known free"
+    assert len(field.way_to_source(np.array([5.0, 7.0, 1.1]))) == 0, "the sealed chamber has no way"

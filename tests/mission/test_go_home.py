@@ -1,0 +1,50 @@
+"""The way home when things go wrong: a battery that runs out in flight brings the drone down where it
+is (the mission ends `battery_empty`), and the last ways home do not fly a wandering trajectory again."""
+
+from __future__ import annotations
+
+import dataclasses
+from types import SimpleNamespace
+
+import numpy as np
+
+from explorer.mission.go_home import _retrace_points
+from explorer.mission.policy import MissionPolicy
+from explorer.planning import NavParams
+from explorer.scene.model import RobotSpec
+from explorer.sim.drone import Drone
+
+
+def test_a_battery_that_runs_out_on_a_segment_stops_the_drone_where_it_ran_out():
+    drone = Drone(np.zeros(3), RobotSpec(max_speed_mps=1.0, endurance_s=4.0))
+    seconds = drone.move_to(np.array([10.0, 0.0, 0.0]))
+    assert seconds == 4.0 and drone.battery_empty
+    assert np.allclose(drone.position, [4.0, 0.0, 0.0]) and drone.path_length_m == 4.0
+
+
+def test_a_drone_whose_battery_runs_out_in_flight_comes_down_and_the_mission_says_so(fly):
+    """With CheckPower off (nothing guards the battery) and a short budget, the drone flies until the
+    battery is empty: it stops there, does not fly on with an empty battery, and does not go home."""
+    navigation = dataclasses.replace(MissionPolicy().navigation, check_power=False)
+    mission, events = fly("tjunction", budget_s=25.0, policy=MissionPolicy(navigation=navigation))
+    m = mission.metrics()
+    assert m.end_reason == "battery_empty_not_home" and not m.returned_home
+    assert mission.robot.drone.battery_remaining_s == 0.0
+    assert m.path_length_m <= 25.0 * mission.robot.drone.max_speed_mps + 1e-6
+    assert not any(e.kind == "status" and e.phase == "returning" for e in events)
+    assert events[-1].kind == "end" and events[-1].reason == "battery_empty_not_home"
+
+
+def test_the_retraced_way_home_cuts_the_loops_of_the_flown_trajectory():
+    """Out along x to 20 m, round a 40 m loop back to x = 20, then on to x = 30: the way back from
+    x = 30 skips the loop (its points are all flown ones) and is about 30 m, not 70 m."""
+    out = [(x, 0.0) for x in np.arange(0.0, 20.0, 1.0)]
+    loop = [(20.0, y) for y in np.arange(0.0, 10.0, 1.0)] + [(20.0 + x, 10.0) for x in np.arange(0.0, 10.0, 1.0)]
+    loop += [(30.0, 10.0 - y) for y in np.arange(0.0, 10.0, 1.0)] + [(30.0 - x, 0.0) for x in np.arange(0.0, 10.0, 1.0)]
+    on = [(20.0 + x, -0.1) for x in np.arange(0.0, 10.5, 1.0)]
+    trajectory = [(float(t), x, y, 1.0) for t, (x, y) in enumerate(out + loop + on)]
+    robot = SimpleNamespace(trajectory=trajectory, params=NavParams(), home=np.array([0.0, 0.0, 1.0]))
+    way = np.asarray(_retrace_points(robot))
+    length = float(np.sum(np.linalg.norm(np.diff(way, axis=0), axis=1)))
+    assert np.allclose(way[-1], robot.home) and 28.0 < length < 33.0
+    assert np.all(way[:, 1] < 1.0), "no point of the loop's far side"
