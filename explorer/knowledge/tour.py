@@ -37,9 +37,10 @@ START, END = "rob", "tour_end"
 
 @dataclass(frozen=True)
 class TourParams:
-    """time_limit_s: clingo's search for a better tour after the first (a nearest-neighbour one), CPU
-    seconds of one decision; 25 ms found tours 20 % shorter than nearest-neighbour ones on 50 random
-    candidates (benchmarks/bench_reasoner.py --tour). neighbours: the edges kept from each candidate,
+    """time_limit_s: clingo's search for a better tour after the first (a nearest-neighbour one), wall
+    seconds of one decision. On random mine graphs (benchmarks/bench_tour.py, the machine loaded) it
+    found tours 5-8 % shorter than the nearest-neighbour one at 11-23 candidates, and none shorter at
+    50 or more, where the greedy tour is taken. neighbours: the edges kept from each candidate,
     to its nearest few (every candidate keeps its way home, the drone its way to every candidate): a
     good tour rarely jumps past its nearest candidates, and fewer edges ground and search faster."""
 
