@@ -7,7 +7,7 @@ SCENE  ?= mine
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
 
-.PHONY: run test install system lint typecheck pytest bench clean
+.PHONY: run test test-corpus install system lint typecheck pytest bench clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
@@ -33,6 +33,9 @@ pytest: install
 	$(VENV)/bin/pytest -q -x --durations=15
 
 test: system install lint typecheck pytest
+
+test-corpus: install  # every corpus scene x every strategy (hours); fetch the mesh scenes first
+	EXPLORER_CORPUS_TESTS=1 $(VENV)/bin/pytest -q tests/bench/test_corpus_invariant.py
 
 bench: system install
 	$(VENV)/bin/explorer bench --out out/bench
