@@ -14,8 +14,9 @@ from explorer.bench.corpus_bench import fly_corpus_one
 from explorer.mission import STRATEGIES
 from explorer.scene.corpus import is_built, load_catalogue, load_splits
 
-pytestmark = [pytest.mark.slow, pytest.mark.skipif(os.environ.get("EXPLORER_CORPUS_TESTS") != "1",
-                                                   reason="the corpus missions run with `make test-corpus`")]
+ON_DEMAND = os.environ.get("EXPLORER_CORPUS_TESTS") != "1"
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(4 * 3600),  # a large mine flies for most of an hour
+              pytest.mark.skipif(ON_DEMAND, reason="the corpus missions run with `make test-corpus`")]
 
 CATALOGUE = load_catalogue()
 SPLIT = {name: split for split, names in load_splits().items() for name in names}
