@@ -14,6 +14,7 @@ import statistics
 from collections import defaultdict
 from pathlib import Path
 
+from explorer.mission.config import STRATEGIES
 from explorer.mission.metrics import Metrics, table_header, table_row
 from explorer.oracle import OracleTour
 
@@ -68,7 +69,7 @@ def oracle_lines(oracles: dict[str, OracleTour | None]) -> list[str]:
 
 def table_markdown(results: list[Metrics], oracles: dict[str, OracleTour | None] | None = None) -> str:
     summary = summarise(results)
-    strategies = sorted({k[0] for k in summary}, key=["semantic", "frontier", "nearest"].index)
+    strategies = sorted({k[0] for k in summary}, key=STRATEGIES.index)
     problems = sorted({k[1] for k in summary})
     seeds = max((m.seed for m in results), default=0) + 1
     lines = ["# Table I, reproduced", "",
@@ -140,7 +141,7 @@ def write_plots(out: Path, results: list[Metrics], oracles: dict[str, OracleTour
     import matplotlib.pyplot as plt
 
     summary = summarise(results)
-    strategies = sorted({k[0] for k in summary}, key=["semantic", "frontier", "nearest"].index)
+    strategies = sorted({k[0] for k in summary}, key=STRATEGIES.index)
     problems = sorted({k[1] for k in summary})
     seeds = len({m.seed for m in results})
     colours = {s: f"C{i}" for i, s in enumerate(strategies)}

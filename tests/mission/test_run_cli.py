@@ -93,3 +93,22 @@ def test_the_coverage_plot_draws_the_oracles_curve():
     assert oracle_line.get_xdata()[-1] == tour.time_s and oracle_line.get_ydata()[-1] == tour.coverage
     table = table_markdown([flown], {"corridor": tour})
     assert f"| {18.0 / tour.tour_m:.2f} | {20.0 / tour.time_s:.2f} |" in table
+
+
+def test_the_bench_report_takes_every_strategy(tmp_path):
+    """`explorer bench` flies every strategy by default; its report must order them all (it failed on
+    `tour` after the missions had flown)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from explorer.bench.report import write_bench_outputs
+    from explorer.mission import STRATEGIES
+    from explorer.mission.metrics import Metrics
+
+    results = [Metrics(scene="corridor", strategy=s, preset="unlimited", seed=0, coverage=0.9,
+                       coverage_curve=[(0.0, 0.1), (20.0, 0.9)], path_length_m=20.0, exploration_time_s=20.0)
+               for s in reversed(STRATEGIES)]
+    write_bench_outputs(tmp_path, results, {})
+    table = (tmp_path / "table.md").read_text()
+    assert all(f"| {s} |" in table or f" {s} " in table for s in STRATEGIES)
+    assert (tmp_path / "results.csv").read_text().count("\n") == len(STRATEGIES) + 1
