@@ -18,6 +18,7 @@ recompute only the blocks the path crosses. Every value read is exact for the ma
 from __future__ import annotations
 
 import math
+import weakref
 from typing import Protocol
 
 import numpy as np
@@ -54,7 +55,12 @@ class ClearanceField:
     """Capped clearance of a `VoxelMap`, stored per block; updated by `VoxelMap.insert_scan`."""
 
     def __init__(self, vmap: BlockMap) -> None:
-        self._map = vmap
+        # A weak proxy, not a reference: the map owns this field (`VoxelMap.clearance`), and a strong
+        # reference back would make the pair a cycle that only the cyclic garbage collector frees. A
+        # mission's map (some MB of numpy blocks) then outlived the mission until a full collection,
+        # which a long-running server reaches only every hundred missions or so, so its memory grew by
+        # the size of a map a mission. The field is read only through its map, which outlives it.
+        self._map: BlockMap = weakref.proxy(vmap)
         self.cap_m = float(vmap.params.clearance_cap_m)
         self.cap_voxels = int(math.ceil(self.cap_m / vmap.resolution_m - 1e-9))
         self.step_m = self.cap_m / 250.0

@@ -3,6 +3,9 @@ store equals a full recomputation after several insertions."""
 
 from __future__ import annotations
 
+import gc
+import weakref
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -106,3 +109,20 @@ def test_lazy_blocks_and_threshold_queries_equal_the_refreshed_store():
     for t in thresholds:
         assert np.array_equal(fast[t], stored >= t), t
     assert fast[0.499].any() and not fast[0.499].all() and not fast[1.2].any()
+
+
+def test_a_map_and_its_clearance_are_freed_without_the_cycle_collector():
+    """The clearance field refers to its map weakly: dropping the map frees both at once, by reference
+    counting. A cycle between them kept each mission's map (MBs of blocks) alive until a full
+    collection, which a long-running server reaches only every hundred missions or so."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        vmap = mapped_tunnel(stops=(2.0,))
+        vmap.clearance.at_point(2.0, 1.5, 1.3)  # the field reads through the map
+        map_ref, field_ref = weakref.ref(vmap), weakref.ref(vmap.clearance)
+        del vmap
+        assert map_ref() is None and field_ref() is None
+    finally:
+        if was_enabled:
+            gc.enable()

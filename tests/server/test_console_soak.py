@@ -1,5 +1,6 @@
-"""A short soak: many missions in one server leave nothing behind. The long one (200 real missions,
-memory flat within 5 %) is benchmarks/soak_console.py; its figures are in docs/reliability.md."""
+"""A short soak: many missions in one server leave nothing behind, not even garbage that only the cyclic
+collector would free. The long one (200 real missions, memory flat within 5 %) is
+benchmarks/soak_console.py; its figures are in docs/reliability.md."""
 
 from __future__ import annotations
 
@@ -42,11 +43,23 @@ def test_releasing_free_memory_is_safe_to_call():
 
 
 @pytest.mark.slow
-def test_real_missions_keep_memory_flat(make_client):  # noqa: F811
+def test_real_missions_keep_memory_flat_and_leave_no_cyclic_garbage(make_client):  # noqa: F811
     from server.runner import real_mission
 
     c = make_client(factory=real_mission)
     _fly(c, 3, speed=0)
     baseline = _rss_mb()
     _fly(c, 8, speed=0)
-    assert _rss_mb() < 1.05 * baseline, (baseline, _rss_mb())
+    assert _rss_mb() < 1.02 * baseline, (baseline, _rss_mb())  # a map a mission kept would be 1-2 MB each
+    gc.collect()
+    gc.set_debug(gc.DEBUG_SAVEALL)  # what a collection finds is kept in gc.garbage, to be named
+    try:
+        _fly(c, 2, speed=0)
+        gc.collect()
+        cyclic = sorted({f"{type(o).__module__}.{type(o).__qualname__}" for o in gc.garbage
+                         if type(o).__module__.split(".")[0] in ("explorer", "server")})
+    finally:
+        gc.set_debug(0)
+        gc.garbage.clear()
+        gc.collect()
+    assert cyclic == []  # a mission's objects go by reference counting, not at a rare full collection
