@@ -57,8 +57,8 @@ class ClearanceField:
     def __init__(self, vmap: BlockMap) -> None:
         # A weak proxy, not a reference: the map owns this field (`VoxelMap.clearance`), and a strong
         # reference back would make the pair a cycle that only the cyclic garbage collector frees. A
-        # mission's map (some MB of numpy blocks) then outlived the mission until a full collection,
-        # which a long-running server reaches only every hundred missions or so, so its memory grew by
+        # mission's map (some MB of numpy blocks) then outlived the mission until the next full
+        # collection, which comes only now and then, and a long-running server's memory grew by about
         # the size of a map a mission. The field is read only through its map, which outlives it.
         self._map: BlockMap = weakref.proxy(vmap)
         self.cap_m = float(vmap.params.clearance_cap_m)

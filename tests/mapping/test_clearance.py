@@ -114,7 +114,7 @@ def test_lazy_blocks_and_threshold_queries_equal_the_refreshed_store():
 def test_a_map_and_its_clearance_are_freed_without_the_cycle_collector():
     """The clearance field refers to its map weakly: dropping the map frees both at once, by reference
     counting. A cycle between them kept each mission's map (MBs of blocks) alive until a full
-    collection, which a long-running server reaches only every hundred missions or so."""
+    collection, which comes only now and then: a long-running server grew by about a map a mission."""
     was_enabled = gc.isenabled()
     gc.disable()
     try:

@@ -1,6 +1,6 @@
 """A flown mission is freed by reference counting alone: none of its objects waits for the cyclic
-garbage collector. What a cycle holds (a map's blocks, some MB) stays until a full collection, which a
-long-running server reaches only every hundred missions or so; its memory then grows a map a mission."""
+garbage collector. What a cycle holds (a map's blocks, some MB) stays until the next full collection,
+which comes only now and then; a long-running server's memory grew by about a map a mission."""
 
 from __future__ import annotations
 
