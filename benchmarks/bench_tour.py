@@ -82,7 +82,8 @@ def measure(candidates: int, seeds: int, repeats: int) -> dict:
             ratios.append(decision.cost_m / _nearest_neighbour_m(decision, tour, costs, order))
     return {"target_candidates": candidates, "candidates_median": statistics.median(counts),
             "wall_ms_median": 1e3 * statistics.median(wall), "cpu_ms_median": 1e3 * statistics.median(cpu),
-            "wall_ms_max": 1e3 * max(wall), "tour_over_greedy_median": statistics.median(ratios) if ratios else math.nan,
+            "wall_ms_max": 1e3 * max(wall),
+            "tour_over_greedy_median": statistics.median(ratios) if ratios else math.nan,
             "time_limit_ms": 1e3 * planner.params.time_limit_s}
 
 

@@ -13,8 +13,15 @@ class SceneError(UserError):
         self.file = file
         self.field = field
         self.detail = message
-        where = f"{file}: {field}" if field else file
-        super().__init__(f"{where}: {message}")
+        where = f"{file}: {_one_line(field)}" if field else file
+        super().__init__(f"{where}: {_one_line(message)}")
+
+
+def _one_line(text: str, limit: int = 300) -> str:
+    """`text` as one line of at most `limit` characters: a field name or value taken from a hostile file
+    (a YAML key may hold newlines) must not break an error into lines, nor make it a page long."""
+    flat = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+    return flat if len(flat) <= limit else flat[:limit - 3] + "..."
 
 
 class UnknownNameError(UserError):

@@ -126,3 +126,8 @@ def test_hostile_yaml_is_a_scene_error(tmp_path, text):
 def test_the_template_itself_loads():
     scene = scene_from_dict(yaml.safe_load(yaml.safe_dump(TEMPLATE)), file="fuzz.yaml", limits=SMALL, cache=False)
     assert scene.name == "fuzz" and len(scene.hazards) == 1
+
+
+@pytest.mark.parametrize("data", [{"name\nx": 1}, {"a" * 2000: 1}, {"name": "x", "start": "\n" * 50}])
+def test_a_hostile_key_or_value_still_gives_a_one_line_error(data):
+    _load(data)
