@@ -1,5 +1,6 @@
-"""The corpus benchmark (`explorer bench --corpus`): every strategy on every scene of a corpus split,
-with no budget (the battery only), one whole mission per worker process.
+"""What the corpus benchmark (`explorer bench --corpus`: every strategy on every scene of a corpus split,
+with no budget, the battery only) measures beyond Table I; `explorer.bench.fly` measures it for every
+mission of a sweep.
 
 Per mission it measures what completion is judged by: coverage of the feasible space, the end reason,
 the frontier left in the drone's own map at the end (and how much of it lies where the drone could
@@ -9,9 +10,8 @@ pacing (`pacing_count`). A flight is one goal: re-plans towards the goal under w
 
 from __future__ import annotations
 
-import multiprocessing
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -150,8 +150,9 @@ def _observe(events: Iterator[Event]) -> Iterator[Event]:
 
 
 def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
-    """One whole mission of corpus scene `job[0]` (split job[1], strategy job[2], seed job[3]); the
-    worker's entry point. A scene that cannot be loaded gives a row with its `error`."""
+    """One whole mission of corpus scene `job[0]` (split job[1], strategy job[2], seed job[3]) in this
+    process, measured as the corpus table measures it (the completion invariant's test flies these).
+    A scene that cannot be loaded gives a row with its `error`."""
     from explorer.errors import UserError
     from explorer.mission.config import MissionConfig
     from explorer.mission.mission import Mission
@@ -187,33 +188,9 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     return row
 
 
-def _expected_cost(name: str) -> int:
+def expected_cost(name: str) -> int:
     """A rank of how long a scene's missions take: generated small, mesh scenes, medium, large."""
     for rank, prefix in ((0, "gen-small-"), (2, "gen-medium-"), (3, "gen-large-")):
         if name.startswith(prefix):
             return rank
     return 1
-
-
-def corpus_jobs(names_by_split: dict[str, list[str]], strategies: tuple[str, ...], seeds: int = 1
-                ) -> list[tuple[str, str, str, int]]:
-    """(scene, split, strategy, seed) for every scene of every split given, every strategy and seed; the
-    quick scenes first, so that a long run stopped part way has flown the most missions."""
-    jobs = [(name, split, strategy, seed) for split, names in names_by_split.items() for name in names
-            for strategy in strategies for seed in range(seeds)]
-    return sorted(jobs, key=lambda job: _expected_cost(job[0]))
-
-
-def run_corpus_bench(jobs: list[tuple[str, str, str, int]], workers: int = 1,
-                     progress: Callable[[CorpusRow], None] | None = None) -> list[CorpusRow]:
-    """Fly every job, one fresh process per mission (as `explorer.bench.missions.run_bench` does)."""
-    rows: list[CorpusRow] = []
-    if not jobs:
-        return rows
-    with multiprocessing.get_context("spawn").Pool(max(1, workers), maxtasksperchild=1) as pool:
-        for row in pool.imap_unordered(fly_corpus_one, jobs):
-            rows.append(row)
-            if progress:
-                progress(row)
-    order = {job: i for i, job in enumerate(jobs)}
-    return sorted(rows, key=lambda r: order[(r.scene, r.split, r.strategy, r.seed)])

@@ -10,6 +10,7 @@ along its tour at the drone's max speed) drawn into each coverage plot and writt
 from __future__ import annotations
 
 import csv
+import re
 import statistics
 from collections import defaultdict
 from pathlib import Path
@@ -23,6 +24,11 @@ CSV_FIELDS = ("scene", "preset", "strategy", "seed", "frontier_time_s", "reasoni
               "volume_free_m3", "volume_occupied_m3", "volume_total_m3", "exploration_time_s", "coverage",
               "t90_s", "path_length_m", "planner_calls", "returned_home", "battery_left_s", "entered_hazard",
               "regions_explored_twice", "end_reason", "wall_time_s", "path_over_oracle", "time_over_oracle")
+
+
+def _strategy_rank(strategy: str) -> int:
+    """Strategies in the registry's order (the paper's first), any other after them."""
+    return STRATEGIES.index(strategy) if strategy in STRATEGIES else len(STRATEGIES)
 
 
 def _median_metrics(group: list[Metrics]) -> Metrics:
@@ -69,7 +75,7 @@ def oracle_lines(oracles: dict[str, OracleTour | None]) -> list[str]:
 
 def table_markdown(results: list[Metrics], oracles: dict[str, OracleTour | None] | None = None) -> str:
     summary = summarise(results)
-    strategies = sorted({k[0] for k in summary}, key=STRATEGIES.index)
+    strategies = sorted({k[0] for k in summary}, key=_strategy_rank)
     problems = sorted({k[1] for k in summary})
     seeds = max((m.seed for m in results), default=0) + 1
     lines = ["# Table I, reproduced", "",
@@ -141,7 +147,7 @@ def write_plots(out: Path, results: list[Metrics], oracles: dict[str, OracleTour
     import matplotlib.pyplot as plt
 
     summary = summarise(results)
-    strategies = sorted({k[0] for k in summary}, key=STRATEGIES.index)
+    strategies = sorted({k[0] for k in summary}, key=_strategy_rank)
     problems = sorted({k[1] for k in summary})
     seeds = len({m.seed for m in results})
     colours = {s: f"C{i}" for i, s in enumerate(strategies)}
@@ -168,8 +174,13 @@ def write_plots(out: Path, results: list[Metrics], oracles: dict[str, OracleTour
         fig, ax = plt.subplots(figsize=(7, 4))
         draw_coverage(ax, results, p, colours, oracles)
         fig.tight_layout()
-        fig.savefig(out / f"coverage_{p}.png", dpi=110)
+        fig.savefig(out / coverage_plot_name(p), dpi=110)
         plt.close(fig)
+
+
+def coverage_plot_name(problem: str) -> str:
+    """The coverage plot's file name of a Problem or a sweep's row label (`corpus:gen-small-101 0.4`)."""
+    return "coverage_" + re.sub(r"[^A-Za-z0-9._-]+", "_", problem) + ".png"
 
 
 def draw_coverage(ax, results: list[Metrics], problem: str, colours: dict[str, str],

@@ -1,6 +1,14 @@
-"""`explorer bench`: Problems 1-5 with every strategy (table.md, results.csv, coverage_curves.csv,
-Figure 7/8-like plots); `explorer bench --corpus`: every strategy on every scene of a corpus split
-(corpus_table.md, corpus_results.csv). The harnesses live in `explorer.bench`, outside the core."""
+"""`explorer bench`: a sweep of missions into a results store, then its reports (docs/sweeps.md).
+
+    explorer bench                                   Problems 1-5 x every strategy: Table I, Figures 7-8
+    explorer bench --scenes mine,corpus:* --strategies all --budgets none,0.4 --seeds 0-19
+    explorer bench --corpus --split report           every strategy on a corpus split, no budget
+    explorer bench --resume --out STORE              go on with the sweep STORE recorded last
+    explorer bench report STORE                      the reports, from the store alone
+
+Missions run as Ray tasks (a local Ray by default, a cluster by --address or RAY_ADDRESS) or, with
+`--backend pool`, in a plain process pool. The harnesses live in `explorer.bench`.
+"""
 
 from __future__ import annotations
 
@@ -10,80 +18,119 @@ from pathlib import Path
 
 from explorer.cli.args import int_in, output_tree
 from explorer.errors import UserError
-from explorer.mission import STRATEGIES
-from explorer.mission.metrics import Metrics
+
+_GRAMMAR = ("scenes", "strategies", "budgets", "seeds", "problems")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    bench = subparsers.add_parser("bench", help="Problems 1-5 with every strategy: Table I, Figures 7-8")
-    bench.add_argument("--out", default="out/bench", type=output_tree, help="output folder")
-    bench.add_argument("--seeds", type=int_in(1, 1000), default=1, help="seeds per problem and strategy")
-    bench.add_argument("--jobs", type=int_in(1, 64), default=1, help="missions in parallel")
-    bench.add_argument("--strategies", default=",".join(STRATEGIES), help="comma-separated subset")
-    bench.add_argument("--problems", default="", help="comma-separated subset, e.g. problem-1,problem-5")
-    bench.add_argument("--corpus", action="store_true", help="run the corpus benchmark instead (no budget)")
+    bench = subparsers.add_parser("bench", help="sweeps of missions into a results store; Table I, Figures 7-8")
+    bench.add_argument("--out", default="out/bench", type=output_tree, help="the results store (a folder)")
+    bench.add_argument("--scenes", default="", help="comma-separated: bundled names, corpus:NAME or corpus:GLOB, "
+                       "gen:SIZE:SEED (default: Problems 1-5)")
+    bench.add_argument("--strategies", default=None, help="all (the default), or a comma-separated subset")
+    bench.add_argument("--budgets", default=None,
+                       help="comma-separated: none (the default), fractions of the oracle's time (0.4), seconds (300s)")
+    bench.add_argument("--seeds", default=None, help="a range (0-19), a list (3,5,9) or a count (10 = 0-9; default 1)")
+    bench.add_argument("--problems", default="", help="Problems preset subset, e.g. problem-1,problem-5")
+    bench.add_argument("--jobs", type=int_in(1, 256), default=1, help="local workers (Ray CPUs or pool processes)")
+    bench.add_argument("--backend", default="ray", choices=("ray", "pool"), help="Ray tasks, or a process pool")
+    bench.add_argument("--address", default=None, help="a Ray cluster (default: RAY_ADDRESS, else a local Ray)")
+    bench.add_argument("--max-missions", type=int_in(1, 10_000_000), default=None,
+                       help="fly a sweep bigger than the default limit of 2000 missions")
+    bench.add_argument("--resume", action="store_true", help="go on with the sweep the store recorded last")
+    bench.add_argument("--retry-failed", action="store_true", help="fly again the missions stored as failed")
+    bench.add_argument("--json-progress", action="store_true", help="one JSON line per mission on stdout")
+    bench.add_argument("--no-report", action="store_true", help="fly only; `explorer bench report` later")
+    bench.add_argument("--corpus", action="store_true", help="every corpus scene of --split, no budget")
     bench.add_argument("--split", default="report", choices=("tune", "report", "all", "both"),
                        help="corpus split: tune, report, both (tune and report) or all (every catalogue scene)")
-    bench.add_argument("--scenes", default="", help="corpus: comma-separated subset of the split's scenes")
     bench.set_defaults(handler=bench_command)
+    actions = bench.add_subparsers(dest="bench_action", metavar="report")
+    report = actions.add_parser("report", help="Table I, Figures 7-8, coverage curves, corpus table from a store")
+    report.add_argument("store", type=Path, help="a results store folder")
+    report.add_argument("--out", dest="report_out", default=None, type=output_tree,
+                        help="where to write (default: the store)")
+    report.add_argument("--code-version", default=None, help="report this code version (default: the newest)")
+    report.set_defaults(handler=report_command)
 
 
-def _strategies(text: str) -> list[str]:
-    strategies = [s for s in text.split(",") if s]
-    for s in strategies:
-        if s not in STRATEGIES:
-            raise UserError(f"--strategies: unknown strategy {s!r}; expected some of {', '.join(STRATEGIES)}")
-    return strategies
-
-
-def corpus_bench_command(args: argparse.Namespace) -> int:
-    from explorer.bench.corpus_bench import corpus_jobs, run_corpus_bench
-    from explorer.bench.corpus_report import write_corpus_outputs
+def _corpus_scenes(split: str, wanted: str) -> str:
+    from explorer.bench.corpus_bench import expected_cost
     from explorer.scene.corpus import split_names
 
-    if args.jobs < 1 or args.seeds < 1:
-        raise UserError("--jobs and --seeds must be at least 1")
-    splits = ("tune", "report") if args.split == "both" else (args.split,)
-    names = {split: split_names(split) for split in splits}
-    wanted = [s for s in args.scenes.split(",") if s]
-    if wanted:
-        known = {n for group in names.values() for n in group}
-        for name in wanted:
-            if name not in known:
-                raise UserError(f"--scenes: {name!r} is not in the {args.split} split")
-        names = {split: [n for n in group if n in wanted] for split, group in names.items()}
-    jobs = corpus_jobs(names, tuple(_strategies(args.strategies)), args.seeds)
-    done: list = []
+    splits = ("tune", "report") if split == "both" else (split,)
+    names = [n for s in splits for n in split_names(s)]
+    chosen = [n.strip() for n in wanted.split(",") if n.strip()]
+    for name in chosen:
+        if name.removeprefix("corpus:") not in names:
+            raise UserError(f"--scenes: {name!r} is not in the {split} split")
+    if chosen:
+        names = [n for n in names if n in {c.removeprefix("corpus:") for c in chosen}]
+    if not names:
+        raise UserError(f"--split: the {split} split holds no scenes")
+    names.sort(key=expected_cost)  # the quick scenes first: a long run stopped part way has flown the most
+    return ",".join(f"corpus:{n}" for n in names)
 
-    def progress(r) -> None:
-        done.append(r)
-        write_corpus_outputs(Path(args.out), done)  # so far: a long run that is stopped keeps what it flew
-        print(f"{r.scene}/{r.strategy}/seed{r.seed}: " + (f"error: {r.error}" if r.error else
-              f"coverage {r.coverage:.3f}, {r.end_reason}, {r.exploration_time_s:.0f}s, home={r.returned_home}, "
-              f"pacing {r.pacing_count}"), file=sys.stderr, flush=True)
 
-    rows = run_corpus_bench(jobs, workers=args.jobs, progress=progress)
-    table, results = write_corpus_outputs(Path(args.out), rows)
-    print(f"wrote {table} and {results}")
-    return 0
+def _spec(args: argparse.Namespace):
+    from explorer.bench.store import ResultsStore
+    from explorer.bench.sweep import sweep_from_args
+
+    if args.resume:
+        given = [f"--{name}" for name in _GRAMMAR if getattr(args, name)] + (["--corpus"] if args.corpus else [])
+        if given:
+            raise UserError(f"--resume: goes on with the sweep the store recorded; give no {', '.join(given)}")
+        store = ResultsStore(Path(args.out))
+        if not store.is_store():
+            raise UserError(f"--resume: {args.out} is not a results store yet")
+        return store.last_sweep()
+    strategies, seeds = args.strategies or "all", args.seeds or "1"
+    if args.corpus:
+        if args.budgets not in (None, "none"):
+            raise UserError("--budgets: the corpus benchmark flies without a budget")
+        return sweep_from_args(_corpus_scenes(args.split, args.scenes), strategies, "none", seeds, "")
+    return sweep_from_args(args.scenes, strategies, args.budgets or "none", seeds, args.problems)
 
 
 def bench_command(args: argparse.Namespace) -> int:
-    from explorer.bench.missions import BenchSpec, oracle_tours, run_bench
-    from explorer.bench.report import write_bench_outputs
+    from explorer.bench.progress import JsonLines, RichBar
+    from explorer.bench.store import ResultsStore
+    from explorer.bench.store_report import write_store_report
+    from explorer.bench.sweep import DEFAULT_MAX_MISSIONS
+    from explorer.bench.sweep_run import SweepOptions, run_sweep
 
-    if args.corpus:
-        return corpus_bench_command(args)
-    strategies = _strategies(args.strategies)
-    problems = [p for p in args.problems.split(",") if p]
-    out = Path(args.out)
-    spec = BenchSpec(strategies=tuple(strategies), seeds=args.seeds, problems=tuple(problems))
-    oracles = oracle_tours(spec)  # before the missions, whose scoring then finds them in the disk cache
-    results: list[Metrics] = run_bench(spec, jobs=args.jobs, progress=lambda m: print(
-        f"{m.scene}/{m.preset}/{m.strategy}/seed{m.seed}: coverage {m.coverage:.2f}, "
-        f"{m.exploration_time_s:.0f}s, home={m.returned_home}"
-        + ("" if m.path_over_oracle is None else f", path / oracle {m.path_over_oracle:.2f}"),
-        file=sys.stderr, flush=True))
-    write_bench_outputs(out, results, oracles)
-    print(f"wrote {out / 'table.md'}, {out / 'results.csv'}, {out / 'coverage_curves.csv'} and plots in {out}")
+    spec = _spec(args)
+    store = ResultsStore(Path(args.out))
+    store.meta()  # a folder holding a store of another format is refused before anything flies
+    options = SweepOptions(backend=args.backend, workers=args.jobs, address=args.address,
+                           max_missions=args.max_missions or DEFAULT_MAX_MISSIONS, retry_failed=args.retry_failed)
+
+    def view(progress):
+        return JsonLines(sys.stdout) if args.json_progress else RichBar(progress, sys.stderr)
+
+    try:
+        progress = run_sweep(spec, store, options, view)
+    except KeyboardInterrupt:
+        print(f"interrupted: what finished is in {store.root}; `explorer bench --resume --out {store.root}` goes on",
+              file=sys.stderr)
+        return 130
+    print(f"{progress.done} flown, {progress.failed} failed, {progress.skipped} already in {store.root}",
+          file=sys.stderr)
+    if not args.no_report:
+        report = write_store_report(store)
+        print(f"wrote {len(report.files)} report files in {store.root} ({report.missions} missions, "
+              f"{report.failed} failed, code {report.code_version})", file=sys.stderr)
+    return 1 if progress.failed else 0
+
+
+def report_command(args: argparse.Namespace) -> int:
+    from explorer.bench.store import ResultsStore
+    from explorer.bench.store_report import write_store_report
+
+    if not args.store.is_dir():
+        raise UserError(f"{args.store}: no such results store folder")
+    report = write_store_report(ResultsStore(args.store), args.report_out, args.code_version)
+    for path in report.files:
+        print(path)
+    print(f"{report.missions} missions, {report.failed} failed, code {report.code_version}", file=sys.stderr)
     return 0

@@ -94,9 +94,12 @@ def assemble(scene: Scene, config: MissionConfig) -> tuple[WorldModel, Explorati
 
 
 class Mission:
-    """One mission of `config.strategy` in `scene`; `preset` only labels the metrics."""
+    """One mission of `config.strategy` in `scene`; `preset` only labels the metrics. `truth`: the
+    scene's ground truth when the caller has it already (a sweep computes it once per scene and shares
+    it between missions); it must be the one `compute_ground_truth` gives at the map's resolution."""
 
-    def __init__(self, scene: Scene, config: MissionConfig | None = None, preset: str | None = None) -> None:
+    def __init__(self, scene: Scene, config: MissionConfig | None = None, preset: str | None = None,
+                 truth: GroundTruth | None = None) -> None:
         self.scene = scene
         self.config = config or MissionConfig()
         self.preset = preset
@@ -107,6 +110,11 @@ class Mission:
         self.coverage_curve: list[tuple[float, float]] = []
         self.frontier_report: FrontierReport | None = None  # at the end: the frontier left, by fate
         self._truth: GroundTruth | None = None
+        if truth is not None:
+            if truth.resolution_m != self.world.vmap.resolution_m:
+                raise ValueError(f"truth: resolution {truth.resolution_m} m, the map's is "
+                                 f"{self.world.vmap.resolution_m} m")
+            self._truth = truth
         self._coverage_target: np.ndarray | None = None
         self._coverage = 0.0
         self._next_sample_s = 0.0

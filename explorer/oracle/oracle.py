@@ -181,6 +181,19 @@ def compute_oracle(scene: Scene, params: OracleParams | None = None, truth: Grou
     return tour
 
 
+def remember_oracle(scene: Scene, record: dict, resolution_m: float = 0.2, params: OracleParams | None = None
+                    ) -> None:
+    """Keep a tour computed elsewhere (`OracleTour.to_record()`, or `{"none": True}`) in this process's
+    memory, so that `compute_oracle(scene)` finds it: a sweep's worker gets each scene's tour with its
+    missions instead of computing it again."""
+    key = oracle_key(scene, resolution_m, params or OracleParams())
+    if record.get("none"):
+        return
+    if len(_MEMORY) >= _MEMORY_SIZE:
+        _MEMORY.pop(next(iter(_MEMORY)))
+    _MEMORY[key] = OracleTour.from_record(record, float(scene.robot.max_speed_mps))
+
+
 def _with_speed(tour: OracleTour, speed: float) -> OracleTour:
     if tour.max_speed_mps == speed:
         return tour

@@ -35,7 +35,7 @@ def test_run_rejects_an_unknown_preset(capsys):
 
 
 def test_bench_writes_table_csv_and_plots(tmp_path, monkeypatch):
-    import explorer.bench.missions as bench
+    import explorer.bench.sweep as bench
 
     monkeypatch.setattr(bench, "PROBLEMS", (("corridor", "unlimited"),))
     code = main(["bench", "--out", str(tmp_path), "--strategies", "semantic,nearest"])
