@@ -21,7 +21,7 @@ from explorer.common import disk_cache
 from explorer.errors import UnknownNameError, UserError
 from explorer.log import get_logger
 
-from . import routes_missions, routes_scenes, routes_stream, routes_system
+from . import routes_bench, routes_missions, routes_scenes, routes_stream, routes_system
 from .body_limit import BodyLimit
 from .deps import Console
 from .guard import RequestGuard, server_names
@@ -105,7 +105,7 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
     app.add_middleware(BodyLimit, upload_bytes=settings.max_upload_bytes)
     app.add_middleware(RequestGuard, names=server_names(settings.host, settings.allowed_hosts))  # outermost
     _install_error_handlers(app)
-    for module in (routes_system, routes_scenes, routes_stream, routes_missions):  # stream before {filename}
+    for module in (routes_system, routes_scenes, routes_stream, routes_missions, routes_bench):  # stream first
         app.include_router(module.router)
     app.router.routes.append(fallback_route(app.openapi, [routes_missions.unknown_file_detail]))
     if WEB_DIR.is_dir():

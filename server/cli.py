@@ -7,6 +7,7 @@ are imported only when it runs, so that `explorer --help` stays quick."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from explorer.cli.args import int_in, output_tree
 from explorer.errors import UserError
@@ -24,6 +25,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--allowed-host", dest="allowed_hosts", action="append", default=[], metavar="NAME",
                    help="a host name browsers may use for this server besides its addresses, localhost and "
                         "the machine's name (repeatable)")
+    p.add_argument("--bench-dir", type=Path, default=None,
+                   help="results stores for the Bench page (default: the data dir's bench/)")
     p.add_argument("--data-dir", type=output_tree, default="out/console",
                    help="records, mission files, uploaded scenes and caches (default out/console)")
     p.set_defaults(handler=run_serve)
@@ -53,7 +56,7 @@ def run_serve(args: argparse.Namespace) -> int:
     try:
         settings = make_settings(host=args.host, port=args.port, viser_port=args.viser_port,
                                  data_dir=args.data_dir, default_scene=args.scene,
-                                 allowed_hosts=tuple(args.allowed_hosts))
+                                 allowed_hosts=tuple(args.allowed_hosts), bench_dir=args.bench_dir)
     except ValidationError as exc:
         raise UserError("; ".join(e["msg"] for e in exc.errors())) from None
     try:

@@ -45,6 +45,8 @@ class Settings(BaseModel):
     max_mission_wall_s: a mission still flying after this many wall-clock seconds is aborted.
     allowed_hosts:    host names (besides IP addresses, localhost and this machine's name) that
                       requests may carry in their Host header (server.guard: DNS rebinding).
+    bench_dir:        the folder whose results stores (`explorer bench --out`) the Bench page shows;
+                      None = `data_dir/bench`.
     """
 
     model_config = ConfigDict(frozen=True)
@@ -61,6 +63,7 @@ class Settings(BaseModel):
     viser_url: str | None = None
     max_mission_wall_s: float = Field(3600.0, gt=0, le=7 * 86400)
     allowed_hosts: tuple[str, ...] = ()
+    bench_dir: Path | None = None
 
     @field_validator("host")
     @classmethod
@@ -91,6 +94,10 @@ class Settings(BaseModel):
     @property
     def uploads_dir(self) -> Path:
         return self.data_dir / "scenes"
+
+    @property
+    def bench_root(self) -> Path:
+        return self.bench_dir if self.bench_dir is not None else self.data_dir / "bench"
 
     @property
     def cache_dir(self) -> Path:

@@ -141,3 +141,29 @@ def write_store_report(store: ResultsStore, out: Path | None = None, version: st
     (out / "failed.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     files.append(out / "failed.md")
     return StoreReport(files, len(ok), len(failed), version)
+
+
+TABLE_FIELDS = ("coverage", "exploration_time_s", "volume_free_m3", "path_length_m", "planner_calls",
+                "path_over_oracle", "time_over_oracle")
+
+
+def table_rows(rows: list[dict]) -> list[dict]:
+    """Table I as data, one dict per (label, strategy): `missions` flown, `failed`, `home` (how many
+    came home) and the median of each of TABLE_FIELDS over the missions that flew (None when none did,
+    or when a mission has no value, as a scene without an oracle tour has no ratio)."""
+    import statistics
+
+    groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    for r in rows:
+        groups[(r["label"], r["strategy"])].append(r)
+    order = {"semantic": 0, "frontier": 1, "nearest": 2, "tour": 3}
+    out = []
+    for (label, strategy), group in sorted(groups.items(), key=lambda kv: (kv[0][0], order.get(kv[0][1], 9))):
+        ok = [r for r in group if r["status"] == "ok"]
+        entry: dict = {"label": label, "strategy": strategy, "missions": len(ok), "failed": len(group) - len(ok),
+                       "home": sum(bool(r["returned_home"]) for r in ok)}
+        for name in TABLE_FIELDS:
+            values = [r[name] for r in ok]
+            entry[name] = statistics.median(values) if values and all(v is not None for v in values) else None
+        out.append(entry)
+    return out
