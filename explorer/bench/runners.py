@@ -59,8 +59,13 @@ def _ray_prepare(ref: SceneRef, payload: dict[str, bytes] | None, expected: str)
 
 
 def _ray_fly(job: MissionJob, ref: SceneRef, payload, truth, prep: ScenePrep, expected: str) -> MissionOutcome:
+    import ray
+
     _check_code(expected)
-    return fly_mission(job, ref, truth, prep, "ray", payload)
+    outcome = fly_mission(job, ref, truth, prep, "ray", payload)
+    node = ray.get_runtime_context().get_node_id()
+    outcome.row["worker"] = f"{outcome.row['worker']}/{node[:8]}"  # host and Ray node: two nodes may share a host
+    return outcome
 
 
 def ray_address(address: str | None) -> str | None:
