@@ -131,7 +131,9 @@ def _run_ray(work: Work, workers: int, on_outcome: OnOutcome, on_prep: OnPrep, r
                 try:
                     on_outcome(ray.get(task))
                 except ray.exceptions.RayError as exc:
-                    if attempt < ATTEMPTS:
+                    if _interrupted(exc):  # Ctrl+C reached the worker too: not the mission's failure
+                        queue.appendleft((job, ref, attempt))
+                    elif attempt < ATTEMPTS:
                         _retrying(job, _error_text(exc))
                         queue.appendleft((job, ref, attempt + 1))
                     else:
@@ -139,6 +141,14 @@ def _run_ray(work: Work, workers: int, on_outcome: OnOutcome, on_prep: OnPrep, r
     finally:
         for task in pending:
             ray.cancel(task, force=True)
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """A task stopped by a signal or a cancel rather than failed by its mission."""
+    import ray
+
+    return isinstance(exc, ray.exceptions.TaskCancelledError) or isinstance(getattr(exc, "cause", None),
+                                                                           KeyboardInterrupt)
 
 
 def _error_text(exc: BaseException) -> str:

@@ -100,3 +100,14 @@ def test_ctrl_c_leaves_a_store_that_resumes(tmp_path: Path) -> None:
     assert not list(out.rglob(".tmp-*"))
     assert main(["bench", "--resume", "--out", str(out), "--json-progress", "--no-report"]) == 0
     assert len(ResultsStore(out).statuses()) == 3
+
+
+def test_a_task_stopped_by_ctrl_c_is_flown_again_not_failed() -> None:
+    import ray.exceptions
+
+    from explorer.bench.runners import _interrupted
+
+    assert _interrupted(ray.exceptions.TaskCancelledError())
+    assert _interrupted(ray.exceptions.RayTaskError("fly", "Traceback ...", KeyboardInterrupt()))
+    assert not _interrupted(ray.exceptions.RayTaskError("fly", "Traceback ...", RuntimeError("planner")))
+    assert not _interrupted(ray.exceptions.WorkerCrashedError())
