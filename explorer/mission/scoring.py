@@ -61,8 +61,9 @@ def oracle_ratios(scene: Scene, truth: GroundTruth, path_length_m: float, explor
                   ) -> tuple[float | None, float | None]:
     """(path_over_oracle, time_over_oracle): the mission's flown path over the oracle's tour length,
     and its exploration time over the oracle's time at the robot's max speed. (None, None) when the
-    scene has no oracle tour (no feasible space, or home sees the coverage goal by itself) or it
-    cannot be computed."""
+    scene has no oracle tour (no feasible space, or home sees the coverage goal by itself), when its
+    tour is shorter than the drone is wide (home sees nearly all of it, and a ratio to a few
+    centimetres says nothing: `tjunction`'s tour is 0.2 m), or it cannot be computed."""
     from explorer.oracle import compute_oracle  # the oracle loads OR-Tools: only when a mission is scored
 
     try:
@@ -70,6 +71,6 @@ def oracle_ratios(scene: Scene, truth: GroundTruth, path_length_m: float, explor
     except (RuntimeError, ValueError, MemoryError) as exc:
         log.warning("no oracle for %s: %s", scene.name, exc)
         return None, None
-    if tour is None or tour.tour_m <= 0:
+    if tour is None or tour.tour_m < 2.0 * scene.robot.radius_m:
         return None, None
     return float(path_length_m) / tour.tour_m, float(exploration_time_s) / tour.time_s

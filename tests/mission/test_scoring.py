@@ -79,3 +79,10 @@ def test_an_unfinished_mission_or_a_scene_without_a_tour_has_no_ratios():
     cupboard = scene_from_mesh("cupboard", box.vertices, box.faces, np.full(3, 0.2), bounds_min=np.zeros(3),
                                bounds_max=np.full(3, 0.4))
     assert oracle_ratios(cupboard, compute_ground_truth(cupboard, 0.2), 5.0, 5.0) == (None, None)
+
+
+def test_a_scene_whose_oracle_tour_is_shorter_than_the_drone_has_no_ratio():
+    """`tjunction`: home sees 99 % of it, the oracle's tour is 0.2 m, and a ratio to it (a 46 m
+    mission read 268) says nothing."""
+    scene = load_scene("tjunction")
+    assert oracle_ratios(scene, compute_ground_truth(scene, 0.2), 46.0, 47.0) == (None, None)
