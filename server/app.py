@@ -21,9 +21,10 @@ from explorer.common import disk_cache
 from explorer.errors import UnknownNameError, UserError
 from explorer.log import get_logger
 
-from . import routes_missions, routes_scenes, routes_stream, routes_system
+from . import routes_feed, routes_missions, routes_scenes, routes_stream, routes_system
 from .body_limit import BodyLimit
 from .deps import Console
+from .feed import Feed
 from .guard import RequestGuard, server_names
 from .records import Records
 from .routes_fallback import fallback_route
@@ -79,9 +80,12 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
     records = Records(settings.records_path)
     catalog = SceneCatalog(settings.uploads_dir, settings.cache_dir, settings.max_upload_bytes,
                            settings.max_cache_bytes, settings.max_uploaded_scenes)
+    feed = Feed()
     runner = MissionRunner(records, settings.missions_dir, mission_factory,
-                           sinks=[scene3d] if scene3d is not None else [], max_wall_s=settings.max_mission_wall_s)
-    console = Console(settings=settings, records=records, catalog=catalog, runner=runner, scene3d=scene3d)
+                           sinks=[scene3d] if scene3d is not None else [], max_wall_s=settings.max_mission_wall_s,
+                           feed=feed)
+    console = Console(settings=settings, records=records, catalog=catalog, runner=runner, scene3d=scene3d,
+                      feed=feed)
 
     @asynccontextmanager
     async def lifespan(_: FastAPI) -> AsyncIterator[None]:
@@ -105,7 +109,8 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
     app.add_middleware(BodyLimit, upload_bytes=settings.max_upload_bytes)
     app.add_middleware(RequestGuard, names=server_names(settings.host, settings.allowed_hosts))  # outermost
     _install_error_handlers(app)
-    for module in (routes_system, routes_scenes, routes_stream, routes_missions):  # stream before {filename}
+    routers = (routes_system, routes_feed, routes_scenes, routes_stream, routes_missions)  # stream before {filename}
+    for module in routers:
         app.include_router(module.router)
     app.router.routes.append(fallback_route(app.openapi, [routes_missions.unknown_file_detail]))
     if WEB_DIR.is_dir():

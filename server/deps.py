@@ -10,6 +10,7 @@ from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Request
 
+from .feed import Feed
 from .records import Records
 from .runner import MissionRunner
 from .scene_catalog import SceneCatalog
@@ -23,6 +24,7 @@ class Console:
     catalog: SceneCatalog
     runner: MissionRunner
     scene3d: Any | None = None  # server.scene3d.Scene3D when the 3D view runs
+    feed: Feed = field(default_factory=Feed)  # the server-wide live feed every page follows
     # set when the server is asked to stop: live event streams end, so shutdown does not wait on them
     stopping: threading.Event = field(default_factory=threading.Event)
 

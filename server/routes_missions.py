@@ -19,7 +19,7 @@ from explorer.mission.config import STRATEGIES, MissionConfig
 from . import conversions, schemas
 from .deps import Console, ConsoleDep, TokenDep
 from .records import MissionRecord
-from .runner import LiveMission, MissionBusy, MissionRequest
+from .runner import MissionBusy, MissionRequest, mission_summary
 
 router = APIRouter(prefix="/api/missions", tags=["missions"])
 
@@ -37,17 +37,9 @@ def _record(console: Console, mission_id: str) -> MissionRecord:
     return record
 
 
-def _summary(record: MissionRecord, live: LiveMission | None) -> dict[str, Any]:
-    out = {k: getattr(record, k) for k in schemas.MissionSummary.model_fields}
-    if live is not None:
-        out.update(state=live.lifecycle if live.done.is_set() else "running", end_reason=live.end_reason,
-                   error=live.error, metrics=live.metrics)
-    return out
-
-
 def _detail(console: Console, record: MissionRecord) -> schemas.MissionDetail:
     live = console.runner.live(record.id)
-    base = _summary(record, live)
+    base = mission_summary(record, live)
     if live is not None:
         status, decision = live.status, live.last_decision
         curve, count = live.coverage_curve, len(live.events)
@@ -104,7 +96,7 @@ def start_mission(body: schemas.MissionCreate, console: ConsoleDep, _: TokenDep)
 @router.get("", response_model=list[schemas.MissionSummary], responses=schemas.error_responses(400, 422))
 def list_missions(console: ConsoleDep, limit: int = Query(50, ge=1, le=500)) -> list[schemas.MissionSummary]:
     records = console.records.list(limit)
-    return [schemas.MissionSummary(**_summary(r, console.runner.live(r.id))) for r in records]
+    return [schemas.MissionSummary(**mission_summary(r, console.runner.live(r.id))) for r in records]
 
 
 # The two routes the console polls while a mission flies are async: no thread hand-off, so they
@@ -118,7 +110,7 @@ def _control(console: Console, mission_id: str, action: str) -> schemas.ControlO
     record = _record(console, mission_id)
     accepted = (console.runner.abort if action == "abort" else console.runner.recall)(mission_id)
     live = console.runner.live(mission_id)
-    state = "running" if accepted else _summary(record, live)["state"]
+    state = "running" if accepted else mission_summary(record, live)["state"]
     if accepted:
         message = "abort requested: the drone stops now" if action == "abort" else \
             "recall requested: the drone flies home now"
@@ -154,7 +146,7 @@ async def mission_graph(mission_id: str, console: ConsoleDep) -> schemas.GraphOu
 def mission_report(mission_id: str, console: ConsoleDep) -> schemas.ReportOut:
     record = _record(console, mission_id)
     live = console.runner.live(mission_id)
-    summary = _summary(record, live)
+    summary = mission_summary(record, live)
     curve = live.coverage_curve if live is not None else record.coverage_curve
     metrics = summary["metrics"] or {}
     return schemas.ReportOut(mission_id=mission_id, scene=record.scene, strategy=record.strategy,

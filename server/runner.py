@@ -28,7 +28,9 @@ from explorer.log import get_logger
 from explorer.mission.config import MissionConfig
 from explorer.scene.model import Scene
 
-from . import conversions
+from . import conversions, schemas
+from .feed import STATUS_PERIOD_S as FEED_STATUS_PERIOD_S
+from .feed import Feed
 from .records import MissionRecord, Records
 
 log = get_logger(__name__)
@@ -104,6 +106,15 @@ class LiveMission:
             return self.events[seq:]
 
 
+def mission_summary(record: MissionRecord, live: LiveMission | None) -> dict[str, Any]:
+    """A mission's MissionSummary as a dict: the record, with the live lifecycle while it flies."""
+    out = {k: getattr(record, k) for k in schemas.MissionSummary.model_fields}
+    if live is not None:
+        out.update(state=live.lifecycle if live.done.is_set() else "running", end_reason=live.end_reason,
+                   error=live.error, metrics=live.metrics)
+    return out
+
+
 class Pacer:
     """Holds events back until wall time catches up with simulated time / speed."""
 
@@ -134,8 +145,10 @@ class MissionRunner:
     """Runs missions one at a time in a background thread."""
 
     def __init__(self, records: Records, missions_dir: Path, factory: MissionFactory = real_mission,
-                 sinks: list[EventSink] | None = None, max_wall_s: float = MAX_WALL_S) -> None:
+                 sinks: list[EventSink] | None = None, max_wall_s: float = MAX_WALL_S,
+                 feed: Feed | None = None) -> None:
         self.records = records
+        self.feed = feed or Feed()
         self.max_wall_s = float(max_wall_s)
         self.missions_dir = Path(missions_dir)
         self.factory = factory
@@ -171,10 +184,17 @@ class MissionRunner:
                 event_log=str(folder / "events.jsonl")))
             live = LiveMission(request=request)
             self._current = live
+            self._announce(live)
             self._thread = threading.Thread(target=self._run, args=(live,), name=f"mission-{live.id}",
                                             daemon=True)
             self._thread.start()
             return live
+
+    def _announce(self, live: LiveMission) -> None:
+        """Tell every page where the mission stands (the feed's `mission` notice)."""
+        record = self.records.get(live.id)
+        if record is not None:
+            self.feed.publish("mission", conversions.finite_json(mission_summary(record, live)))
 
     def abort(self, mission_id: str) -> bool:
         """Ask the flying mission to stop now. False when that mission is not flying (idempotent)."""
@@ -274,6 +294,7 @@ class MissionRunner:
         elif isinstance(event, DecisionEvent):
             live.last_decision = conversions.decision_to_dict(event)
             clocks.graph_dirty = True
+            self.feed.publish("decision", {"id": live.id, "decision": live.last_decision})
         elif event.kind == "region":
             clocks.graph_dirty = True
         elif isinstance(event, EndEvent):
@@ -292,6 +313,11 @@ class MissionRunner:
         if clocks.graph_dirty and (final or now - clocks.graph_at >= GRAPH_PERIOD_S):
             clocks.graph_at, clocks.graph_dirty = now, False
             live.graph_view = conversions.graph_view(mission.graph, live.last_decision, float(event.time_s))
+            self.feed.publish("graph", {"id": live.id, "time_s": float(event.time_s)})
+        if live.status is not None and (milestone or now - clocks.feed_at >= FEED_STATUS_PERIOD_S):
+            clocks.feed_at = now
+            point = live.coverage_curve[-1] if live.coverage_curve else None
+            self.feed.publish("status", {"id": live.id, "status": live.status, "coverage": point})
         if not final and now - clocks.metrics_at >= METRICS_PERIOD_S:
             clocks.metrics_at = now
             live.metrics = conversions.finite_json(mission.metrics().to_dict())
@@ -317,6 +343,7 @@ class MissionRunner:
             for sink in self.sinks:
                 _safely(sink.end, mission)
         live.done.set()
+        self._announce(live)
         log.info("mission %s %s (%s)", live.id, live.lifecycle, live.end_reason)
 
     def _final_snapshots(self, live: LiveMission, mission: Any, folder: Path) -> dict | None:
@@ -349,6 +376,7 @@ class _Clocks:
     graph_at: float = 0.0
     metrics_at: float = 0.0
     record_at: float = field(default_factory=time.monotonic)
+    feed_at: float = 0.0
     graph_dirty: bool = False
     message: str = ""
     path_length_m: float | None = None

@@ -67,12 +67,17 @@ def browser():
 
 
 @pytest.fixture
-def new_page(browser):
-    """Pages are closed after each test: a page showing the 3D view keeps software WebGL busy."""
+def new_page(browser, console_url):
+    """Pages are closed after each test: a page showing the 3D view keeps software WebGL busy. A page
+    `with_3d=False` never loads the viser client (its requests are refused), for the tests that do
+    not look at the 3D view: on two shared cores software WebGL is what makes a page slow."""
     pages = []
+    viser_port = console_url["viser"].rstrip("/").rsplit(":", 1)[1]
 
-    def make(width: int, height: int):
+    def make(width: int, height: int, with_3d: bool = True):
         page = browser.new_page(viewport={"width": width, "height": height})
+        if not with_3d:
+            page.route(re.compile(rf"^https?://[^/]+:{viser_port}/"), lambda route: route.abort())
         pages.append(page)
         return page
 
@@ -152,27 +157,35 @@ def test_console_shows_api_errors_clearly(console_url, new_page):
 
 
 def test_a_mission_started_elsewhere_brings_its_scene_into_the_panel(console_url, new_page):
-    """A mission started through the API on another scene than the selected one: the console follows
-    it, the Scene panel turns to that scene (its facts and endurance belong to the mission) and the
-    Mission form to its strategy and budget."""
-    page = new_page(1400, 900)
+    """Two pages open before a mission is started through the API, on another scene than the selected
+    one: without a reload both follow it (the live feed), the Scene panel turns to that scene (its facts
+    and endurance belong to the mission) and the Mission form to its strategy and budget, the history
+    shows it flying and then how it ended."""
     expect = playwright_api.expect
-    page.goto(console_url["console"])
-    expect(page.locator("#server-badge")).to_have_text("online", timeout=20_000)
-    expect(page.locator("#scene-select")).to_have_value("tjunction")
-    created = page.request.post(f"{console_url['console']}api/missions",
-                                data={"scene": "corridor", "strategy": "nearest", "budget_s": 20})
+    pages = [new_page(1400, 900, with_3d=False) for _ in range(2)]
+    for page in pages:
+        page.goto(console_url["console"])
+        expect(page.locator("#server-badge")).to_have_text("online", timeout=30_000)
+        expect(page.locator("#scene-select")).to_have_value("tjunction", timeout=30_000)
+    created = pages[0].request.post(f"{console_url['console']}api/missions",
+                                    data={"scene": "corridor", "strategy": "nearest", "budget_s": 20})
     assert created.ok, created.text()
     mission_id = created.json()["id"]
-    page.reload()
-    expect(page.locator("#mission-id")).to_have_text(mission_id, timeout=20_000)
-    expect(page.locator("#scene-select")).to_have_value("corridor", timeout=20_000)
-    expect(page.locator("#strategy")).to_have_value("nearest")  # the form would fly it again
-    expect(page.locator("#preset")).to_have_value("__custom")
-    expect(page.locator("#budget")).to_have_value("20")
-    expect(page.locator("#scene-facts")).to_contain_text("reachable free", timeout=30_000)
-    expect(page.locator("#history tbody tr").first).to_contain_text("corridor", timeout=30_000)
-    expect(page.locator("#mission-badge")).to_contain_text("no mission", timeout=90_000)  # it ends
+    for page in pages:
+        expect(page.locator("#mission-id")).to_have_text(mission_id, timeout=30_000)
+        expect(page.locator("#scene-select")).to_have_value("corridor", timeout=30_000)
+        expect(page.locator("#strategy")).to_have_value("nearest", timeout=30_000)  # the form would fly it again
+        expect(page.locator("#preset")).to_have_value("__custom", timeout=30_000)
+        expect(page.locator("#budget")).to_have_value("20", timeout=30_000)
+        expect(page.locator(f"#history tbody tr[data-id='{mission_id}']")).to_have_count(1, timeout=30_000)
+    for page in pages:
+        expect(page.locator("#mission-badge")).to_contain_text("no mission", timeout=120_000)  # it ends
+        row = page.locator(f"#history tbody tr[data-id='{mission_id}']")
+        expect(row).not_to_contain_text("running", timeout=30_000)
+        expect(page.locator("#scene-facts")).to_contain_text("reachable free", timeout=60_000)
+    states = [page.locator(f"#history tbody tr[data-id='{mission_id}'] .state").inner_text() for page in pages]
+    assert states[0] == states[1] and states[0] in ("finished", "aborted"), states
+    assert pages[0].locator("#st-coverage").inner_text() == pages[1].locator("#st-coverage").inner_text()
 
 
 def _wait_for_text(page, selector: str, ok, timeout_s: float = 60.0) -> str:

@@ -7,6 +7,7 @@ const $ = (id) => document.getElementById(id);
 const state = {
   online: false, health: null, scenes: [], scene: null, followed: null, detail: null, graph: null,
   stream: null, graphDirty: true, polling: null, viserSet: false, selectedRegion: null, sceneShown: false,
+  feed: null, replaying: false, historyTimer: null,
 };
 
 const FORMULAS = {
@@ -64,6 +65,7 @@ async function checkHealth() {
     $("token-box").classList.toggle("hidden", !h.token_required);
     if (!state.viserSet) setViser(h.viser_url);
     if (wasOffline) await onReconnect(h);
+    openFeed();
   } catch (err) {
     state.online = false;
     $("server-badge").textContent = "offline";
@@ -90,6 +92,66 @@ async function onReconnect(h) {
   if (id) follow(id, h.mission_running);
 }
 
+// -- the server-wide live feed ------------------------------------------------------------------------
+// One stream for the whole server: every page hears that a mission started (wherever it was started),
+// how it goes and that it ended, in the same order, so that two pages show the same state.
+function openFeed() {
+  if (state.feed) return;
+  const feed = new EventSource("/api/feed");
+  state.feed = feed;
+  const on = (kind, handler) => feed.addEventListener(kind, (e) => handler(JSON.parse(e.data)));
+  on("hello", onHello);
+  on("mission", onMissionNotice);
+  on("status", (n) => {
+    if (n.id !== state.followed || state.replaying || !state.detail) return;
+    state.detail.status = n.status;
+    if (n.coverage && !state.detail.coverage_curve.some((p) => p[0] === n.coverage[0])) {
+      state.detail.coverage_curve.push(n.coverage);
+    }
+    renderStatus(state.detail);
+    drawCoverage($("coverage-chart"), state.detail.coverage_curve);
+  });
+  on("decision", (n) => { if (n.id === state.followed && !state.replaying) renderDecision(n.decision); });
+  on("graph", (n) => { if (n.id === state.followed) { state.graphDirty = true; schedulePoll(); } });
+  for (const kind of ["intervention", "rules"]) on(kind, (n) => document.dispatchEvent(new CustomEvent(`feed-${kind}`, { detail: n })));
+}
+
+function onHello(h) {
+  if (state.health) { state.health.mission_running = h.mission_running; state.health.current_mission = h.current_mission; }
+  scheduleHistory();
+  if (h.mission && h.mission.state === "running") onMissionNotice(h.mission);
+  else updateButtons();
+}
+
+// A mission started elsewhere is followed at once unless this page is replaying one; its end, or any
+// change of state, refreshes the history and, if it is the one on screen, the panels.
+function onMissionNotice(m) {
+  const running = m.state === "running";
+  if (state.health) {
+    state.health.mission_running = running;
+    state.health.current_mission = running ? m.id : null;
+  }
+  scheduleHistory();
+  if (running && m.id !== state.followed && !state.replaying) {
+    follow(m.id, true);
+  } else if (running && m.id !== state.followed) {
+    toast(`mission ${m.id} started (${m.scene}); the page goes on replaying`, "info");
+  } else if (m.id === state.followed) {
+    schedulePoll();
+  }
+  updateButtons();
+}
+
+function schedulePoll() {
+  clearTimeout(state.polling);
+  state.polling = setTimeout(poll, 120);
+}
+
+function scheduleHistory() {
+  clearTimeout(state.historyTimer);
+  state.historyTimer = setTimeout(loadHistory, 150);
+}
+
 // -- scenes -----------------------------------------------------------------------------------------
 async function loadScenes(preferred) {
   try {
@@ -111,7 +173,7 @@ async function loadScenes(preferred) {
   }
   const names = state.scenes.map((s) => s.name);
   sel.value = names.includes(keep) ? keep : (names.includes(preferred) ? preferred : names[0] || "");
-  await selectScene(sel.value);
+  selectScene(sel.value);  // not awaited: its facts (ground truth) may take a while and hold nothing else up
 }
 
 async function selectScene(name) {
@@ -185,8 +247,8 @@ async function startMission(ev) {
   try {
     const created = await api.start(body);
     toast(`mission ${created.id} started`, "ok");
-    follow(created.id, true);
-    loadHistory();
+    if (state.followed !== created.id) follow(created.id, true);
+    scheduleHistory();
   } catch (err) {
     fail(err);
     updateButtons();
@@ -242,23 +304,25 @@ async function poll() {
       state.graph = await api.graph(id);
       drawGraph();
     }
-    if (!running) { renderReport(d); loadHistory(); }
+    if (!running) { renderReport(d); scheduleHistory(); }
   } catch (err) {
     if (err.status === 404) { state.followed = null; fail(err); }
   }
   updateButtons();
-  if (running) state.polling = setTimeout(poll, 500);
+  if (running) state.polling = setTimeout(poll, 1000);  // the feed asks for more at once when things change
 }
 
 // A mission followed from the history or started elsewhere (the API, another console) may fly another
 // scene than the one selected: the Scene panel turns to it once, so its facts, the graph's floor plan
 // and the battery bar (the scene's endurance) belong to the mission on screen; the Mission form takes
 // its strategy, preset (or budget) and seed, so that Start flies it again unless the user changes them.
+// The form is set before the scene's facts arrive (its ground truth may take a while to compute).
 async function showMission(d) {
   const sel = $("scene-select");
+  let facts = null;
   if (d.scene && sel.value !== d.scene && state.scenes.some((s) => s.name === d.scene)) {
     sel.value = d.scene;
-    await selectScene(d.scene);
+    facts = selectScene(d.scene);  // renders the scene's presets at once, its facts later
   }
   if (d.strategy) $("strategy").value = d.strategy;
   if (d.seed != null) $("seed").value = d.seed;
@@ -267,6 +331,7 @@ async function showMission(d) {
   else if (d.budget_s) { $("preset").value = "__custom"; $("budget").value = d.budget_s; }
   else $("preset").value = "";
   $("budget-row").classList.toggle("hidden", $("preset").value !== "__custom");
+  if (facts) await facts;
 }
 
 function drawGraph() {
@@ -364,9 +429,12 @@ function renderReport(d) {
     <div class="downloads">${links || '<span class="muted small">no files</span>'}</div>`;
 }
 
+let historyAsked = 0;
 async function loadHistory() {
+  const asked = ++historyAsked;
   let rows;
   try { rows = await api.missions(); } catch (err) { return; }
+  if (asked !== historyAsked) return;  // a later answer is on its way: this one may be older
   const body = $("history").querySelector("tbody");
   body.replaceChildren();
   for (const r of rows) {
