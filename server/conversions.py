@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from explorer.common.events import DecisionEvent, Event, ScanEvent
+from explorer.recording.view import region_label, region_state
 from explorer.scene.model import Scene
 
 from . import schemas
@@ -112,24 +113,9 @@ def table_row(metrics: dict[str, Any]) -> dict[str, Any]:
 
 # -- the semantic graph ------------------------------------------------------------------------------
 
-INFEASIBLE_VISION = {"fog", "dust", "smoke", "dirt"}
-
 
 def _value(x: Any) -> Any:
     return getattr(x, "value", x)
-
-
-def region_state(region: Any, robot_region: str | None, robot_diameter_m: float) -> str:
-    """current | explored | infeasible | unexplored, from what the graph knows (never ground truth)."""
-    if region.id == robot_region:
-        return "current"
-    if _value(region.exp) == "explored":
-        return "explored"
-    width = float(getattr(region, "entrance_width_m", 0.0) or 0.0)
-    if (_value(region.vision) in INFEASIBLE_VISION or _value(region.gas) == "flammable"
-            or 0.0 < width < robot_diameter_m):
-        return "infeasible"
-    return "unexplored"
 
 
 def graph_view(graph: Any, decision: dict[str, Any] | None, time_s: float) -> dict[str, Any]:
@@ -159,8 +145,7 @@ def graph_view(graph: Any, decision: dict[str, Any] | None, time_s: float) -> di
             "derived": links,
         }
         state = region_state(region, robot_region, diameter)
-        hazard = _hazard_label(region)
-        label = f"{region.id} · {region.type}" + (f" · {hazard}" if hazard else "")
+        label = region_label(region)
         why = per_region.get(region.id) if isinstance(per_region, dict) else None
         nodes.append({"id": region.id, "type": region.type, "position": _vec(region.centroid), "state": state,
                       "label": label, "predicates": finite_json(predicates), "explanation": finite_json(why),
@@ -168,15 +153,6 @@ def graph_view(graph: Any, decision: dict[str, Any] | None, time_s: float) -> di
     edges = [{"source": a, "target": b} for a, b in edge_list]
     return {"nodes": nodes, "edges": edges, "robot_region": robot_region, "decision": decision,
             "time_s": float(time_s)}
-
-
-def _hazard_label(region: Any) -> str:
-    parts = []
-    if _value(region.gas) == "flammable":
-        parts.append("gas")
-    if _value(region.vision) in INFEASIBLE_VISION:
-        parts.append(_value(region.vision))
-    return "/".join(parts)
 
 
 # -- arrays for the 3D scene -------------------------------------------------------------------------

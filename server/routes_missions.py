@@ -27,6 +27,7 @@ DOWNLOADS = {
     "map.ply": "application/octet-stream", "graph.graphml": "application/xml",
     "graph.json": "application/json", "graph.lp": "text/plain", "trajectory.csv": "text/csv",
     "events.jsonl": "application/x-ndjson", "metrics.json": "application/json",
+    "mission.mcap": "application/octet-stream",
 }
 
 
@@ -179,7 +180,8 @@ def unknown_file_detail(path: str) -> str | None:
     if not path.startswith(router.prefix + "/"):
         return None
     parts = path.removeprefix(router.prefix).strip("/").split("/")
-    if len(parts) != 2 or parts[1] in DOWNLOADS or parts[1] in ("abort", "recall", "graph", "report", "events"):
+    routes = ("abort", "recall", "graph", "report", "events", "timeline", "frame", "interventions")
+    if len(parts) != 2 or parts[1] in DOWNLOADS or parts[1] in routes:
         return None
     return f"file: no {parts[1]!r} for a mission; expected one of: {', '.join(DOWNLOADS)}"
 

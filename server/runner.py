@@ -94,6 +94,7 @@ class LiveMission:
     error: str | None = None
     abort_requested: bool = False
     recall_requested: bool = False
+    recorder: Any = None  # explorer.recording.MissionRecorder while it records
     done: threading.Event = field(default_factory=threading.Event)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
@@ -231,6 +232,7 @@ class MissionRunner:
         try:
             with (folder / "events.jsonl").open("w") as event_log:
                 mission = self.factory(live.request.scene, live.request.config, preset=live.request.preset)
+                live.recorder = self._recorder(live, mission, folder)
                 for sink in self.sinks:
                     _safely(sink.begin, live.request.scene)
                 self._fly(live, mission, event_log)
@@ -242,6 +244,44 @@ class MissionRunner:
             self._finish(live, mission, folder)
             mission = None  # the last reference: what it held goes before the heap is trimmed
             release_free_memory()
+
+    @staticmethod
+    def _recorder(live: LiveMission, mission: Any, folder: Path) -> Any:
+        """The mission's MCAP recording (mission.mcap), or None when it cannot be opened (the mission
+        flies all the same; its error says so)."""
+        from explorer.recording import RECORDING_NAME, MissionRecorder
+
+        request = live.request
+        info = {"id": live.id, "scene": request.scene_name, "strategy": request.config.strategy,
+                "seed": request.config.seed, "budget_s": request.config.budget_s, "preset": request.preset}
+        try:
+            return MissionRecorder(folder / RECORDING_NAME, info, float(getattr(mission.map, "resolution_m", 0.1)))
+        except Exception as exc:
+            log.exception("mission %s: the recording could not be opened", live.id)
+            live.error = f"no recording: {type(exc).__name__}: {exc}"
+            return None
+
+    def _record(self, live: LiveMission, event: Event, mission: Any) -> None:
+        """One event into the recording; a recording that fails stops (logged once), the mission goes on."""
+        if live.recorder is None:
+            return
+        try:
+            live.recorder.on_event(event, mission)
+        except Exception as exc:
+            log.exception("mission %s: recording stopped", live.id)
+            live.error = live.error or f"the recording stopped: {type(exc).__name__}: {exc}"
+            self._close_recording(live, None)
+
+    @staticmethod
+    def _close_recording(live: LiveMission, mission: Any) -> None:
+        recorder, live.recorder = live.recorder, None
+        if recorder is None:
+            return
+        try:
+            recorder.close(mission)
+        except Exception as exc:
+            log.exception("mission %s: closing the recording failed", live.id)
+            live.error = live.error or f"closing the recording failed: {type(exc).__name__}: {exc}"
 
     def _fly(self, live: LiveMission, mission: Any, event_log: Any) -> None:
         pacer = Pacer(live.request.speed)
@@ -327,11 +367,13 @@ class MissionRunner:
             self.records.update(live.id, status=live.status, metrics=live.metrics,
                                 last_decision=live.last_decision, graph_view=live.graph_view,
                                 coverage_curve=live.coverage_curve, event_count=len(live.events))
+        self._record(live, event, mission)
         for sink in self.sinks:
             _safely(sink.on_event, event, mission)
         return line
 
     def _finish(self, live: LiveMission, mission: Any, folder: Path) -> None:
+        self._close_recording(live, mission)
         graph_json = None
         if mission is not None:
             graph_json = self._final_snapshots(live, mission, folder)

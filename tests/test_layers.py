@@ -11,7 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 # bottom first: a package may import the ones before it in this list, never one after it
 LAYERS = ["common", "scene", "sim", "mapping", "regions", "knowledge", "world", "planning", "oracle", "mission",
-          "bench", "cli"]
+          "recording", "bench", "cli"]
 SERVER_MODULES = ("server", "fastapi", "uvicorn", "viser", "starlette")
 
 

@@ -31,7 +31,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="fixed think time per decision (deterministic)")
     run.add_argument("--json", dest="json_path", type=output_file, help="write the metrics as JSON to this file")
     run.add_argument("--record", dest="record_dir", type=output_folder,
-                     help="write map, graph, trajectory and events into this folder")
+                     help="record the mission into this folder: mission.mcap (opens in Foxglove; the console "
+                          "replays it) and the exports map.ply, graph.graphml, graph.json, graph.lp, trajectory.csv, "
+                          "metrics.json")
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.set_defaults(handler=run_command)
 
@@ -50,11 +52,11 @@ def run_command(args: argparse.Namespace) -> int:
     config = MissionConfig(strategy=args.strategy, budget_s=budget, seed=args.seed, planner=args.planner,
                            think_time_s=args.think_time)
     mission = Mission(scene, config, preset=preset)
-    events: list[dict[str, Any]] = []
+    recorder = _recorder(args, scene.name, config, preset, mission) if args.record_dir else None
     last_print = 0.0
     for event in mission.run():
-        if args.record_dir:
-            events.append(event.to_dict())
+        if recorder is not None:
+            recorder.on_event(event, mission)
         if args.quiet:
             continue
         now = time.monotonic()
@@ -73,9 +75,23 @@ def run_command(args: argparse.Namespace) -> int:
           f"entered hazard: {metrics.entered_hazard}; {metrics.speedup_vs_real_time:.0f}x real time")
     if args.json_path:
         write_json(args.json_path, metrics.to_dict())
-    if args.record_dir:
+    if recorder is not None:
+        recorder.close(mission)
         try:
-            write_record(Path(args.record_dir), mission, events)
+            write_record(Path(args.record_dir), mission)
         except OSError as exc:
             raise UserError(f"--record: cannot write {args.record_dir}: {exc.strerror or exc}") from None
     return 0 if metrics.returned_home else 1
+
+
+def _recorder(args: argparse.Namespace, scene_name: str, config: MissionConfig, preset: str | None,
+              mission: Mission) -> Any:
+    """The mission's recording, `--record`/mission.mcap."""
+    from explorer.recording import RECORDING_NAME, MissionRecorder
+
+    info = {"scene": scene_name, "strategy": config.strategy, "seed": config.seed, "budget_s": config.budget_s,
+            "preset": preset}
+    try:
+        return MissionRecorder(Path(args.record_dir) / RECORDING_NAME, info, mission.map.resolution_m)
+    except OSError as exc:
+        raise UserError(f"--record: cannot write {args.record_dir}: {exc.strerror or exc}") from None

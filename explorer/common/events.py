@@ -125,6 +125,20 @@ class StatusEvent(Event):
 
 
 @dataclass
+class InterventionEvent(Event):
+    """An operator's intervention was taken at a step boundary. `action`: "no_go" | "prefer" | "budget" |
+    "rules"; `details`: what was asked (a box's `min`/`max` and `name`, a `region`, a `budget_s`, the
+    rules' `source`); `applied`: False when it could not be (`message` says why); `message`: what it
+    changed, in words ("no-go box op1 over rgn3, rgn4", "budget 200 s: 63 s of battery left")."""
+
+    KIND = "intervention"
+    action: str = ""
+    details: dict[str, Any] = field(default_factory=dict)
+    applied: bool = True
+    message: str = ""
+
+
+@dataclass
 class EndEvent(Event):
     """The mission ended: `reason` ("explored", "budget", "nothing_reachable", "aborted",
     "recalled", "failed") and the final metrics as a dict."""
@@ -138,8 +152,8 @@ class EndEvent(Event):
 EVENT_TYPES: dict[str, type[Event]] = {
     cls.KIND: cls  # type: ignore[attr-defined]
     for cls in (ScanEvent, MapUpdateEvent, FrontiersEvent, RegionEvent, DecisionEvent, PlanEvent,
-                MoveEvent, StatusEvent, EndEvent)
+                MoveEvent, StatusEvent, InterventionEvent, EndEvent)
 }
 
 __all__ = ["Event", "ScanEvent", "MapUpdateEvent", "FrontiersEvent", "RegionEvent", "DecisionEvent",
-           "PlanEvent", "MoveEvent", "StatusEvent", "EndEvent", "EVENT_TYPES", "asdict"]
+           "PlanEvent", "MoveEvent", "StatusEvent", "InterventionEvent", "EndEvent", "EVENT_TYPES", "asdict"]

@@ -4,6 +4,7 @@ import csv
 import json
 
 from explorer.cli import main
+from explorer.recording import read_recording
 
 
 def test_run_writes_metrics_and_a_record(tmp_path, capsys):
@@ -21,12 +22,15 @@ def test_run_writes_metrics_and_a_record(tmp_path, capsys):
                 "battery_left_s", "entered_hazard", "wall_time_s", "coverage_curve"):
         assert key in metrics
     assert metrics["returned_home"] is True
-    for name in ("map.ply", "graph.json", "graph.graphml", "graph.lp", "trajectory.csv", "events.jsonl"):
+    for name in ("mission.mcap", "map.ply", "graph.json", "graph.graphml", "graph.lp", "trajectory.csv"):
         assert (rec / name).stat().st_size > 0
+    assert not (rec / "events.jsonl").exists()  # the recording holds the events
     rows = list(csv.reader((rec / "trajectory.csv").open()))
     assert rows[0] == ["t_s", "x_m", "y_m", "z_m"] and len(rows) > 10
-    kinds = {json.loads(line)["kind"] for line in (rec / "events.jsonl").open()}
-    assert {"scan", "map_update", "decision", "plan", "move", "status", "end"} <= kinds
+    recording = read_recording(rec / "mission.mcap")
+    kinds = {event["kind"] for event in recording.events}
+    assert {"scan", "map_update", "plan", "move", "status", "end"} <= kinds and recording.decisions
+    assert not recording.torn and recording.info["scene"] == "corridor"
 
 
 def test_run_rejects_an_unknown_preset(capsys):
