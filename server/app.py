@@ -21,12 +21,13 @@ from explorer.common import disk_cache
 from explorer.errors import UnknownNameError, UserError
 from explorer.log import get_logger
 
-from . import routes_feed, routes_missions, routes_scenes, routes_stream, routes_system
+from . import routes_feed, routes_missions, routes_replay, routes_scenes, routes_stream, routes_system
 from .body_limit import BodyLimit
 from .deps import Console
 from .feed import Feed
 from .guard import RequestGuard, server_names
 from .records import Records
+from .replay import ReplayCache
 from .routes_fallback import fallback_route
 from .runner import MissionFactory, MissionRunner, real_mission
 from .scene_catalog import SceneCatalog
@@ -85,7 +86,7 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
                            sinks=[scene3d] if scene3d is not None else [], max_wall_s=settings.max_mission_wall_s,
                            feed=feed)
     console = Console(settings=settings, records=records, catalog=catalog, runner=runner, scene3d=scene3d,
-                      feed=feed)
+                      feed=feed, replays=ReplayCache(settings.missions_dir))
 
     @asynccontextmanager
     async def lifespan(_: FastAPI) -> AsyncIterator[None]:
@@ -109,7 +110,8 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
     app.add_middleware(BodyLimit, upload_bytes=settings.max_upload_bytes)
     app.add_middleware(RequestGuard, names=server_names(settings.host, settings.allowed_hosts))  # outermost
     _install_error_handlers(app)
-    routers = (routes_system, routes_feed, routes_scenes, routes_stream, routes_missions)  # stream before {filename}
+    # the stream's and the replay's paths before routes_missions' {filename}
+    routers = (routes_system, routes_feed, routes_scenes, routes_stream, routes_replay, routes_missions)
     for module in routers:
         app.include_router(module.router)
     app.router.routes.append(fallback_route(app.openapi, [routes_missions.unknown_file_detail]))

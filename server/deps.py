@@ -12,6 +12,7 @@ from fastapi import Depends, HTTPException, Request
 
 from .feed import Feed
 from .records import Records
+from .replay import ReplayCache
 from .runner import MissionRunner
 from .scene_catalog import SceneCatalog
 from .settings import Settings
@@ -25,6 +26,7 @@ class Console:
     runner: MissionRunner
     scene3d: Any | None = None  # server.scene3d.Scene3D when the 3D view runs
     feed: Feed = field(default_factory=Feed)  # the server-wide live feed every page follows
+    replays: ReplayCache | None = None  # recordings read for replay (set by create_app)
     # set when the server is asked to stop: live event streams end, so shutdown does not wait on them
     stopping: threading.Event = field(default_factory=threading.Event)
 

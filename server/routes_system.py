@@ -1,4 +1,4 @@
-"""/api/health and the 3D view's layers (/api/scene3d/layers)."""
+"""/api/health, the 3D view's layers (/api/scene3d/layers) and its camera (/api/scene3d/camera)."""
 
 from __future__ import annotations
 
@@ -42,3 +42,15 @@ def set_layer(name: str, body: schemas.LayerUpdate, console: ConsoleDep, _: Toke
     if name not in known:
         raise HTTPException(404, f"layer: unknown layer {name!r}; expected one of: {', '.join(known)}")
     return schemas.LayerOut(**view.set_layer_visible(name, body.visible))
+
+
+@router.get("/scene3d/camera", response_model=schemas.CameraOut, responses=schemas.error_responses(400, 404))
+def camera(console: ConsoleDep) -> schemas.CameraOut:
+    return schemas.CameraOut(follow=_scene3d(console).follow)
+
+
+@router.put("/scene3d/camera", response_model=schemas.CameraOut,
+            responses=schemas.error_responses(400, 401, 403, 404, 413, 422))
+def set_camera(body: schemas.CameraOut, console: ConsoleDep, _: TokenDep) -> schemas.CameraOut:
+    """`follow`: every viewer's camera follows the drone (keeping its offset), live and in replay."""
+    return schemas.CameraOut(follow=_scene3d(console).set_follow(body.follow))

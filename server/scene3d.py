@@ -77,13 +77,16 @@ class Scene3D:
         server.gui.configure_theme(dark_mode=True, control_width="small", show_logo=False,
                                    show_share_button=False, brand_color=(255, 176, 32))
         server.gui.main_panel.float(width=230)
+        server.gui.main_panel.minimize()  # folded: the drone's view first, the panel opens on a click
+        self.follow = False  # the camera follows the drone (every client's, keeping its offset)
         self._build_gui()
 
     # -- layers ---------------------------------------------------------------------------------------
 
     def _build_gui(self) -> None:
         self._layer_list: Any = None
-        with self.server.gui.add_folder("Layers"):
+        # folded by default: the view is the drone's, the panel opens on a click
+        with self.server.gui.add_folder("Layers", expand_by_default=False):
             if self.read_only:
                 self._layer_list = self.server.gui.add_markdown(self._layer_text())
             else:
@@ -91,12 +94,18 @@ class Scene3D:
                     box = self.server.gui.add_checkbox(label, initial_value=default)
                     box.on_update(self._checkbox_callback(name))
                     self._checkboxes[name] = box
+        self._follow_box: Any = None
+        if not self.read_only:
+            self._follow_box = self.server.gui.add_checkbox("Follow the drone", initial_value=False)
+            self._follow_box.on_update(lambda ev: self.set_follow(bool(ev.target.value)))
         self._status = self.server.gui.add_markdown("*No mission yet.*")
         self._cut_slider: Any = None
         self._cut_z: float | None = None
         self._z_range: tuple[float, float] = (0.0, 1.0)
         self._recut = False
         self._mission: Any = None
+        self._replaying: str | None = None  # the mission a replay shows, None while a live one does
+        self._replay_points: np.ndarray | None = None
 
     def _layer_text(self) -> str:
         """The read-only view's list of layers (switched in the console, with the token)."""
@@ -125,6 +134,9 @@ class Scene3D:
             self._recut = True
             if self._mission is not None:
                 self.flush(self._mission)
+            elif self._replay_points is not None:
+                cloud = self._cut(self._replay_points)
+                self._set_points("cloud", cloud, conv.colours_by_height(cloud, *self._z_range))
 
     def _cut(self, points: np.ndarray) -> np.ndarray:
         if self._cut_z is None or len(points) == 0:
@@ -153,6 +165,40 @@ class Scene3D:
                 self._layer_list.content = self._layer_text()
         return next(layer for layer in self.layers() if layer["name"] == name)
 
+    # -- the camera -----------------------------------------------------------------------------------
+
+    def set_follow(self, follow: bool) -> bool:
+        """Follow the drone with every client's camera: it looks at the drone and moves with it, keeping
+        the offset the user chose (orbit and zoom still work); off, the camera stays where it is."""
+        with self._lock:
+            self.follow = bool(follow)
+            if self._follow_box is not None and self._follow_box.value != self.follow:
+                self._follow_box.value = self.follow
+            if self.follow:
+                self._move_cameras(self._handles["drone"].position if "drone" in self._handles else None)
+        return self.follow
+
+    def _move_cameras(self, drone: Any) -> None:
+        """Point every client's camera at the drone, moving it by as much as the look-at point moves
+        (so the user's orbit and zoom stay). A client whose camera has not reported yet is skipped
+        until it has."""
+        if not self.follow or drone is None:
+            return
+        where = np.asarray(drone, float).reshape(3)
+        for client in self.server.get_clients().values():
+            camera = client.camera
+            try:
+                look = np.asarray(camera.look_at, float)
+                position = np.asarray(camera.position, float)
+            except AssertionError:  # viser: no camera state from this client yet
+                continue
+            shift = where - look
+            if not np.any(np.abs(shift) > 1e-6):
+                continue
+            with client.atomic():
+                camera.position = _tuple(position + shift)
+                camera.look_at = _tuple(where)
+
     # -- the scene ------------------------------------------------------------------------------------
 
     def begin(self, scene: Scene) -> None:
@@ -160,6 +206,8 @@ class Scene3D:
         with self._lock:
             self._scene = scene
             self._mission = None
+            self._replaying = None
+            self._replay_points = None
             self._make_cut_slider(scene)
             self._pending = EventData(position=np.asarray(scene.start, np.float32))
             for box, label in self._region_nodes.values():
@@ -263,12 +311,48 @@ class Scene3D:
             self.flushes += 1
             self._update_status(mission)
 
+    # -- replay (request threads) ----------------------------------------------------------------------
+
+    def show_frame(self, mission_id: str, scene: Scene, frame: Any, graph: dict[str, Any]) -> None:
+        """Show a recorded mission at a moment (explorer.recording.Frame): the map then (its recorded
+        points, one per map cell, as the cloud and the occupied layer), the drone, the paths flown and
+        planned, the frontiers, the regions and the graph. The scene is drawn afresh when the view held
+        another mission or scene; after that a frame only updates the nodes."""
+        with self._lock:
+            if self._replaying != mission_id or self._scene is None or self._scene.name != scene.name:
+                self.begin(scene)
+                self._replaying = mission_id
+            self._mission = None
+            points = np.asarray(frame.points, np.float32).reshape(-1, 3)
+            cloud = self._cut(points)
+            p = EventData(position=None if frame.position is None else np.asarray(frame.position, np.float32),
+                          trajectory=[np.asarray(q, np.float32) for q in frame.trajectory], plan=frame.plan,
+                          frontiers=frame.frontiers)
+            p.dirty.update(("drone", "trajectory", "plan", "frontiers"))
+            with self.server.atomic():
+                self._set_points("cloud", cloud, conv.colours_by_height(cloud, *self._z_range))
+                self._handles["occupied"].visible = False  # the recorded points are the map at its resolution
+                if len(p.trajectory) < 2:
+                    self._handles["trajectory"].visible = False
+                if p.plan is None or len(p.plan) < 2:
+                    self._handles["plan"].visible = False
+                    p.plan = None
+                self._apply_light(p)
+                self._apply_graph(graph, frame.region_boxes)
+            self._replay_points = points
+            status = frame.status or {}
+            cov = status.get("coverage")
+            self._status.content = (f"**replay {mission_id}** · t = {frame.time_s:.0f} s · "
+                                    f"coverage {'–' if cov is None else f'{100 * cov:.0f} %'} · "
+                                    f"region {status.get('current_region') or '–'}")
+
     def _apply_light(self, p: EventData) -> None:
         h = self._handles
         if "drone" in p.dirty and p.position is not None:
             pos = tuple(float(v) for v in p.position)
             h["drone"].position = pos
             h["range"].position = pos
+            self._move_cameras(pos)
         if "trajectory" in p.dirty and len(p.trajectory) >= 2:
             self._set_segments("trajectory", conv.polyline_segments(np.asarray(p.trajectory)), (60, 220, 255))
         if "plan" in p.dirty and p.plan is not None:

@@ -231,3 +231,51 @@ class LayerOut(BaseModel):
 class LayerUpdate(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     visible: bool
+
+
+class CameraOut(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    follow: bool
+
+
+class TimelineMark(BaseModel):
+    time_s: float
+    kind: Literal["decision", "phase", "intervention", "end"]
+    label: str
+
+
+class TimelineOut(BaseModel):
+    """A recorded mission's timeline: its length in simulated seconds, the moments worth a mark, the
+    coverage curve, the interventions; `torn`: the recording was cut off by a crash (it holds what was
+    written before)."""
+
+    mission_id: str
+    duration_s: float
+    marks: list[TimelineMark]
+    coverage_curve: list[list[float]]
+    torn: bool
+    end_reason: str | None
+    interventions: list[dict[str, Any]]
+
+
+class FrameOut(BaseModel):
+    """A recorded mission at `time_s`: what the live API said then (status, last decision, graph,
+    coverage so far, interventions so far) and how many map points were known."""
+
+    mission_id: str
+    time_s: float
+    duration_s: float
+    status: LiveStatus | None
+    last_decision: DecisionOut | None
+    graph: dict[str, Any]
+    coverage_curve: list[list[float]]
+    interventions: list[dict[str, Any]]
+    points: int
+
+
+class ReplayShow(BaseModel):
+    """Show a recorded mission at `time_s` in the 3D view."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    mission_id: str = Field(pattern=r"^[A-Za-z0-9_-]{1,64}$")
+    time_s: float = Field(ge=0, le=7 * 86400)

@@ -6,98 +6,47 @@ go to test-artifacts/."""
 from __future__ import annotations
 
 import re
-import socket
-import threading
+import sys
 import time
 from pathlib import Path
 
 import pytest
-import uvicorn
-import viser
 
-from server.app import create_app
-from server.scene3d import Scene3D
-from server.settings import Settings
+sys.path.insert(0, str(Path(__file__).parent))
 
-playwright_api = pytest.importorskip("playwright.sync_api")
+from browser_fixtures import (  # noqa: E402, F401
+    ARTIFACTS,
+    browser,
+    console_url,
+    free_port,
+    new_page,
+    playwright_api,
+)
+
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--no-first-run"]
-ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def console_url(tmp_path_factory):
-    """The whole console (uvicorn + viser + runner) on free loopback ports, as `explorer serve` runs it."""
-    if not Path(CHROMIUM).exists():
-        pytest.skip("no /usr/bin/chromium")
-    port, viser_port = _free_port(), _free_port()
-    settings = Settings(port=port, viser_port=viser_port, data_dir=tmp_path_factory.mktemp("browser"),
-                        default_scene="tjunction")
-    viser_server = viser.ViserServer(host="127.0.0.1", port=viser_port, verbose=False)
-    scene3d = Scene3D(viser_server)
-    app = create_app(settings, scene3d=scene3d)
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 20
-    while not server.started and time.monotonic() < deadline:
-        time.sleep(0.05)
-    yield {"console": f"http://127.0.0.1:{port}/", "viser": f"http://127.0.0.1:{viser_port}/"}
-    server.should_exit = True
-    thread.join(10)
-    viser_server.stop()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with playwright_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
-
-
-@pytest.fixture
-def new_page(browser, console_url):
-    """Pages are closed after each test: a page showing the 3D view keeps software WebGL busy. A page
-    `with_3d=False` never loads the viser client (its requests are refused), for the tests that do
-    not look at the 3D view: on two shared cores software WebGL is what makes a page slow."""
-    pages = []
-    viser_port = console_url["viser"].rstrip("/").rsplit(":", 1)[1]
-
-    def make(width: int, height: int, with_3d: bool = True):
-        page = browser.new_page(viewport={"width": width, "height": height})
-        if not with_3d:
-            page.route(re.compile(rf"^https?://[^/]+:{viser_port}/"), lambda route: route.abort())
-        pages.append(page)
-        return page
-
-    yield make
-    for page in pages:
-        page.close()
-
-
-def test_the_3d_view_renders(console_url, new_page):
-    """First, while the scene is still light: the viser client loads with the console's layer panel."""
+def test_the_3d_view_renders(console_url, new_page):  # noqa: F811
+    """First, while the scene is still light: the viser client loads with the console's panel folded
+    (the view is the drone's), which opens on a click to the layers and the follow-the-drone switch."""
+    expect = playwright_api.expect
     page = new_page(1200, 760)
     page.goto(console_url["viser"])
-    playwright_api.expect(page.get_by_text("Layers")).to_be_visible(timeout=60_000)
-    playwright_api.expect(page.get_by_text(re.compile("Fused point cloud"))).to_be_visible()
+    expand = page.get_by_role("button", name="Expand panel")
+    expect(expand).to_be_visible(timeout=60_000)
+    expect(page.get_by_text("Layers")).to_be_hidden()
+    expand.click()
+    expect(page.get_by_text("Layers")).to_be_visible(timeout=30_000)
+    expect(page.get_by_text("Follow the drone")).to_be_visible()
+    expect(page.get_by_text(re.compile("Fused point cloud"))).to_be_hidden()  # the folder is folded too
+    page.get_by_text("Layers").click()
+    expect(page.get_by_text(re.compile("Fused point cloud"))).to_be_visible(timeout=30_000)
     page.wait_for_timeout(1500)
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "viser-3d-view.png"), timeout=90_000)
 
 
-def test_console_start_watch_inspect_abort(console_url, new_page):
+def test_console_start_watch_inspect_abort(console_url, new_page):  # noqa: F811
     ARTIFACTS.mkdir(exist_ok=True)
     page = new_page(1500, 950)
     errors: list[str] = []
@@ -146,7 +95,7 @@ def test_console_start_watch_inspect_abort(console_url, new_page):
     assert not errors, errors
 
 
-def test_console_shows_api_errors_clearly(console_url, new_page):
+def test_console_shows_api_errors_clearly(console_url, new_page):  # noqa: F811
     page = new_page(1400, 900)
     page.goto(console_url["console"])
     playwright_api.expect(page.locator("#server-badge")).to_have_text("online", timeout=20_000)
@@ -156,7 +105,7 @@ def test_console_shows_api_errors_clearly(console_url, new_page):
     playwright_api.expect(toast).to_contain_text("not valid YAML", timeout=20_000)
 
 
-def test_a_mission_started_elsewhere_brings_its_scene_into_the_panel(console_url, new_page):
+def test_a_mission_started_elsewhere_brings_its_scene_into_the_panel(console_url, new_page):  # noqa: F811
     """Two pages open before a mission is started through the API, on another scene than the selected
     one: without a reload both follow it (the live feed), the Scene panel turns to that scene (its facts
     and endurance belong to the mission) and the Mission form to its strategy and budget, the history
@@ -198,12 +147,12 @@ def _wait_for_text(page, selector: str, ok, timeout_s: float = 60.0) -> str:
     raise AssertionError(f"{selector} never satisfied the condition (last: {text!r})")
 
 
-def test_the_page_survives_a_server_restart(new_page, tmp_path):
+def test_the_page_survives_a_server_restart(new_page, tmp_path):  # noqa: F811
     """`explorer serve` stops and comes back: the page says so, then reloads on its own."""
     import subprocess
     import sys
 
-    port, viser_port = _free_port(), _free_port()
+    port, viser_port = free_port(), free_port()
     cmd = [sys.executable, "-m", "explorer.cli", "serve", "--port", str(port), "--viser-port", str(viser_port),
            "--scene", "tjunction", "--data-dir", str(tmp_path / "data")]
     server = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -62,4 +62,9 @@ export const api = {
   recall: (id) => request("POST", `/api/missions/${encodeURIComponent(id)}/recall`),
   graph: (id) => request("GET", `/api/missions/${encodeURIComponent(id)}/graph`),
   report: (id) => request("GET", `/api/missions/${encodeURIComponent(id)}/report`),
+  timeline: (id) => request("GET", `/api/missions/${encodeURIComponent(id)}/timeline`),
+  frame: (id, t) => request("GET", `/api/missions/${encodeURIComponent(id)}/frame?t=${Number(t).toFixed(2)}`),
+  showReplay: (id, t) => request("PUT", "/api/scene3d/replay", { mission_id: id, time_s: Number(t.toFixed(2)) }),
+  camera: () => request("GET", "/api/scene3d/camera"),
+  setFollow: (follow) => request("PUT", "/api/scene3d/camera", { follow }),
 };

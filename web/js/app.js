@@ -2,12 +2,13 @@
 import { api, getToken, setToken } from "./api.js";
 import { drawCoverage } from "./chart.js";
 import { GraphMap } from "./graphmap.js";
+import { parseHash, Replay } from "./replay.js";
 
 const $ = (id) => document.getElementById(id);
 const state = {
   online: false, health: null, scenes: [], scene: null, followed: null, detail: null, graph: null,
   stream: null, graphDirty: true, polling: null, viserSet: false, selectedRegion: null, sceneShown: false,
-  feed: null, replaying: false, historyTimer: null,
+  feed: null, replaying: false, historyTimer: null, pendingT: null, frame: null,
 };
 
 const FORMULAS = {
@@ -63,7 +64,11 @@ async function checkHealth() {
     $("server-badge").className = "badge online";
     $("banner").classList.add("hidden");
     $("token-box").classList.toggle("hidden", !h.token_required);
-    if (!state.viserSet) setViser(h.viser_url);
+    if (!state.viserSet) {
+      setViser(h.viser_url);
+      $("follow").classList.toggle("hidden", !h.viser_url);
+      if (h.viser_url) api.camera().then((c) => showFollow(c.follow)).catch(() => {});
+    }
     if (wasOffline) await onReconnect(h);
     openFeed();
   } catch (err) {
@@ -88,8 +93,21 @@ function setViser(url) {
 async function onReconnect(h) {
   await loadScenes(h.default_scene);
   await loadHistory();
+  const link = state.followed ? null : parseHash();
+  if (link && !(h.mission_running && h.current_mission === link.mission)) { openLink(link); return; }
   const id = h.current_mission || (state.followed && state.followed);
   if (id) follow(id, h.mission_running);
+}
+
+// `#mission=ID&t=123`: that mission, replayed at that moment (a flying one is followed live)
+function openLink(link) {
+  state.pendingT = link.t === null ? 0 : link.t;
+  if (state.followed === link.mission && replay.id === link.mission) {
+    replay.seek(state.pendingT);
+    state.pendingT = null;
+    return;
+  }
+  follow(link.mission, false);
 }
 
 // -- the server-wide live feed ------------------------------------------------------------------------
@@ -265,6 +283,8 @@ async function control(action) {
 }
 
 function follow(id, running) {
+  if (replay.id && replay.id !== id) replay.close();
+  if (running) { replay.close(); state.pendingT = null; }
   state.followed = id;
   state.sceneShown = false;
   state.graphDirty = true;
@@ -296,15 +316,23 @@ async function poll() {
     state.detail = d;
     running = d.state === "running";
     if (!state.sceneShown) { state.sceneShown = true; await showMission(d); }
-    renderStatus(d);
-    renderDecision(d.last_decision);
-    drawCoverage($("coverage-chart"), d.coverage_curve);
-    if (state.graphDirty || !running) {
-      state.graphDirty = false;
-      state.graph = await api.graph(id);
-      drawGraph();
+    if (!state.replaying) {
+      renderStatus(d);
+      renderDecision(d.last_decision);
+      drawCoverage($("coverage-chart"), d.coverage_curve);
+      if (state.graphDirty || !running) {
+        state.graphDirty = false;
+        state.graph = await api.graph(id);
+        drawGraph();
+      }
     }
-    if (!running) { renderReport(d); scheduleHistory(); }
+    if (!running) {
+      renderReport(d);
+      scheduleHistory();
+      const t = state.pendingT;
+      state.pendingT = null;
+      if (id === state.followed) await replay.open(id, t);
+    } else if (replay.id) replay.close();
   } catch (err) {
     if (err.status === 404) { state.followed = null; fail(err); }
   }
@@ -334,6 +362,30 @@ async function showMission(d) {
   if (facts) await facts;
 }
 
+// A replayed moment: the panels as they were then (the 3D view was drawn by the same request).
+function renderFrame(frame, timeline) {
+  state.frame = frame;
+  renderStatus({ state: "running", status: frame.status || { time_s: frame.time_s } });
+  $("st-message").textContent = `replay at ${fmtTime(frame.time_s)}${frame.status && frame.status.message ? " · " + frame.status.message : ""}`;
+  renderDecision(frame.last_decision);
+  state.graph = frame.graph;
+  drawGraph();
+  drawCoverage($("coverage-chart"), frame.coverage_curve, { tMax: timeline.duration_s, cursor: frame.time_s });
+}
+
+function onEngage(engaged) {
+  state.replaying = engaged;
+  state.frame = null;
+  if (!engaged) { state.graphDirty = true; poll(); }  // the mission's end again
+  updateButtons();
+}
+
+function drawCoverage3() {
+  if (state.replaying && state.frame && replay.timeline) {
+    drawCoverage($("coverage-chart"), state.frame.coverage_curve, { tMax: replay.timeline.duration_s, cursor: state.frame.time_s });
+  } else drawCoverage($("coverage-chart"), state.detail ? state.detail.coverage_curve : []);
+}
+
 function drawGraph() {
   const scene = state.scene && state.detail && state.scene.name === state.detail.scene ? state.scene : null;
   graphMap.draw(state.graph, scene);
@@ -352,6 +404,7 @@ function updateButtons() {
   const badge = $("mission-badge");
   badge.textContent = running ? `flying · ${state.followed}` : "no mission flying";
   badge.className = `badge ${running ? "running" : "idle"}`;
+  badge.title = state.replaying ? `replaying ${state.followed}` : "";
 }
 
 // -- rendering --------------------------------------------------------------------------------------
@@ -454,6 +507,10 @@ async function loadHistory() {
 
 // -- wiring -----------------------------------------------------------------------------------------
 const graphMap = new GraphMap($("graph-map"), (n) => renderRegion(n));
+const replay = new Replay(
+  { bar: $("timeline"), play: $("tl-play"), speed: $("tl-speed"), scrub: $("tl-scrub"), marks: $("tl-marks"),
+    time: $("tl-time"), torn: $("tl-torn"), leave: $("tl-leave") },
+  { onFrame: renderFrame, onEngage, use3d: () => !!(state.health && state.health.viser_url && !state.health.mission_running) });
 
 $("scene-select").addEventListener("change", (e) => selectScene(e.target.value));
 $("scene-upload").addEventListener("change", (e) => uploadScene([...e.target.files]));
@@ -464,7 +521,29 @@ $("recall").addEventListener("click", () => control("recall"));
 $("history-refresh").addEventListener("click", loadHistory);
 $("token").value = getToken();
 $("token").addEventListener("change", (e) => setToken(e.target.value.trim()));
-window.addEventListener("resize", () => { drawGraph(); drawCoverage($("coverage-chart"), state.detail ? state.detail.coverage_curve : []); });
+window.addEventListener("resize", () => { drawGraph(); drawCoverage3(); replay.drawMarks(); });
+window.addEventListener("hashchange", () => { const link = parseHash(); if (link && state.online) openLink(link); });
+$("fullsize").addEventListener("click", () => setFullSize(!document.body.classList.contains("full3d")));
+document.addEventListener("keydown", (e) => {
+  if (e.key === "Escape" && document.body.classList.contains("full3d")) setFullSize(false);
+});
+$("follow").addEventListener("click", async () => {
+  const want = $("follow").getAttribute("aria-pressed") !== "true";
+  try { showFollow((await api.setFollow(want)).follow); } catch (err) { fail(err); }
+});
+
+// The 3D view over the whole page below the top bar (the timeline stays under it); Esc leaves.
+function setFullSize(on) {
+  document.body.classList.toggle("full3d", on);
+  replay.drawMarks();
+  $("fullsize").setAttribute("aria-pressed", String(on));
+  $("fullsize").textContent = on ? "⤡ Leave full size" : "⤢ Full size";
+}
+
+function showFollow(on) {
+  $("follow").setAttribute("aria-pressed", String(on));
+  $("follow").classList.toggle("on", on);
+}
 
 drawCoverage($("coverage-chart"), []);
 graphMap.draw(null);

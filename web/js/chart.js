@@ -16,15 +16,16 @@ function niceStep(span, target) {
   return 10 * mag;
 }
 
-// curve: [[time_s, coverage 0..1], ...]
-export function drawCoverage(svg, curve) {
+// curve: [[time_s, coverage 0..1], ...]; opts.tMax: the time axis' length (a replay's duration),
+// opts.cursor: a moment to mark with a vertical line (the replay's)
+export function drawCoverage(svg, curve, opts = {}) {
   const box = svg.getBoundingClientRect();
   const W = Math.max(200, box.width), H = Math.max(140, box.height);
   svg.setAttribute("viewBox", `0 0 ${W} ${H}`);
   svg.replaceChildren();
   const m = { l: 38, r: 10, t: 10, b: 24 };
   const w = W - m.l - m.r, h = H - m.t - m.b;
-  const tMax = Math.max(10, ...curve.map((p) => p[0]));
+  const tMax = Math.max(10, opts.tMax || 0, ...curve.map((p) => p[0]));
   const x = (t) => m.l + (t / tMax) * w;
   const y = (c) => m.t + (1 - Math.min(1, Math.max(0, c))) * h;
   for (const c of [0, 0.25, 0.5, 0.75, 1]) {
@@ -37,6 +38,7 @@ export function drawCoverage(svg, curve) {
   }
   el("line", { x1: m.l, x2: m.l + w, y1: m.t + h, y2: m.t + h, class: "axis" }, svg);
   el("line", { x1: m.l, x2: m.l, y1: m.t, y2: m.t + h, class: "axis" }, svg);
+  if (opts.cursor != null) el("line", { x1: x(opts.cursor), x2: x(opts.cursor), y1: m.t, y2: m.t + h, class: "cursor" }, svg);
   if (!curve.length) {
     el("text", { x: m.l + w / 2, y: m.t + h / 2, "text-anchor": "middle", class: "empty" }, svg).textContent = "no coverage data yet";
     return;
