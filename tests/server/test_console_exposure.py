@@ -81,7 +81,7 @@ def test_off_loopback_the_3d_view_offers_no_input():
                 assert view.set_layer_visible("cloud", False)["visible"] is False
                 assert "Fused point cloud: hidden" in view._layer_list.content
             else:
-                assert len(inputs) == len(view._checkboxes) + 1  # the checkboxes and the cut-away slider
+                assert len(inputs) == len(view._checkboxes) + 2  # the layers, follow the drone, the cut-away slider
         finally:
             server.stop()
 
