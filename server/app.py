@@ -21,7 +21,15 @@ from explorer.common import disk_cache
 from explorer.errors import UnknownNameError, UserError
 from explorer.log import get_logger
 
-from . import routes_feed, routes_missions, routes_replay, routes_scenes, routes_stream, routes_system
+from . import (
+    routes_feed,
+    routes_interventions,
+    routes_missions,
+    routes_replay,
+    routes_scenes,
+    routes_stream,
+    routes_system,
+)
 from .body_limit import BodyLimit
 from .deps import Console
 from .feed import Feed
@@ -111,7 +119,8 @@ def create_app(settings: Settings, *, mission_factory: MissionFactory = real_mis
     app.add_middleware(RequestGuard, names=server_names(settings.host, settings.allowed_hosts))  # outermost
     _install_error_handlers(app)
     # the stream's and the replay's paths before routes_missions' {filename}
-    routers = (routes_system, routes_feed, routes_scenes, routes_stream, routes_replay, routes_missions)
+    routers = (routes_system, routes_feed, routes_scenes, routes_stream, routes_replay, routes_interventions,
+               routes_missions)
     for module in routers:
         app.include_router(module.router)
     app.router.routes.append(fallback_route(app.openapi, [routes_missions.unknown_file_detail]))

@@ -95,6 +95,8 @@ class LiveMission:
     abort_requested: bool = False
     recall_requested: bool = False
     recorder: Any = None  # explorer.recording.MissionRecorder while it records
+    interventions: list[tuple[str, dict[str, Any]]] = field(default_factory=list)  # asked, not yet handed over
+    takes_interventions: bool | None = None  # None until the mission is built
     done: threading.Event = field(default_factory=threading.Event)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
@@ -157,6 +159,7 @@ class MissionRunner:
         self._lock = threading.Lock()
         self._current: LiveMission | None = None
         self._thread: threading.Thread | None = None
+        self.rules_text: str | None = None  # the console's rules in place of rules.lp (None: rules.lp)
 
     # -- control (called from request threads) ------------------------------------------------------
 
@@ -213,6 +216,16 @@ class MissionRunner:
         live.recall_requested = True
         return True
 
+    def intervene(self, mission_id: str, action: str, details: dict[str, Any]) -> bool:
+        """Hand an operator's intervention to the flying mission (taken before its next event). False
+        when that mission is not flying."""
+        live = self.live(mission_id)
+        if live is None or live.done.is_set():
+            return False
+        with live.lock:
+            live.interventions.append((action, dict(details)))
+        return True
+
     def wait(self, timeout_s: float | None = None) -> bool:
         """Block until the current mission ended (tests, shutdown). True when it did."""
         live = self._current
@@ -232,6 +245,9 @@ class MissionRunner:
         try:
             with (folder / "events.jsonl").open("w") as event_log:
                 mission = self.factory(live.request.scene, live.request.config, preset=live.request.preset)
+                live.takes_interventions = hasattr(mission, "request_intervention")
+                if self.rules_text is not None and hasattr(mission, "reasoner"):
+                    mission.reasoner.replace_rules(self.rules_text, source="rules")
                 live.recorder = self._recorder(live, mission, folder)
                 for sink in self.sinks:
                     _safely(sink.begin, live.request.scene)
@@ -309,6 +325,11 @@ class MissionRunner:
             if live.recall_requested and not forwarded_recall:
                 mission.request_recall()
                 forwarded_recall = True
+            if live.interventions and live.takes_interventions:
+                with live.lock:
+                    asked, live.interventions = live.interventions, []
+                for action, details in asked:
+                    mission.request_intervention(action, details)
             if abort_at is not None and time.monotonic() - abort_at > ABORT_GRACE_S:
                 log.warning("mission %s did not stop %.0f s after abort: cut off", live.id, ABORT_GRACE_S)
                 live.end_reason = "aborted"
@@ -337,6 +358,9 @@ class MissionRunner:
             self.feed.publish("decision", {"id": live.id, "decision": live.last_decision})
         elif event.kind == "region":
             clocks.graph_dirty = True
+        elif event.kind == "intervention":
+            clocks.graph_dirty = True
+            self.feed.publish("intervention", {"id": live.id, "event": conversions.finite_json(event.to_dict())})
         elif isinstance(event, EndEvent):
             live.end_reason = event.reason
             live.lifecycle = {"aborted": "aborted", "failed": "failed"}.get(event.reason, "finished")

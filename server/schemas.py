@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -279,3 +279,73 @@ class ReplayShow(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     mission_id: str = Field(pattern=r"^[A-Za-z0-9_-]{1,64}$")
     time_s: float = Field(ge=0, le=7 * 86400)
+
+
+# -- interventions and rules -------------------------------------------------------------------------
+
+FiniteVector3 = list[float]
+REGION_PATTERN = r"^[A-Za-z][A-Za-z0-9_]{0,63}$"
+MAX_RULES_CHARS = 60_000
+
+
+class NoGoIn(BaseModel):
+    """A no-go box: corners `min` and `max` [x, y, z] metres (world frame); `name` (optional) labels it."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+    action: Literal["no_go"]
+    name: str | None = Field(None, pattern=r"^[A-Za-z0-9_-]{1,32}$")
+    min: FiniteVector3 = Field(min_length=3, max_length=3)
+    max: FiniteVector3 = Field(min_length=3, max_length=3)
+
+    @model_validator(mode="after")
+    def _a_box(self) -> NoGoIn:
+        if any(abs(v) > 1e5 for v in (*self.min, *self.max)):
+            raise ValueError("min, max: coordinates beyond 100 km")
+        if any(b - a < 0.05 for a, b in zip(sorted(self.min), sorted(self.max), strict=True)) or \
+                any(abs(b - a) < 0.05 for a, b in zip(self.min, self.max, strict=True)):
+            raise ValueError("min, max: the box must be at least 0.05 m on every side")
+        return self
+
+
+class PreferIn(BaseModel):
+    """Explore region `region` next."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+    action: Literal["prefer"]
+    region: str = Field(pattern=REGION_PATTERN)
+
+
+class BudgetIn(BaseModel):
+    """A new flight-time budget for the whole mission, from its start (seconds)."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+    action: Literal["budget"]
+    budget_s: float = Field(ge=1, le=86400)
+
+
+InterventionIn = Annotated[NoGoIn | PreferIn | BudgetIn, Field(discriminator="action")]
+"""One of the operator's interventions in a flying mission, told apart by `action`."""
+
+
+class InterventionOut(BaseModel):
+    """`accepted`: handed to the flying mission, which takes it before its next event (its
+    `intervention` event, on the live stream and the feed, says what it changed)."""
+
+    id: str
+    action: Literal["no_go", "prefer", "budget", "rules"]
+    accepted: bool
+    message: str
+
+
+class RulesIn(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    source: str = Field(min_length=1, max_length=MAX_RULES_CHARS)
+
+
+class RulesOut(BaseModel):
+    """The rules in use in place of rules.lp (`custom`: changed from the console); `applied_to`: the
+    flying mission that takes them too, if any."""
+
+    source: str
+    custom: bool
+    applied_to: str | None = None

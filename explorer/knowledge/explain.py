@@ -17,7 +17,8 @@ _FORMULA_WORDS = {"phi2": "the nearest candidate next to the robot, less its fro
 # beyond_battery(Need, Have) in centimetres); any other reason comes from an operator's rules
 _AVOID_WORDS = {"hazard_sensed": "exploring it ended on a hazard sensed in it; it is not entered again",
                 "hazard_beyond": "exploring it ended on a hazard since placed in a region of its own; "
-                                 "no region is explored twice"}
+                                 "no region is explored twice",
+                "operator": "the operator drew a no-go box over it"}
 
 
 def _avoid_words(why: clingo.Symbol) -> str:
@@ -55,6 +56,7 @@ def _phrase(atom: clingo.Symbol, formula: str, chosen: str | None) -> str:
         ("beaten", "cost"): lambda: f"candidate, but its cost {_m(args[0])} (less its frontier's worth) is "
                                     f"higher than the chosen {chosen}'s",
         ("chosen", "worth"): lambda: f"its open frontier counts as {_m(args[0])} of flight",
+        ("chosen", "preferred"): lambda: "the operator asked to explore it next",
         ("beaten", "worth"): lambda: f"its open frontier counts as {_m(args[0])} of flight",
         ("chosen", "tour_position"): lambda: "chosen: first of the tour through every candidate",
         ("chosen", "tour_cost"): lambda: f"the whole tour, then home, is about {_m(args[0])}",

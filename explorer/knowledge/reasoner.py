@@ -105,6 +105,19 @@ class Reasoner:
         self._parsed = None
         log.info("operator rules added from %s (%d rule texts now)", source, len(self._operator))
 
+    @property
+    def rules_text(self) -> str:
+        """The rules in use in place of rules.lp (rules.lp's text unless replaced)."""
+        return self._base
+
+    def replace_rules(self, text: str, source: str = "<rules>") -> None:
+        """Use `text` in place of rules.lp (the operator rules stay). Raises RuleError with clingo's
+        message and the line in `text`, and keeps the rules it had, when clingo refuses them."""
+        _check_program([text], source=source)
+        self._base = text
+        self._parsed = None
+        log.info("rules replaced from %s (%d lines)", source, text.count("\n") + 1)
+
     def clear_rules(self) -> None:
         """Drop every operator rule (back to rules.lp alone)."""
         self._operator.clear()
@@ -115,7 +128,10 @@ class Reasoner:
     def next_best_region(self, graph: SemanticGraph, costs: RegionCosts | None = None) -> Decision:
         """NextBestRgn: BR if φ2 holds, else NR if φ3 holds, else none."""
         atoms, elapsed = self._solve(graph, costs or RegionCosts(), "next")
-        if "phi2" in atoms["flags"]:
+        best = any(name == "best" for name, _ in atoms["derived"])
+        # best without phi2: the operator preferred a region farther off that no route reached (phi3
+        # found nothing), so phi2's neighbour it is after all
+        if "phi2" in atoms["flags"] or (best and "phi3" not in atoms["flags"]):
             formula = "phi2"
             chosen = next(args[0] for name, args in atoms["derived"] if name == "best")
             route = [graph.robot_region, chosen]

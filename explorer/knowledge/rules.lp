@@ -18,6 +18,8 @@
 %                    the camera will see through it); phi2 ranks neighbours by fMinDist less it.
 %   query(next)      NextBestRgn (phi2, else phi3)      query(home)  BestRgnHome (phi4).
 %   query(tour)      the tour over every candidate (tour.lp; phi1 decides the candidates, phi2 is off).
+%   prefer(R)        the operator asked to explore R next: a candidate R goes first (phi2 when it is
+%                    next to the robot's region, else phi3's goal when a route reaches it).
 %
 % Extension points for operator rules (added after this file):
 %   avoid(R, Why)        R is no candidate to explore: rejected(R, avoid(Why)).
@@ -27,6 +29,7 @@
 #defined region/6.  #defined dist/2.   #defined unreachable/1.  #defined battery_pct/1.  #defined avoid/2.
 #defined avoid_route/2.  #defined penalty/2.  #defined home/1.  #defined loc/2.  #defined conn/2.
 #defined cost/3.  #defined query/1.  #defined fdim/2.  #defined worth/2.  #defined flown/1.
+#defined prefer/1.
 
 % ---- the semantic network's predicates --------------------------------------------------------
 region(R) :- region(R, _, _, _, _, _).
@@ -76,8 +79,14 @@ worth_of(X, 0) :- near(X, _), not has_worth(X).
 score(X, C - W) :- near(X, C), worth_of(X, W).
 closer(X2, X) :- score(X, S), score(X2, S2), S2 < S.
 closer(X2, X) :- score(X, S), score(X2, S), X2 < X.
-best(X, Y) :- near(X, _), here(Y), not closer(_, X).
-phi2 :- best(_, _).
+best(X, Y) :- near(X, _), here(Y), not closer(_, X), not preferred_near.
+% the operator's preference goes first: next to the robot, it is phi2's choice; farther, phi2 gives way
+% to phi3, whose goal it is when a route reaches it
+preferred(X) :- prefer(X), candidate(X).
+preferred_near :- preferred(X), near(X, _).
+preferred_far :- preferred(X), not near(X, _).
+best(X, Y) :- near(X, _), here(Y), preferred(X).
+phi2 :- best(_, _), not preferred_far.
 
 % ---- routes through known regions (phi3 and phi4) ----------------------------------------------
 % Routes are only worked out when they can matter (BestRgnHome, or NextBestRgn without phi2).
@@ -98,10 +107,11 @@ reach(Z) :- reach(X), conn(X, Z), trav(Z).
 target(X) :- query(next), not phi2, succ(X, Z), reach(Z).
 
 % ---- why the chosen region won ------------------------------------------------------------------
-chosen(X, cost(C)) :- best(X, _), near(X, C).
-beaten(X, cost(C)) :- near(X, C), not best(X, _).
-chosen(X, worth(W)) :- best(X, _), worth_of(X, W), W > 0.
-beaten(X, worth(W)) :- near(X, _), not best(X, _), worth_of(X, W), W > 0.
+chosen(X, cost(C)) :- phi2, best(X, _), near(X, C).
+beaten(X, cost(C)) :- phi2, near(X, C), not best(X, _).
+chosen(X, worth(W)) :- phi2, best(X, _), worth_of(X, W), W > 0.
+chosen(X, preferred(operator)) :- phi2, best(X, _), preferred(X).
+beaten(X, worth(W)) :- phi2, near(X, _), not best(X, _), worth_of(X, W), W > 0.
 deferred(X, not_neighbour(Y)) :- phi2, candidate(X), not near(X, _), here(Y).
 
 % ---- phi3 and phi4: choosing among routes ---------------------------------------------------------
@@ -116,7 +126,10 @@ phi3 :- target(X), route_cost(X, _).
 % The goal: the target with the least route cost, ties to the smaller region id (linear, unlike
 % comparing every pair of targets).
 least_route_cost(M) :- phi3, M = #min { C : target(X), route_cost(X, C) }.
-goal(X) :- least_route_cost(M), X = #min { X2 : target(X2), route_cost(X2, M) }.
+preferred_goal(X) :- phi3, preferred(X), target(X), route_cost(X, _).
+goal(X) :- least_route_cost(M), X = #min { X2 : target(X2), route_cost(X2, M) }, not preferred_goal(_).
+goal(X) :- preferred_goal(X).
+chosen(X, preferred(operator)) :- goal(X), preferred(X).
 goal(H) :- query(home), home(H), route_cost(H, _).
 no_way_home :- query(home), home(H), not route_cost(H, _).
 no_way_home :- query(home), not home(_).

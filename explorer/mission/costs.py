@@ -53,6 +53,7 @@ def region_costs(world: WorldModel, memory: ExplorationMemory, robot: Robot, par
             if rid in graph.regions]
     left += [f"avoid({rid}, beyond_battery({round(100 * need)}, {round(100 * have)}))."
              for rid, (need, have) in sorted(memory.beyond_battery.items())]
+    left += operator_facts(world, memory)
     return RegionCosts(robot_to_region_m=robot_to_region, edge_cost_m=edges, battery_pct=battery_pct,
                        flown_regions=sorted(memory.flown_regions), extra_facts=left)
 
@@ -85,3 +86,21 @@ def beyond_battery(robot: Robot, to_anchors: dict[str, tuple[np.ndarray, np.ndar
         if math.isfinite(need) and params.sure_fraction * need - params.sure_slack_m > have:
             out[rid] = (need, have)
     return out
+
+
+def operator_facts(world: WorldModel, memory: ExplorationMemory) -> list[str]:
+    """The operator's interventions as facts: `avoid(R, operator)` for every region of the graph a
+    no-go box overlaps (by its bounding box; a region found later inside a box is avoided too), and
+    `prefer(R)` for the region asked to be explored next, until it is explored."""
+    graph = world.graph
+    facts: list[str] = []
+    if graph is None:
+        return facts
+    if not world.no_go.empty:
+        boxes = {rid: (r.bbox_min, r.bbox_max) for rid, r in world.regions.regions.items() if rid in graph.regions}
+        facts += [f"avoid({rid}, operator)." for rid in world.no_go.touched(boxes)]
+    if memory.preferred in memory.explored:
+        memory.preferred = None
+    if memory.preferred is not None and memory.preferred in graph.regions:
+        facts.append(f"prefer({memory.preferred}).")
+    return facts

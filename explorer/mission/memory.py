@@ -69,7 +69,8 @@ class ExplorationMemory:
     goals tried; battery_refusals: goals CheckPower refused (what is left may be out of reach, not
     done); beyond_battery: {region: (metres there and home, metres affordable)} for the regions the
     last decision found surely out of the battery's reach; inspections: approaches per region to read
-    an unknown hazard; decisions and last_decision: the reasoner's count and its latest answer."""
+    an unknown hazard; decisions and last_decision: the reasoner's count and its latest answer;
+    preferred: the region the operator asked to explore next (until it is explored)."""
 
     explored: set[str] = field(default_factory=set)
     explore_calls: Counter = field(default_factory=Counter)
@@ -83,3 +84,4 @@ class ExplorationMemory:
     decisions: int = 0
     last_decision: dict[str, Any] | None = None
     sweeps: int = 0
+    preferred: str | None = None

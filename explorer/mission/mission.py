@@ -30,6 +30,7 @@ from explorer.mission.completion import FrontierReport, classify_frontier, compl
 from explorer.mission.config import MissionConfig
 from explorer.mission.frontier_goals import usable_clusters
 from explorer.mission.go_home import go_home
+from explorer.mission.interventions import Interventions
 from explorer.mission.memory import ExplorationMemory, GoalMemory
 from explorer.mission.metrics import Metrics, time_to_coverage
 from explorer.mission.network import current_region
@@ -87,7 +88,7 @@ def assemble(scene: Scene, config: MissionConfig) -> tuple[WorldModel, Explorati
     planner = MotionPlanner(vmap, spec.radius_m, planner=config.planner,
                             time_limit_s=policy.navigation.planning_time_s or 0.5, seed=config.seed,
                             deterministic=config.think_time_s is not None)
-    planner.validity = HazardAwareValidity(planner.validity, world.hazards)
+    planner.validity = HazardAwareValidity(planner.validity, world.hazards, world.no_go)
     robot = Robot(drone=drone, sensor=sensor, clock=MissionClock(config.think_time_s), planner=planner, home=home,
                   params=policy.navigation, commands=OperatorCommands(max_steps=policy.explore.max_steps))
     return world, ExplorationMemory(goals=GoalMemory(radius_m=policy.frontiers.banned_goal_radius_m)), robot
@@ -103,6 +104,7 @@ class Mission:
         self.strategy = strategy(self.config.strategy)
         self.world, self.memory, self.robot = assemble(scene, self.config)
         self.reasoner = Reasoner()
+        self.interventions = Interventions()
         self.phase = Phase.STARTING
         self.coverage_curve: list[tuple[float, float]] = []
         self.frontier_report: FrontierReport | None = None  # at the end: the frontier left, by fate
@@ -124,6 +126,13 @@ class Mission:
     def request_recall(self) -> None:
         """Stop exploring and come home now (idempotent)."""
         self.robot.commands.recall.set()
+
+    def request_intervention(self, action: str, details: dict[str, Any]) -> None:
+        """An operator's intervention (explorer.mission.interventions: no_go, prefer, budget, rules),
+        taken before the mission's next event. ValueError for an unknown action."""
+        if action == "budget":
+            details = {**details, "battery_s": self.scene.robot.endurance_s}
+        self.interventions.ask(action, details)
 
     # ---------------------------------------------------------------- views
     @property
@@ -209,6 +218,8 @@ class Mission:
             elif isinstance(event, StatusEvent):
                 self._status(event)
             yield event
+            if self.interventions.pending:  # between two events: nothing is cut in half
+                yield from self.interventions.take(self.world, self.memory, self.robot, self.reasoner)
 
     def _status(self, event: StatusEvent) -> StatusEvent:
         if event.phase:

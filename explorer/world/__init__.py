@@ -4,6 +4,7 @@ Ground truth never enters here."""
 
 from explorer.world.hazards import HazardMemory
 from explorer.world.model import WorldModel, WorldParams
+from explorer.world.no_go import NoGoBox, NoGoZones
 from explorer.world.sensing import ClosestApproach, ScanOrigins
 
-__all__ = ["ClosestApproach", "HazardMemory", "ScanOrigins", "WorldModel", "WorldParams"]
+__all__ = ["ClosestApproach", "HazardMemory", "NoGoBox", "NoGoZones", "ScanOrigins", "WorldModel", "WorldParams"]

@@ -15,6 +15,7 @@ from explorer.log import get_logger
 from explorer.mapping import FrontierTracker, SurfaceMemory, VoxelMap
 from explorer.regions import RegionParams, RegionTracker
 from explorer.world.hazards import HazardMemory
+from explorer.world.no_go import NoGoZones
 from explorer.world.sensing import ClosestApproach, ScanOrigins
 
 log = get_logger(__name__)
@@ -42,7 +43,8 @@ class WorldModel:
     regions and entrances; hazards: what the sensors reported, the basis of the no-fly zones;
     scan_origins: where the drone scanned from; approach: how close its sensors came to each region;
     graph: the semantic network (None until the start region is known); segmented_at: the map's key
-    when the regions were last segmented (see `map_key`)."""
+    when the regions were last segmented (see `map_key`); no_go: the operator's no-go boxes (the
+    operator's knowledge, not the sensors': where the drone must not go)."""
 
     vmap: VoxelMap
     frontiers: FrontierTracker
@@ -53,6 +55,7 @@ class WorldModel:
     approach: ClosestApproach = field(default_factory=ClosestApproach)
     graph: SemanticGraph | None = None
     segmented_at: tuple = ()
+    no_go: NoGoZones = field(default_factory=NoGoZones)
 
     @classmethod
     def create(cls, vmap: VoxelMap, robot_radius_m: float, sensor_range_m: float,
@@ -64,7 +67,7 @@ class WorldModel:
                    regions=RegionTracker(vmap, robot_radius_m, sensor_range_m, region_params),
                    hazards=HazardMemory(cell_m=params.hazard_cell_m,
                                         margin_m=params.hazard_margin_m(robot_radius_m)),
-                   scan_origins=ScanOrigins(params.scan_origin_spacing_m))
+                   scan_origins=ScanOrigins(params.scan_origin_spacing_m), no_go=NoGoZones(robot_radius_m))
 
     def note_scan(self, scan: Scan) -> None:
         """What a fused scan tells beyond occupancy: its returns mark the voxels of the walls' skin

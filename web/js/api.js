@@ -65,6 +65,9 @@ export const api = {
   timeline: (id) => request("GET", `/api/missions/${encodeURIComponent(id)}/timeline`),
   frame: (id, t) => request("GET", `/api/missions/${encodeURIComponent(id)}/frame?t=${Number(t).toFixed(2)}`),
   showReplay: (id, t) => request("PUT", "/api/scene3d/replay", { mission_id: id, time_s: Number(t.toFixed(2)) }),
+  intervene: (id, body) => request("POST", `/api/missions/${encodeURIComponent(id)}/interventions`, body),
+  rules: () => request("GET", "/api/rules"),
+  setRules: (source) => request("PUT", "/api/rules", { source }),
   camera: () => request("GET", "/api/scene3d/camera"),
   setFollow: (follow) => request("PUT", "/api/scene3d/camera", { follow }),
 };

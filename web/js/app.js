@@ -2,13 +2,14 @@
 import { api, getToken, setToken } from "./api.js";
 import { drawCoverage } from "./chart.js";
 import { GraphMap } from "./graphmap.js";
+import { Operator } from "./operator.js";
 import { parseHash, Replay } from "./replay.js";
 
 const $ = (id) => document.getElementById(id);
 const state = {
   online: false, health: null, scenes: [], scene: null, followed: null, detail: null, graph: null,
   stream: null, graphDirty: true, polling: null, viserSet: false, selectedRegion: null, sceneShown: false,
-  feed: null, replaying: false, historyTimer: null, pendingT: null, frame: null,
+  feed: null, replaying: false, historyTimer: null, pendingT: null, frame: null, interventions: [],
 };
 
 const FORMULAS = {
@@ -131,7 +132,12 @@ function openFeed() {
   });
   on("decision", (n) => { if (n.id === state.followed && !state.replaying) renderDecision(n.decision); });
   on("graph", (n) => { if (n.id === state.followed) { state.graphDirty = true; schedulePoll(); } });
-  for (const kind of ["intervention", "rules"]) on(kind, (n) => document.dispatchEvent(new CustomEvent(`feed-${kind}`, { detail: n })));
+  // an intervention taken by the mission on screen, live (the stream gives the floor plan its boxes)
+  on("intervention", (n) => {
+    if (n.id !== state.followed || state.replaying) return;
+    toast(`operator: ${n.event.message}`, n.event.applied ? "ok" : "error");
+    noteIntervention(n.event);
+  });
 }
 
 function onHello(h) {
@@ -286,6 +292,7 @@ function follow(id, running) {
   if (replay.id && replay.id !== id) replay.close();
   if (running) { replay.close(); state.pendingT = null; }
   state.followed = id;
+  graphMap.zones = [];
   state.sceneShown = false;
   state.graphDirty = true;
   state.selectedRegion = null;
@@ -296,9 +303,26 @@ function follow(id, running) {
   poll();
 }
 
+// The operator's no-go boxes on the floor plan, from a mission's intervention events.
+function setZones(events) {
+  graphMap.zones = (events || []).filter((e) => e.action === "no_go" && e.applied && e.details)
+    .map((e) => ({ name: e.details.name, min: e.details.min, max: e.details.max }));
+}
+
+// An intervention of the mission on screen, from its stream or the feed (whichever comes first).
+function noteIntervention(item) {
+  const key = (e) => `${e.time_s}|${e.action}|${e.message}`;
+  if (state.interventions.some((e) => key(e) === key(item))) return;
+  state.interventions.push(item);
+  setZones(state.interventions);
+  if (!state.replaying) drawGraph();
+}
+
 function openStream(id) {
   const stream = new EventSource(`/api/missions/${encodeURIComponent(id)}/events`);
   state.stream = stream;
+  state.interventions = [];
+  stream.addEventListener("intervention", (e) => noteIntervention(JSON.parse(e.data)));
   const dirty = () => { state.graphDirty = true; };
   for (const kind of ["region", "decision"]) stream.addEventListener(kind, dirty);
   stream.addEventListener("end", () => { state.graphDirty = true; setTimeout(poll, 300); });
@@ -331,7 +355,10 @@ async function poll() {
       scheduleHistory();
       const t = state.pendingT;
       state.pendingT = null;
-      if (id === state.followed) await replay.open(id, t);
+      if (id === state.followed && await replay.open(id, t) && !state.replaying) {
+        setZones(replay.timeline.interventions);
+        drawGraph();
+      }
     } else if (replay.id) replay.close();
   } catch (err) {
     if (err.status === 404) { state.followed = null; fail(err); }
@@ -368,6 +395,7 @@ function renderFrame(frame, timeline) {
   renderStatus({ state: "running", status: frame.status || { time_s: frame.time_s } });
   $("st-message").textContent = `replay at ${fmtTime(frame.time_s)}${frame.status && frame.status.message ? " · " + frame.status.message : ""}`;
   renderDecision(frame.last_decision);
+  setZones(frame.interventions);
   state.graph = frame.graph;
   drawGraph();
   drawCoverage($("coverage-chart"), frame.coverage_curve, { tMax: timeline.duration_s, cursor: frame.time_s });
@@ -405,6 +433,7 @@ function updateButtons() {
   badge.textContent = running ? `flying · ${state.followed}` : "no mission flying";
   badge.className = `badge ${running ? "running" : "idle"}`;
   badge.title = state.replaying ? `replaying ${state.followed}` : "";
+  operator.update();
 }
 
 // -- rendering --------------------------------------------------------------------------------------
@@ -447,6 +476,7 @@ function renderDecision(dec) {
 
 function renderRegion(n) {
   state.selectedRegion = n.id;
+  operator.update();
   const p = n.predicates || {};
   const why = n.explanation || regionWhy(state.graph && state.graph.decision, n.id);
   const reasons = why && (why.reasons || (Array.isArray(why) ? why : null));
@@ -507,6 +537,13 @@ async function loadHistory() {
 
 // -- wiring -----------------------------------------------------------------------------------------
 const graphMap = new GraphMap($("graph-map"), (n) => renderRegion(n));
+const operator = new Operator({
+  mission: () => (state.detail && state.detail.state === "running" && state.detail.id === state.followed && !state.replaying
+    ? state.followed : null),
+  scene: () => (state.scene && state.detail && state.scene.name === state.detail.scene ? state.scene : state.scene),
+  selectedRegion: () => (state.selectedRegion && state.graph ? state.graph.nodes.find((x) => x.id === state.selectedRegion) || null : null),
+  graphMap, toast, fail,
+});
 const replay = new Replay(
   { bar: $("timeline"), play: $("tl-play"), speed: $("tl-speed"), scrub: $("tl-scrub"), marks: $("tl-marks"),
     time: $("tl-time"), torn: $("tl-torn"), leave: $("tl-leave") },

@@ -18,6 +18,57 @@ export class GraphMap {
     this.selected = null;
     this.view = null;
     this.extent = null;
+    this.zones = [];  // the operator's no-go boxes: [{name, min: [x, y, z], max: [x, y, z]}]
+    this.toWorld = null;
+    this.drawing = null;
+    svg.addEventListener("pointerdown", (e) => this.dragStart(e));
+    svg.addEventListener("pointermove", (e) => this.dragMove(e));
+    svg.addEventListener("pointerup", (e) => this.dragEnd(e));
+  }
+
+  // Draw mode: the next drag on the floor plan is a box; onBox({min: [x, y], max: [x, y]}) in metres.
+  startDrawing(onBox) {
+    this.drawing = { onBox, from: null, rect: null };
+    this.svg.classList.add("drawing");
+  }
+
+  stopDrawing() {
+    if (this.drawing && this.drawing.rect) this.drawing.rect.remove();
+    this.drawing = null;
+    this.svg.classList.remove("drawing");
+  }
+
+  svgPoint(e) {
+    const box = this.svg.getBoundingClientRect();
+    const vb = this.svg.viewBox.baseVal;
+    return [((e.clientX - box.left) * vb.width) / box.width, ((e.clientY - box.top) * vb.height) / box.height];
+  }
+
+  dragStart(e) {
+    if (!this.drawing || !this.toWorld) return;
+    e.preventDefault();
+    this.svg.setPointerCapture(e.pointerId);
+    this.drawing.from = this.svgPoint(e);
+    this.drawing.rect = el("rect", { class: "zone drawing-rect", x: this.drawing.from[0], y: this.drawing.from[1], width: 0, height: 0 }, this.svg);
+  }
+
+  dragMove(e) {
+    const d = this.drawing;
+    if (!d || !d.from) return;
+    const [x, y] = this.svgPoint(e);
+    d.rect.setAttribute("x", Math.min(x, d.from[0]));
+    d.rect.setAttribute("y", Math.min(y, d.from[1]));
+    d.rect.setAttribute("width", Math.abs(x - d.from[0]));
+    d.rect.setAttribute("height", Math.abs(y - d.from[1]));
+  }
+
+  dragEnd(e) {
+    const d = this.drawing;
+    if (!d || !d.from) return;
+    const a = this.toWorld(...d.from), b = this.toWorld(...this.svgPoint(e));
+    const onBox = d.onBox;
+    this.stopDrawing();
+    onBox({ min: [Math.min(a[0], b[0]), Math.min(a[1], b[1])], max: [Math.max(a[0], b[0]), Math.max(a[1], b[1])] });
   }
 
   select(id) {
@@ -52,6 +103,13 @@ export class GraphMap {
     const ox = (W - (x1 - x0) * s) / 2, oy = (H - (y1 - y0) * s) / 2;
     const px = (x) => ox + (x - x0) * s;
     const py = (y) => H - (oy + (y - y0) * s); // north up
+    this.toWorld = (sx, sy) => [x0 + (sx - ox) / s, y0 + (H - sy - oy) / s];
+    for (const z of this.zones) {
+      const zx = px(z.min[0]), zy = py(z.max[1]);
+      const zone = el("rect", { x: zx, y: zy, width: Math.max(2, px(z.max[0]) - zx), height: Math.max(2, py(z.min[1]) - zy), class: "zone" }, svg);
+      el("title", {}, zone).textContent = `no-go box ${z.name}`;
+      el("text", { x: zx + 3, y: zy + 11, class: "zone-label" }, svg).textContent = z.name;
+    }
     const where = Object.fromEntries(nodes.map((n) => [n.id, [px(n.position[0]), py(n.position[1])]]));
     const route = (view.decision && view.decision.route) || [];
     const onRoute = new Set(route.slice(1).map((r, i) => [route[i], r].sort().join("|")));
