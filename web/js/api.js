@@ -63,8 +63,9 @@ export const api = {
   graph: (id) => request("GET", `/api/missions/${encodeURIComponent(id)}/graph`),
   report: (id) => request("GET", `/api/missions/${encodeURIComponent(id)}/report`),
   timeline: (id) => request("GET", `/api/missions/${encodeURIComponent(id)}/timeline`),
-  frame: (id, t) => request("GET", `/api/missions/${encodeURIComponent(id)}/frame?t=${Number(t).toFixed(2)}`),
-  showReplay: (id, t) => request("PUT", "/api/scene3d/replay", { mission_id: id, time_s: Number(t.toFixed(2)) }),
+  // full precision: a mark's moment must include the event it marks
+  frame: (id, t) => request("GET", `/api/missions/${encodeURIComponent(id)}/frame?t=${Number(t)}`),
+  showReplay: (id, t) => request("PUT", "/api/scene3d/replay", { mission_id: id, time_s: Number(t) }),
   intervene: (id, body) => request("POST", `/api/missions/${encodeURIComponent(id)}/interventions`, body),
   rules: () => request("GET", "/api/rules"),
   setRules: (source) => request("PUT", "/api/rules", { source }),
