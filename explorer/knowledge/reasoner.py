@@ -286,7 +286,12 @@ def _route(start: str | None, next_of: dict[str, str]) -> list[str]:
 
 def _check_program(texts: list[str], source: str) -> None:
     """Parse and ground `texts` (the last one is the one being checked) on no facts; raise RuleError
-    with clingo's first error message about the last text."""
+    with clingo's first error message about the last text. The rules are ASCII: clingo cuts long
+    messages at a byte count, and a message cut inside a multi-byte character aborts the process."""
+    for number, row in enumerate(texts[-1].splitlines(), start=1):
+        odd = next((c for c in row if not c.isascii()), None)
+        if odd is not None:
+            raise RuleError(f"{source}:{number}: character {odd!r} is not ASCII (the rules are ASCII)", number, source)
     messages: list[str] = []
 
     def on_message(code: clingo.MessageCode, message: str) -> None:
