@@ -28,7 +28,9 @@ from explorer.log import get_logger
 from explorer.mission.config import MissionConfig
 from explorer.scene.model import Scene
 
-from . import conversions
+from . import conversions, schemas
+from .feed import STATUS_PERIOD_S as FEED_STATUS_PERIOD_S
+from .feed import Feed
 from .records import MissionRecord, Records
 
 log = get_logger(__name__)
@@ -92,6 +94,9 @@ class LiveMission:
     error: str | None = None
     abort_requested: bool = False
     recall_requested: bool = False
+    recorder: Any = None  # explorer.recording.MissionRecorder while it records
+    interventions: list[tuple[str, dict[str, Any]]] = field(default_factory=list)  # asked, not yet handed over
+    takes_interventions: bool | None = None  # None until the mission is built
     done: threading.Event = field(default_factory=threading.Event)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
@@ -102,6 +107,15 @@ class LiveMission:
     def events_since(self, seq: int) -> list[dict[str, Any]]:
         with self.lock:
             return self.events[seq:]
+
+
+def mission_summary(record: MissionRecord, live: LiveMission | None) -> dict[str, Any]:
+    """A mission's MissionSummary as a dict: the record, with the live lifecycle while it flies."""
+    out = {k: getattr(record, k) for k in schemas.MissionSummary.model_fields}
+    if live is not None:
+        out.update(state=live.lifecycle if live.done.is_set() else "running", end_reason=live.end_reason,
+                   error=live.error, metrics=live.metrics)
+    return out
 
 
 class Pacer:
@@ -134,8 +148,10 @@ class MissionRunner:
     """Runs missions one at a time in a background thread."""
 
     def __init__(self, records: Records, missions_dir: Path, factory: MissionFactory = real_mission,
-                 sinks: list[EventSink] | None = None, max_wall_s: float = MAX_WALL_S) -> None:
+                 sinks: list[EventSink] | None = None, max_wall_s: float = MAX_WALL_S,
+                 feed: Feed | None = None) -> None:
         self.records = records
+        self.feed = feed or Feed()
         self.max_wall_s = float(max_wall_s)
         self.missions_dir = Path(missions_dir)
         self.factory = factory
@@ -143,6 +159,7 @@ class MissionRunner:
         self._lock = threading.Lock()
         self._current: LiveMission | None = None
         self._thread: threading.Thread | None = None
+        self.rules_text: str | None = None  # the console's rules in place of rules.lp (None: rules.lp)
 
     # -- control (called from request threads) ------------------------------------------------------
 
@@ -171,10 +188,17 @@ class MissionRunner:
                 event_log=str(folder / "events.jsonl")))
             live = LiveMission(request=request)
             self._current = live
+            self._announce(live)
             self._thread = threading.Thread(target=self._run, args=(live,), name=f"mission-{live.id}",
                                             daemon=True)
             self._thread.start()
             return live
+
+    def _announce(self, live: LiveMission) -> None:
+        """Tell every page where the mission stands (the feed's `mission` notice)."""
+        record = self.records.get(live.id)
+        if record is not None:
+            self.feed.publish("mission", conversions.finite_json(mission_summary(record, live)))
 
     def abort(self, mission_id: str) -> bool:
         """Ask the flying mission to stop now. False when that mission is not flying (idempotent)."""
@@ -190,6 +214,16 @@ class MissionRunner:
         if live is None or live.done.is_set():
             return False
         live.recall_requested = True
+        return True
+
+    def intervene(self, mission_id: str, action: str, details: dict[str, Any]) -> bool:
+        """Hand an operator's intervention to the flying mission (taken before its next event). False
+        when that mission is not flying."""
+        live = self.live(mission_id)
+        if live is None or live.done.is_set():
+            return False
+        with live.lock:
+            live.interventions.append((action, dict(details)))
         return True
 
     def wait(self, timeout_s: float | None = None) -> bool:
@@ -211,6 +245,10 @@ class MissionRunner:
         try:
             with (folder / "events.jsonl").open("w") as event_log:
                 mission = self.factory(live.request.scene, live.request.config, preset=live.request.preset)
+                live.takes_interventions = hasattr(mission, "request_intervention")
+                if self.rules_text is not None and hasattr(mission, "reasoner"):
+                    mission.reasoner.replace_rules(self.rules_text, source="rules")
+                live.recorder = self._recorder(live, mission, folder)
                 for sink in self.sinks:
                     _safely(sink.begin, live.request.scene)
                 self._fly(live, mission, event_log)
@@ -222,6 +260,44 @@ class MissionRunner:
             self._finish(live, mission, folder)
             mission = None  # the last reference: what it held goes before the heap is trimmed
             release_free_memory()
+
+    @staticmethod
+    def _recorder(live: LiveMission, mission: Any, folder: Path) -> Any:
+        """The mission's MCAP recording (mission.mcap), or None when it cannot be opened (the mission
+        flies all the same; its error says so)."""
+        from explorer.recording import RECORDING_NAME, MissionRecorder
+
+        request = live.request
+        info = {"id": live.id, "scene": request.scene_name, "strategy": request.config.strategy,
+                "seed": request.config.seed, "budget_s": request.config.budget_s, "preset": request.preset}
+        try:
+            return MissionRecorder(folder / RECORDING_NAME, info, float(getattr(mission.map, "resolution_m", 0.1)))
+        except Exception as exc:
+            log.exception("mission %s: the recording could not be opened", live.id)
+            live.error = f"no recording: {type(exc).__name__}: {exc}"
+            return None
+
+    def _record(self, live: LiveMission, event: Event, mission: Any) -> None:
+        """One event into the recording; a recording that fails stops (logged once), the mission goes on."""
+        if live.recorder is None:
+            return
+        try:
+            live.recorder.on_event(event, mission)
+        except Exception as exc:
+            log.exception("mission %s: recording stopped", live.id)
+            live.error = live.error or f"the recording stopped: {type(exc).__name__}: {exc}"
+            self._close_recording(live, None)
+
+    @staticmethod
+    def _close_recording(live: LiveMission, mission: Any) -> None:
+        recorder, live.recorder = live.recorder, None
+        if recorder is None:
+            return
+        try:
+            recorder.close(mission)
+        except Exception as exc:
+            log.exception("mission %s: closing the recording failed", live.id)
+            live.error = live.error or f"closing the recording failed: {type(exc).__name__}: {exc}"
 
     def _fly(self, live: LiveMission, mission: Any, event_log: Any) -> None:
         pacer = Pacer(live.request.speed)
@@ -249,6 +325,11 @@ class MissionRunner:
             if live.recall_requested and not forwarded_recall:
                 mission.request_recall()
                 forwarded_recall = True
+            if live.interventions and live.takes_interventions:
+                with live.lock:
+                    asked, live.interventions = live.interventions, []
+                for action, details in asked:
+                    mission.request_intervention(action, details)
             if abort_at is not None and time.monotonic() - abort_at > ABORT_GRACE_S:
                 log.warning("mission %s did not stop %.0f s after abort: cut off", live.id, ABORT_GRACE_S)
                 live.end_reason = "aborted"
@@ -274,8 +355,12 @@ class MissionRunner:
         elif isinstance(event, DecisionEvent):
             live.last_decision = conversions.decision_to_dict(event)
             clocks.graph_dirty = True
+            self.feed.publish("decision", {"id": live.id, "decision": live.last_decision})
         elif event.kind == "region":
             clocks.graph_dirty = True
+        elif event.kind == "intervention":
+            clocks.graph_dirty = True
+            self.feed.publish("intervention", {"id": live.id, "event": conversions.finite_json(event.to_dict())})
         elif isinstance(event, EndEvent):
             live.end_reason = event.reason
             live.lifecycle = {"aborted": "aborted", "failed": "failed"}.get(event.reason, "finished")
@@ -292,6 +377,11 @@ class MissionRunner:
         if clocks.graph_dirty and (final or now - clocks.graph_at >= GRAPH_PERIOD_S):
             clocks.graph_at, clocks.graph_dirty = now, False
             live.graph_view = conversions.graph_view(mission.graph, live.last_decision, float(event.time_s))
+            self.feed.publish("graph", {"id": live.id, "time_s": float(event.time_s)})
+        if live.status is not None and (milestone or now - clocks.feed_at >= FEED_STATUS_PERIOD_S):
+            clocks.feed_at = now
+            point = live.coverage_curve[-1] if live.coverage_curve else None
+            self.feed.publish("status", {"id": live.id, "status": live.status, "coverage": point})
         if not final and now - clocks.metrics_at >= METRICS_PERIOD_S:
             clocks.metrics_at = now
             live.metrics = conversions.finite_json(mission.metrics().to_dict())
@@ -301,11 +391,13 @@ class MissionRunner:
             self.records.update(live.id, status=live.status, metrics=live.metrics,
                                 last_decision=live.last_decision, graph_view=live.graph_view,
                                 coverage_curve=live.coverage_curve, event_count=len(live.events))
+        self._record(live, event, mission)
         for sink in self.sinks:
             _safely(sink.on_event, event, mission)
         return line
 
     def _finish(self, live: LiveMission, mission: Any, folder: Path) -> None:
+        self._close_recording(live, mission)
         graph_json = None
         if mission is not None:
             graph_json = self._final_snapshots(live, mission, folder)
@@ -317,6 +409,7 @@ class MissionRunner:
             for sink in self.sinks:
                 _safely(sink.end, mission)
         live.done.set()
+        self._announce(live)
         log.info("mission %s %s (%s)", live.id, live.lifecycle, live.end_reason)
 
     def _final_snapshots(self, live: LiveMission, mission: Any, folder: Path) -> dict | None:
@@ -349,6 +442,7 @@ class _Clocks:
     graph_at: float = 0.0
     metrics_at: float = 0.0
     record_at: float = field(default_factory=time.monotonic)
+    feed_at: float = 0.0
     graph_dirty: bool = False
     message: str = ""
     path_length_m: float | None = None

@@ -2,46 +2,19 @@
 import { api, getToken, setToken } from "./api.js";
 import { drawCoverage } from "./chart.js";
 import { GraphMap } from "./graphmap.js";
+import { Operator } from "./operator.js";
+import {
+  esc, fmtNum, fmtTime, renderDecision, renderRegion as drawRegion, renderReport, renderStatus as drawStatus,
+} from "./panels.js";
+import { parseHash, Replay } from "./replay.js";
 
 const $ = (id) => document.getElementById(id);
 const state = {
   online: false, health: null, scenes: [], scene: null, followed: null, detail: null, graph: null,
   stream: null, graphDirty: true, polling: null, viserSet: false, selectedRegion: null, sceneShown: false,
+  feed: null, replaying: false, historyTimer: null, pendingT: null, frame: null, interventions: [],
 };
 
-const FORMULAS = {
-  phi2: "φ2 · best: the nearest neighbouring candidate, less what its frontier is worth",
-  phi3: "φ3 · bestNeigh: through visited regions to the nearest candidate",
-  phi4: "φ4 · bestHome: the cheapest way home",
-  none: "nothing left that φ1 allows",
-};
-const TABLE_LABELS = {
-  frontier_time_s: "Frontier time", planning_time_s: "Planning (MP) time", execution_time_s: "Execution time",
-  regions_explored: "Regions explored", regions_infeasible: "Regions infeasible", volume_free_m3: "Free volume",
-  volume_occupied_m3: "Occupied volume", volume_total_m3: "Total volume", exploration_time_s: "Exploration time",
-};
-
-// -- small helpers ------------------------------------------------------------------------------------
-function esc(text) {
-  return String(text ?? "").replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" }[c]));
-}
-function fmtTime(s) {
-  if (s === null || s === undefined) return "–";
-  const m = Math.floor(s / 60), r = Math.floor(s % 60);
-  return `${m}:${String(r).padStart(2, "0")}`;
-}
-function fmtNum(v, unit = "", digits = 0) {
-  if (v === null || v === undefined || Number.isNaN(v)) return "–";
-  if (typeof v === "boolean") return v ? "yes" : "no";
-  if (typeof v !== "number") return esc(v);
-  return `${v.toFixed(digits)}${unit ? " " + unit : ""}`;
-}
-function fmtMetric(key, v) {
-  if (key.endsWith("_m3")) return fmtNum(v, "m³", 1);
-  if (key.endsWith("_s")) return fmtNum(v, "s", 1);
-  if (key === "coverage") return v === null || v === undefined ? "–" : `${(100 * v).toFixed(1)} %`;
-  return fmtNum(v);
-}
 export function toast(message, kind = "info") {
   const node = document.createElement("div");
   node.className = `toast ${kind}`;
@@ -62,8 +35,13 @@ async function checkHealth() {
     $("server-badge").className = "badge online";
     $("banner").classList.add("hidden");
     $("token-box").classList.toggle("hidden", !h.token_required);
-    if (!state.viserSet) setViser(h.viser_url);
+    if (!state.viserSet) {
+      setViser(h.viser_url);
+      $("follow").classList.toggle("hidden", !h.viser_url);
+      if (h.viser_url) api.camera().then((c) => showFollow(c.follow)).catch(() => {});
+    }
     if (wasOffline) await onReconnect(h);
+    openFeed();
   } catch (err) {
     state.online = false;
     $("server-badge").textContent = "offline";
@@ -86,8 +64,86 @@ function setViser(url) {
 async function onReconnect(h) {
   await loadScenes(h.default_scene);
   await loadHistory();
+  const link = state.followed ? null : parseHash();
+  if (link && !(h.mission_running && h.current_mission === link.mission)) { openLink(link); return; }
   const id = h.current_mission || (state.followed && state.followed);
   if (id) follow(id, h.mission_running);
+}
+
+// `#mission=ID&t=123`: that mission, replayed at that moment (a flying one is followed live)
+function openLink(link) {
+  state.pendingT = link.t === null ? 0 : link.t;
+  if (state.followed === link.mission && replay.id === link.mission) {
+    replay.seek(state.pendingT);
+    state.pendingT = null;
+    return;
+  }
+  follow(link.mission, false);
+}
+
+// -- the server-wide live feed ------------------------------------------------------------------------
+// One stream for the whole server: every page hears that a mission started (wherever it was started),
+// how it goes and that it ended, in the same order, so that two pages show the same state.
+function openFeed() {
+  if (state.feed) return;
+  const feed = new EventSource("/api/feed");
+  state.feed = feed;
+  const on = (kind, handler) => feed.addEventListener(kind, (e) => handler(JSON.parse(e.data)));
+  on("hello", onHello);
+  on("mission", onMissionNotice);
+  on("status", (n) => {
+    if (n.id !== state.followed || state.replaying || !state.detail) return;
+    state.detail.status = n.status;
+    if (n.coverage && !state.detail.coverage_curve.some((p) => p[0] === n.coverage[0])) {
+      state.detail.coverage_curve.push(n.coverage);
+    }
+    renderStatus(state.detail);
+    drawCoverage($("coverage-chart"), state.detail.coverage_curve);
+  });
+  on("decision", (n) => { if (n.id === state.followed && !state.replaying) renderDecision(n.decision); });
+  on("graph", (n) => { if (n.id === state.followed) { state.graphDirty = true; schedulePoll(); } });
+  // an intervention taken by the mission on screen, live (the stream gives the floor plan its boxes)
+  on("intervention", (n) => {
+    if (n.id !== state.followed || state.replaying) return;
+    toast(`operator: ${n.event.message}`, n.event.applied ? "ok" : "error");
+    noteIntervention(n.event);
+  });
+}
+
+function onHello(h) {
+  if (state.health) { state.health.mission_running = h.mission_running; state.health.current_mission = h.current_mission; }
+  scheduleHistory();
+  if (h.mission && h.mission.state === "running") onMissionNotice(h.mission);
+  else updateButtons();
+}
+
+// A mission started elsewhere is followed at once unless this page is replaying one; its end, or any
+// change of state, refreshes the history and, if it is the one on screen, the panels.
+function onMissionNotice(m) {
+  const running = m.state === "running";
+  if (state.health) {
+    state.health.mission_running = running;
+    state.health.current_mission = running ? m.id : null;
+  }
+  scheduleHistory();
+  if (running && m.id !== state.followed && !state.replaying) {
+    follow(m.id, true);
+  } else if (running && m.id !== state.followed) {
+    toast(`mission ${m.id} started (${m.scene}); the page goes on replaying`, "info");
+  } else if (m.id === state.followed) {
+    schedulePoll();
+  }
+  updateButtons();
+}
+
+function schedulePoll() {
+  clearTimeout(state.polling);
+  state.polling = setTimeout(poll, 120);
+}
+
+function scheduleHistory() {
+  clearTimeout(state.historyTimer);
+  state.historyTimer = setTimeout(loadHistory, 150);
 }
 
 // -- scenes -----------------------------------------------------------------------------------------
@@ -111,7 +167,7 @@ async function loadScenes(preferred) {
   }
   const names = state.scenes.map((s) => s.name);
   sel.value = names.includes(keep) ? keep : (names.includes(preferred) ? preferred : names[0] || "");
-  await selectScene(sel.value);
+  selectScene(sel.value);  // not awaited: its facts (ground truth) may take a while and hold nothing else up
 }
 
 async function selectScene(name) {
@@ -185,8 +241,8 @@ async function startMission(ev) {
   try {
     const created = await api.start(body);
     toast(`mission ${created.id} started`, "ok");
-    follow(created.id, true);
-    loadHistory();
+    if (state.followed !== created.id) follow(created.id, true);
+    scheduleHistory();
   } catch (err) {
     fail(err);
     updateButtons();
@@ -203,7 +259,10 @@ async function control(action) {
 }
 
 function follow(id, running) {
+  if (replay.id && replay.id !== id) replay.close();
+  if (running) { replay.close(); state.pendingT = null; }
   state.followed = id;
+  graphMap.zones = [];
   state.sceneShown = false;
   state.graphDirty = true;
   state.selectedRegion = null;
@@ -214,9 +273,26 @@ function follow(id, running) {
   poll();
 }
 
+// The operator's no-go boxes on the floor plan, from a mission's intervention events.
+function setZones(events) {
+  graphMap.zones = (events || []).filter((e) => e.action === "no_go" && e.applied && e.details)
+    .map((e) => ({ name: e.details.name, min: e.details.min, max: e.details.max }));
+}
+
+// An intervention of the mission on screen, from its stream or the feed (whichever comes first).
+function noteIntervention(item) {
+  const key = (e) => `${e.time_s}|${e.action}|${e.message}`;
+  if (state.interventions.some((e) => key(e) === key(item))) return;
+  state.interventions.push(item);
+  setZones(state.interventions);
+  if (!state.replaying) drawGraph();
+}
+
 function openStream(id) {
   const stream = new EventSource(`/api/missions/${encodeURIComponent(id)}/events`);
   state.stream = stream;
+  state.interventions = [];
+  stream.addEventListener("intervention", (e) => noteIntervention(JSON.parse(e.data)));
   const dirty = () => { state.graphDirty = true; };
   for (const kind of ["region", "decision"]) stream.addEventListener(kind, dirty);
   stream.addEventListener("end", () => { state.graphDirty = true; setTimeout(poll, 300); });
@@ -234,31 +310,44 @@ async function poll() {
     state.detail = d;
     running = d.state === "running";
     if (!state.sceneShown) { state.sceneShown = true; await showMission(d); }
-    renderStatus(d);
-    renderDecision(d.last_decision);
-    drawCoverage($("coverage-chart"), d.coverage_curve);
-    if (state.graphDirty || !running) {
-      state.graphDirty = false;
-      state.graph = await api.graph(id);
-      drawGraph();
+    if (!state.replaying) {
+      renderStatus(d);
+      renderDecision(d.last_decision);
+      drawCoverage($("coverage-chart"), d.coverage_curve);
+      if (state.graphDirty || !running) {
+        state.graphDirty = false;
+        state.graph = await api.graph(id);
+        drawGraph();
+      }
     }
-    if (!running) { renderReport(d); loadHistory(); }
+    if (!running) {
+      renderReport(d);
+      scheduleHistory();
+      const t = state.pendingT;
+      state.pendingT = null;
+      if (id === state.followed && await replay.open(id, t) && !state.replaying) {
+        setZones(replay.timeline.interventions);
+        drawGraph();
+      }
+    } else if (replay.id) replay.close();
   } catch (err) {
     if (err.status === 404) { state.followed = null; fail(err); }
   }
   updateButtons();
-  if (running) state.polling = setTimeout(poll, 500);
+  if (running) state.polling = setTimeout(poll, 1000);  // the feed asks for more at once when things change
 }
 
 // A mission followed from the history or started elsewhere (the API, another console) may fly another
 // scene than the one selected: the Scene panel turns to it once, so its facts, the graph's floor plan
 // and the battery bar (the scene's endurance) belong to the mission on screen; the Mission form takes
 // its strategy, preset (or budget) and seed, so that Start flies it again unless the user changes them.
+// The form is set before the scene's facts arrive (its ground truth may take a while to compute).
 async function showMission(d) {
   const sel = $("scene-select");
+  let facts = null;
   if (d.scene && sel.value !== d.scene && state.scenes.some((s) => s.name === d.scene)) {
     sel.value = d.scene;
-    await selectScene(d.scene);
+    facts = selectScene(d.scene);  // renders the scene's presets at once, its facts later
   }
   if (d.strategy) $("strategy").value = d.strategy;
   if (d.seed != null) $("seed").value = d.seed;
@@ -267,6 +356,32 @@ async function showMission(d) {
   else if (d.budget_s) { $("preset").value = "__custom"; $("budget").value = d.budget_s; }
   else $("preset").value = "";
   $("budget-row").classList.toggle("hidden", $("preset").value !== "__custom");
+  if (facts) await facts;
+}
+
+// A replayed moment: the panels as they were then (the 3D view was drawn by the same request).
+function renderFrame(frame, timeline) {
+  state.frame = frame;
+  renderStatus({ state: "running", status: frame.status || { time_s: frame.time_s } });
+  $("st-message").textContent = `replay at ${fmtTime(frame.time_s)}${frame.status && frame.status.message ? " · " + frame.status.message : ""}`;
+  renderDecision(frame.last_decision);
+  setZones(frame.interventions);
+  state.graph = frame.graph;
+  drawGraph();
+  drawCoverage($("coverage-chart"), frame.coverage_curve, { tMax: timeline.duration_s, cursor: frame.time_s });
+}
+
+function onEngage(engaged) {
+  state.replaying = engaged;
+  state.frame = null;
+  if (!engaged) { state.graphDirty = true; poll(); }  // the mission's end again
+  updateButtons();
+}
+
+function drawCoverage3() {
+  if (state.replaying && state.frame && replay.timeline) {
+    drawCoverage($("coverage-chart"), state.frame.coverage_curve, { tMax: replay.timeline.duration_s, cursor: state.frame.time_s });
+  } else drawCoverage($("coverage-chart"), state.detail ? state.detail.coverage_curve : []);
 }
 
 function drawGraph() {
@@ -278,6 +393,16 @@ function drawGraph() {
   }
 }
 
+function renderStatus(d) {
+  drawStatus(d, state.scene ? state.scene.robot.endurance_s : null);
+}
+
+function renderRegion(n) {
+  state.selectedRegion = n.id;
+  operator.update();
+  drawRegion(n, state.graph && state.graph.decision);
+}
+
 function updateButtons() {
   const running = !!(state.detail && state.detail.state === "running" && state.detail.id === state.followed);
   const busy = state.health && state.health.mission_running;
@@ -287,86 +412,17 @@ function updateButtons() {
   const badge = $("mission-badge");
   badge.textContent = running ? `flying · ${state.followed}` : "no mission flying";
   badge.className = `badge ${running ? "running" : "idle"}`;
+  badge.title = state.replaying ? `replaying ${state.followed}` : "";
+  operator.update();
 }
 
-// -- rendering --------------------------------------------------------------------------------------
-function renderStatus(d) {
-  const s = d.status || {};
-  $("st-phase").textContent = d.state === "running" ? (s.phase || "starting") : d.state;
-  $("st-phase").title = d.end_reason ? `ended: ${d.end_reason}` : "";
-  $("st-time").textContent = fmtTime(s.time_s);
-  const endurance = state.scene ? state.scene.robot.endurance_s : null;
-  $("st-battery").textContent = fmtNum(s.battery_remaining_s, "s");
-  $("bar-battery").style.width = endurance && s.battery_remaining_s != null ? `${Math.max(0, Math.min(100, 100 * s.battery_remaining_s / endurance))}%` : "0";
-  $("st-coverage").textContent = s.coverage == null ? "–" : `${(100 * s.coverage).toFixed(1)} %`;
-  $("bar-coverage").style.width = s.coverage == null ? "0" : `${Math.min(100, 100 * s.coverage)}%`;
-  $("st-volume").textContent = fmtNum(s.free_volume_m3, "m³");
-  $("st-region").textContent = s.current_region || "–";
-  const ended = d.state !== "running" && d.end_reason ? `ended: ${d.end_reason}. ` : "";
-  $("st-message").textContent = d.error ? `${ended}error: ${d.error}` : `${ended}${s.message || ""}`;
-}
-
-function regionWhy(decision, id) {
-  const regions = decision && decision.explanation && (decision.explanation.regions || decision.explanation);
-  return regions && typeof regions === "object" ? regions[id] : null;
-}
-
-function renderDecision(dec) {
-  const box = $("decision");
-  if (!dec) { box.className = "decision muted"; box.textContent = "No decision yet."; return; }
-  box.className = "decision";
-  const why = regionWhy(dec, dec.chosen);
-  const route = (dec.route || []).map((r) => `<span class="chip">${esc(r)}</span>`).join("→");
-  const cost = dec.explanation && dec.explanation.cost_m != null ? ` · cost ${dec.explanation.cost_m.toFixed(1)} m` : "";
-  box.innerHTML = `
-    <div class="head"><span class="formula">${esc(dec.formula || "–")}</span>
-      <span>${dec.chosen ? "chose <b>" + esc(dec.chosen) + "</b>" : "no region chosen"}</span>
-      <span class="muted small">t = ${fmtTime(dec.time_s)}${cost}</span></div>
-    <div class="muted small">${esc(FORMULAS[dec.formula] || "")}</div>
-    ${route ? `<div>${route}</div>` : ""}
-    ${why && why.sentence ? `<p class="why">${esc(why.sentence)}</p>` : ""}`;
-}
-
-function renderRegion(n) {
-  state.selectedRegion = n.id;
-  const p = n.predicates || {};
-  const why = n.explanation || regionWhy(state.graph && state.graph.decision, n.id);
-  const reasons = why && (why.reasons || (Array.isArray(why) ? why : null));
-  const sentence = why && why.sentence;
-  const chosen = n.chosen ? '<span class="chip ok">chosen</span>' : "";
-  const rejected = reasons && reasons.some((r) => String(r).startsWith("rejected")) ? '<span class="chip bad">rejected</span>' : "";
-  $("region-detail").className = "";
-  $("region-detail").innerHTML = `
-    <div class="head"><b>${esc(n.id)}</b> <span class="chip">${esc(n.type)}</span>
-      <span class="chip" style="color:var(--${n.state})">${esc(n.state)}</span>${chosen}${rejected}</div>
-    ${sentence ? `<p class="why">${esc(sentence)}</p>` : '<p class="why muted small">The last decision says nothing about this region.</p>'}
-    ${reasons && reasons.length ? `<ul class="reasons">${reasons.map((r) => `<li>${esc(r)}</li>`).join("")}</ul>` : ""}
-    <dl class="kv">
-      <dt>exp</dt><dd>${esc(p.exp)}</dd><dt>vis</dt><dd>${esc(p.vis)}</dd><dt>gas</dt><dd>${esc(p.gas)}</dd>
-      <dt>entrance</dt><dd>${fmtNum(p.entrance_width_m, "m", 2)}</dd><dt>volume</dt><dd>${fmtNum(p.volume_m3, "m³", 1)}</dd>
-      <dt>conn</dt><dd>${(p.conn || []).map(esc).join(", ") || "–"}</dd>
-      <dt>discovered</dt><dd>${fmtTime(p.discovered_time_s)}</dd><dt>explored</dt><dd>${p.explored_time_s == null ? "–" : fmtTime(p.explored_time_s)}</dd>
-      ${p.derived && p.derived.length ? `<dt>derived</dt><dd class="mono">${p.derived.map(esc).join(" ")}</dd>` : ""}
-    </dl>`;
-}
-
-function renderReport(d) {
-  const box = $("report");
-  const m = d.metrics || {};
-  const keys = Object.keys(TABLE_LABELS).filter((k) => m[k] !== undefined);
-  const extra = ["coverage", "path_length_m", "planner_calls", "returned_home", "battery_left_s"].filter((k) => m[k] !== undefined);
-  const links = Object.entries(d.downloads || {}).map(([name, url]) => `<a href="${esc(url)}" download>${esc(name)}</a>`).join("");
-  box.className = "";
-  box.innerHTML = `
-    <div class="head"><span class="state ${esc(d.state)}">${esc(d.state)}</span> <span class="muted">${esc(d.end_reason || "")}</span></div>
-    <dl class="kv">${[...keys, ...extra].map((k) => `<dt>${esc(TABLE_LABELS[k] || k.replaceAll("_", " "))}</dt><dd>${fmtMetric(k, m[k])}</dd>`).join("")}</dl>
-    ${d.error ? `<p class="why" style="color:var(--bad)">${esc(d.error)}</p>` : ""}
-    <div class="downloads">${links || '<span class="muted small">no files</span>'}</div>`;
-}
-
+// -- history ----------------------------------------------------------------------------------------
+let historyAsked = 0;
 async function loadHistory() {
+  const asked = ++historyAsked;
   let rows;
   try { rows = await api.missions(); } catch (err) { return; }
+  if (asked !== historyAsked) return;  // a later answer is on its way: this one may be older
   const body = $("history").querySelector("tbody");
   body.replaceChildren();
   for (const r of rows) {
@@ -386,6 +442,17 @@ async function loadHistory() {
 
 // -- wiring -----------------------------------------------------------------------------------------
 const graphMap = new GraphMap($("graph-map"), (n) => renderRegion(n));
+const operator = new Operator({
+  mission: () => (state.detail && state.detail.state === "running" && state.detail.id === state.followed && !state.replaying
+    ? state.followed : null),
+  scene: () => (state.scene && state.detail && state.scene.name === state.detail.scene ? state.scene : state.scene),
+  selectedRegion: () => (state.selectedRegion && state.graph ? state.graph.nodes.find((x) => x.id === state.selectedRegion) || null : null),
+  graphMap, toast, fail,
+});
+const replay = new Replay(
+  { bar: $("timeline"), play: $("tl-play"), speed: $("tl-speed"), scrub: $("tl-scrub"), marks: $("tl-marks"),
+    time: $("tl-time"), torn: $("tl-torn"), leave: $("tl-leave") },
+  { onFrame: renderFrame, onEngage, use3d: () => !!(state.health && state.health.viser_url && !state.health.mission_running) });
 
 $("scene-select").addEventListener("change", (e) => selectScene(e.target.value));
 $("scene-upload").addEventListener("change", (e) => uploadScene([...e.target.files]));
@@ -396,7 +463,29 @@ $("recall").addEventListener("click", () => control("recall"));
 $("history-refresh").addEventListener("click", loadHistory);
 $("token").value = getToken();
 $("token").addEventListener("change", (e) => setToken(e.target.value.trim()));
-window.addEventListener("resize", () => { drawGraph(); drawCoverage($("coverage-chart"), state.detail ? state.detail.coverage_curve : []); });
+window.addEventListener("resize", () => { drawGraph(); drawCoverage3(); replay.drawMarks(); });
+window.addEventListener("hashchange", () => { const link = parseHash(); if (link && state.online) openLink(link); });
+$("fullsize").addEventListener("click", () => setFullSize(!document.body.classList.contains("full3d")));
+document.addEventListener("keydown", (e) => {
+  if (e.key === "Escape" && document.body.classList.contains("full3d")) setFullSize(false);
+});
+$("follow").addEventListener("click", async () => {
+  const want = $("follow").getAttribute("aria-pressed") !== "true";
+  try { showFollow((await api.setFollow(want)).follow); } catch (err) { fail(err); }
+});
+
+// The 3D view over the whole page below the top bar (the timeline stays under it); Esc leaves.
+function setFullSize(on) {
+  document.body.classList.toggle("full3d", on);
+  replay.drawMarks();
+  $("fullsize").setAttribute("aria-pressed", String(on));
+  $("fullsize").textContent = on ? "⤡ Leave full size" : "⤢ Full size";
+}
+
+function showFollow(on) {
+  $("follow").setAttribute("aria-pressed", String(on));
+  $("follow").classList.toggle("on", on);
+}
 
 drawCoverage($("coverage-chart"), []);
 graphMap.draw(null);
