@@ -14,6 +14,7 @@ Where: the folder `configure()` set (the console sets its data dir's `cache/`), 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import threading
 import time
@@ -108,3 +109,22 @@ def evict(root: Path | None = None, limit_bytes: int | None = None) -> int:
     if removed:
         log.debug("cache %s: evicted %d files, %d bytes left", folder, removed, total)
     return removed
+
+
+def code_hash(header: str, sources: list[Path]) -> str:
+    """A short hash of `header` (format and library versions) and the bytes of `sources`: what a cache
+    entry was computed by, so that changed code never reads an old entry (a missing file counts by its
+    name)."""
+    h = hashlib.blake2b(digest_size=12)
+    h.update(header.encode())
+    for src in sources:
+        try:
+            h.update(src.read_bytes())
+        except OSError:
+            h.update(f"missing {src.name}".encode())
+    return h.hexdigest()
+
+
+def entry_name(prefix: str, key: str, version: str, suffix: str) -> str:
+    """The file name of the entry for `key` computed by code `version` (see `code_hash`)."""
+    return f"{prefix}-{hashlib.blake2b(f'{key} {version}'.encode(), digest_size=16).hexdigest()}{suffix}"

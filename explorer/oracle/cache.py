@@ -14,13 +14,13 @@ Where: `$EXPLORER_CACHE_DIR/oracle` when that variable is set, else `~/.cache/mi
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import os
 from pathlib import Path
 
 import ortools
 
+from explorer.common import disk_cache
 from explorer.log import get_logger
 from explorer.sim import truth_cache
 
@@ -39,19 +39,12 @@ def cache_dir() -> Path:
 
 def code_version() -> str:
     """Hash of the code an oracle tour depends on."""
-    h = hashlib.blake2b(digest_size=12)
-    h.update(f"format {FORMAT_VERSION} ortools {ortools.__version__} truth {truth_cache.code_version()}".encode())
-    for src in [*sorted(_PACKAGE.glob("*.py")), _SIM / "sensor.py", _SIM / "embree_cast.py"]:
-        try:
-            h.update(src.read_bytes())
-        except OSError:
-            h.update(f"missing {src.name}".encode())
-    return h.hexdigest()
+    header = f"format {FORMAT_VERSION} ortools {ortools.__version__} truth {truth_cache.code_version()}"
+    return disk_cache.code_hash(header, [*sorted(_PACKAGE.glob("*.py")), _SIM / "sensor.py", _SIM / "embree_cast.py"])
 
 
 def cache_path(key: str) -> Path:
-    full = hashlib.blake2b(f"{key} {code_version()}".encode(), digest_size=16).hexdigest()
-    return cache_dir() / f"oracle-{full}.json"
+    return cache_dir() / disk_cache.entry_name("oracle", key, code_version(), ".json")
 
 
 def load(key: str) -> dict | None:

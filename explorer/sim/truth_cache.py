@@ -17,7 +17,6 @@ recently used files of every cache; a hit counts as a use.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import os
 from pathlib import Path
 
@@ -45,21 +44,13 @@ def cache_dir() -> Path:
 
 def code_version() -> str:
     """Hash of the code the ground truth depends on: a change to it invalidates every cached file."""
-    h = hashlib.blake2b(digest_size=12)
-    h.update(f"format {FORMAT_VERSION} open3d {o3d.__version__} numpy {np.__version__} scipy {scipy.__version__}"
-             .encode())
-    for src in _SOURCES:
-        try:
-            h.update(src.read_bytes())
-        except OSError:
-            h.update(f"missing {src.name}".encode())
-    return h.hexdigest()
+    header = f"format {FORMAT_VERSION} open3d {o3d.__version__} numpy {np.__version__} scipy {scipy.__version__}"
+    return disk_cache.code_hash(header, list(_SOURCES))
 
 
 def cache_path(key: str) -> Path:
     """The file for a scene key (the caller's hash of the scene and resolution) under this code."""
-    full = hashlib.blake2b(f"{key} {code_version()}".encode(), digest_size=16).hexdigest()
-    return cache_dir() / f"truth-{full}.npz"
+    return cache_dir() / disk_cache.entry_name("truth", key, code_version(), ".npz")
 
 
 def load(key: str) -> dict | None:
