@@ -13,6 +13,7 @@ from fastapi import APIRouter, HTTPException
 
 from explorer.knowledge import Reasoner
 from explorer.knowledge.reasoner import RULES_PATH, RuleError
+from explorer.knowledge.rule_check import check_rules_bounded
 
 from . import schemas
 from .deps import ConsoleDep, TokenDep
@@ -56,6 +57,7 @@ def set_rules(body: schemas.RulesIn, console: ConsoleDep, _: TokenDep) -> schema
     """New rules in place of rules.lp, for the flying mission (before its next decision) and those
     after it. 422 with clingo's message and line when clingo refuses them; the old rules stay."""
     try:
+        check_rules_bounded(body.source, source="rules")  # in a child with time and memory limits
         Reasoner().replace_rules(body.source, source="rules")
     except RuleError as exc:
         raise HTTPException(422, f"rules: line {exc.line}: {exc.message}" if exc.line else f"rules: {exc.message}") \

@@ -70,3 +70,13 @@ def test_intervention_errors_name_the_problem(make_client):  # noqa: F811
     wait_until_ended(api, mission_id)
     ended = api.post(url, json={"action": "budget", "budget_s": 10})
     assert ended.status_code == 409 and "not flying" in ended.json()["detail"]
+
+
+def test_rules_too_costly_to_ground_are_refused_and_the_old_rules_stay(make_client):  # noqa: F811
+    """`a(1..100000000).` would hold the request for minutes and take gigabytes: it is grounded in a
+    child with a time and a memory limit, and refused."""
+    api = make_client()
+    bad = api.put("/api/rules", json={"source": "a(1..100000000).\nb(X, Y) :- a(X), a(Y).\n"})
+    assert bad.status_code == 422, bad.text
+    assert "limit" in bad.json()["detail"], bad.text
+    assert api.get("/api/rules").json()["source"] == RULES_PATH.read_text()
