@@ -114,7 +114,10 @@ function onHello(h) {
   if (state.health) { state.health.mission_running = h.mission_running; state.health.current_mission = h.current_mission; }
   scheduleHistory();
   if (h.mission && h.mission.state === "running") onMissionNotice(h.mission);
-  else updateButtons();
+  else if (h.mission && (!state.followed || h.mission.id > state.followed) && !state.replaying && !parseHash()) {
+    follow(h.mission.id, false);  // a newer mission started and ended before this page's feed was open
+    updateButtons();
+  } else updateButtons();
 }
 
 // A mission started elsewhere is followed at once unless this page is replaying one; its end, or any
