@@ -4,6 +4,7 @@ of holding the server's thread and eating its memory (grounding cannot be interr
 
 from __future__ import annotations
 
+import atexit
 import multiprocessing
 import resource
 import threading
@@ -48,10 +49,20 @@ def check_rules_bounded(text: str, source: str = "rules", limits: RuleCheckLimit
 _POOL: list = []  # the checking child, started once and kept (a start costs about a second)
 
 
+def _close_pool() -> None:
+    """End the checking child before the interpreter tears down (a pool left to its finaliser then
+    prints a traceback)."""
+    while _POOL:
+        pool = _POOL.pop()
+        pool.terminate()
+        pool.join()
+
+
 def _check_bounded(text: str, source: str, limits: RuleCheckLimits) -> None:
     if not _POOL:
         context = multiprocessing.get_context("spawn")
         _POOL.append(context.Pool(1, initializer=_limit_memory, initargs=(limits.memory_bytes,)))
+        atexit.register(_close_pool)
     pool = _POOL[0]
     answer = pool.apply_async(_check_in_child, (text, source))
     try:
