@@ -134,7 +134,10 @@ def test_a_mission_started_elsewhere_brings_its_scene_into_the_panel(console_url
         expect(page.locator("#scene-facts")).to_contain_text("reachable free", timeout=60_000)
     states = [page.locator(f"#history tbody tr[data-id='{mission_id}'] .state").inner_text() for page in pages]
     assert states[0] == states[1] and states[0] in ("finished", "aborted"), states
-    assert pages[0].locator("#st-coverage").inner_text() == pages[1].locator("#st-coverage").inner_text()
+    record = pages[0].request.get(f"{console_url['console']}api/missions/{mission_id}").json()
+    final = f"{100 * record['metrics']['coverage']:.1f} %"
+    for page in pages:  # both pages end on the mission's own final coverage
+        expect(page.locator("#st-coverage")).to_have_text(final, timeout=30_000)
 
 
 def _wait_for_text(page, selector: str, ok, timeout_s: float = 60.0) -> str:
