@@ -18,6 +18,7 @@ import hashlib
 import os
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from explorer.log import get_logger
@@ -128,3 +129,38 @@ def code_hash(header: str, sources: list[Path]) -> str:
 def entry_name(prefix: str, key: str, version: str, suffix: str) -> str:
     """The file name of the entry for `key` computed by code `version` (see `code_hash`)."""
     return f"{prefix}-{hashlib.blake2b(f'{key} {version}'.encode(), digest_size=16).hexdigest()}{suffix}"
+
+
+def write_atomically(path: Path, write: Callable[[Path], object], tmp_suffix: str = ".tmp") -> bool:
+    """Write an entry through `write(tmp)` into a temporary file beside `path`, then rename it into
+    place, so that a reader never sees half a file; False (the temporary file gone, the reason logged)
+    when the disk refuses. `tmp_suffix`: for writers that insist on their own extension (numpy's
+    ".npz")."""
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}{tmp_suffix}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write(tmp)
+        tmp.replace(path)
+    except OSError as exc:
+        log.debug("cache entry %s not written (%s)", path.name, exc)
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        return False
+    return True
+
+
+def keep_newest(folder: Path, pattern: str, keep: int) -> int:
+    """Delete all but the `keep` most recently written files of `folder` matching `pattern` (each code
+    change or scene edit leaves an entry behind); returns how many went. Files another process
+    removes meanwhile are skipped."""
+    files = []
+    for f in folder.glob(pattern):
+        with contextlib.suppress(OSError):
+            files.append((f.stat().st_mtime, f))
+    files.sort(key=lambda mf: mf[0], reverse=True)
+    removed = 0
+    for _, f in files[keep:]:
+        with contextlib.suppress(OSError):
+            f.unlink()
+            removed += 1
+    return removed

@@ -13,9 +13,7 @@ Where: `$EXPLORER_CACHE_DIR/oracle` when that variable is set, else `~/.cache/mi
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 from pathlib import Path
 
 import ortools
@@ -67,29 +65,11 @@ def load(key: str) -> dict | None:
 def store(key: str, record: dict) -> None:
     """Write `record` (JSON values) for `key`, atomically; failures are only logged."""
     path = cache_path(key)
-    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(json.dumps({"key": key, "format": FORMAT_VERSION, "record": record}), encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        log.debug("oracle cache not written (%s)", exc)
-        with contextlib.suppress(OSError):
-            tmp.unlink(missing_ok=True)
-        return
-    prune(path.parent)
+    text = json.dumps({"key": key, "format": FORMAT_VERSION, "record": record})
+    if disk_cache.write_atomically(path, lambda tmp: tmp.write_text(text, encoding="utf-8")):
+        prune(path.parent)
 
 
 def prune(folder: Path, keep: int = MAX_FILES) -> int:
     """Delete all but the `keep` most recently written oracle files in `folder`; how many went."""
-    files = []
-    for f in folder.glob("oracle-*.json"):
-        with contextlib.suppress(OSError):
-            files.append((f.stat().st_mtime, f))
-    files.sort(key=lambda mf: mf[0], reverse=True)
-    removed = 0
-    for _, f in files[keep:]:
-        with contextlib.suppress(OSError):
-            f.unlink()
-            removed += 1
-    return removed
+    return disk_cache.keep_newest(folder, "oracle-*.json", keep)

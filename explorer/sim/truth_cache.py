@@ -16,8 +16,6 @@ recently used files of every cache; a hit counts as a use.
 
 from __future__ import annotations
 
-import contextlib
-import os
 from pathlib import Path
 
 import numpy as np
@@ -85,34 +83,18 @@ def store(key: str, fields: dict) -> None:
     arrays: dict[str, np.ndarray] = {name: np.packbits(np.asarray(fields[name], dtype=bool).ravel())
                                      for name in _GRIDS}
     arrays.update({name: np.asarray(fields[name], dtype=np.float64) for name in _VOLUMES})
-    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+
+    def write(tmp: Path) -> None:
         np.savez(tmp, key=np.str_(key), format=np.int64(FORMAT_VERSION), shape=shape,
                  origin=np.asarray(fields["origin"], dtype=np.float64),
                  resolution_m=np.float64(fields["resolution_m"]), allow_pickle=False, **arrays)
-        tmp.replace(path)
-    except OSError as exc:
-        log.debug("ground-truth cache not written (%s)", exc)
-        with contextlib.suppress(OSError):
-            tmp.unlink(missing_ok=True)
-        return
-    prune(path.parent)
-    disk_cache.evict()
+
+    if disk_cache.write_atomically(path, write, tmp_suffix=".tmp.npz"):
+        prune(path.parent)
+        disk_cache.evict()
 
 
 def prune(folder: Path, keep: int = MAX_FILES) -> int:
     """Delete all but the `keep` most recently written ground-truth files in `folder` (every code
-    change and scene edit leaves a file of up to a few MB behind); returns how many were deleted.
-    Files another process removes meanwhile are skipped."""
-    files = []
-    for f in folder.glob("truth-*.npz"):
-        with contextlib.suppress(OSError):
-            files.append((f.stat().st_mtime, f))
-    files.sort(key=lambda mf: mf[0], reverse=True)
-    removed = 0
-    for _, f in files[keep:]:
-        with contextlib.suppress(OSError):
-            f.unlink()
-            removed += 1
-    return removed
+    change and scene edit leaves a file of up to a few MB behind); returns how many were deleted."""
+    return disk_cache.keep_newest(folder, "truth-*.npz", keep)
