@@ -1,13 +1,13 @@
 // The Bench page: pick a results store, show its Table I, missions and figures, and lay two missions'
 // coverage curves and tracks side by side. Reads /api/bench only.
 
+import { coverageFrame } from "./chart.js";
+import { esc } from "./panels.js";
+import { svgEl as el } from "./svg.js";
+
 const $ = (id) => document.getElementById(id);
-const NS = "http://www.w3.org/2000/svg";
 const state = { store: null, missions: [], picks: { a: null, b: null }, details: { a: null, b: null } };
 
-function esc(text) {
-  return String(text ?? "").replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" }[c]));
-}
 function num(v, digits = 0) {
   return v === null || v === undefined ? "–" : Number(v).toFixed(digits);
 }
@@ -21,12 +21,6 @@ function banner(message) {
   const box = $("bench-banner");
   box.textContent = message || "";
   box.classList.toggle("hidden", !message);
-}
-function el(name, attrs, parent) {
-  const node = document.createElementNS(NS, name);
-  for (const [k, v] of Object.entries(attrs)) node.setAttribute(k, v);
-  if (parent) parent.appendChild(node);
-  return node;
 }
 function label(m) {
   return `${m.scene} · ${m.strategy} · ${m.budget} · seed ${m.seed}`;
@@ -124,19 +118,8 @@ function drawCompare() {
 }
 
 function drawCurves(svg, picked) {
-  const box = svg.getBoundingClientRect();
-  const W = Math.max(300, box.width), H = Math.max(160, box.height);
-  svg.setAttribute("viewBox", `0 0 ${W} ${H}`);
-  svg.replaceChildren();
-  const m = { l: 38, r: 10, t: 10, b: 24 };
-  const w = W - m.l - m.r, h = H - m.t - m.b;
   const tMax = Math.max(10, ...picked.flatMap(([, d]) => d.curve.map((p) => p[0])));
-  const x = (t) => m.l + (t / tMax) * w;
-  const y = (c) => m.t + (1 - Math.min(1, Math.max(0, c))) * h;
-  for (const c of [0, 0.25, 0.5, 0.75, 1]) {
-    el("line", { x1: m.l, x2: m.l + w, y1: y(c), y2: y(c), class: "grid" }, svg);
-    el("text", { x: m.l - 6, y: y(c) + 3, "text-anchor": "end", class: "tick" }, svg).textContent = `${Math.round(c * 100)}%`;
-  }
+  const { x, y, m, w, h } = coverageFrame(svg, tMax, 300, 160);
   for (const t of [0, tMax / 2, tMax]) {
     el("text", { x: x(t), y: m.t + h + 15, "text-anchor": "middle", class: "tick" }, svg).textContent = `${Math.round(t)}s`;
   }

@@ -1,13 +1,6 @@
 // Coverage over simulated time as inline SVG (no library).
 
-const NS = "http://www.w3.org/2000/svg";
-
-function el(name, attrs, parent) {
-  const node = document.createElementNS(NS, name);
-  for (const [k, v] of Object.entries(attrs)) node.setAttribute(k, v);
-  if (parent) parent.appendChild(node);
-  return node;
-}
+import { svgEl as el } from "./svg.js";
 
 function niceStep(span, target) {
   const raw = span / target;
@@ -18,20 +11,27 @@ function niceStep(span, target) {
 
 // curve: [[time_s, coverage 0..1], ...]; opts.tMax: the time axis' length (a replay's duration),
 // opts.cursor: a moment to mark with a vertical line (the replay's)
-export function drawCoverage(svg, curve, opts = {}) {
+// The frame of a coverage chart in `svg` (at least minW x minH): the grid and the coverage ticks;
+// returns the scales x(t), y(coverage) and the plot box {m, w, h} for the caller's time ticks and curves.
+export function coverageFrame(svg, tMax, minW, minH) {
   const box = svg.getBoundingClientRect();
-  const W = Math.max(200, box.width), H = Math.max(140, box.height);
+  const W = Math.max(minW, box.width), H = Math.max(minH, box.height);
   svg.setAttribute("viewBox", `0 0 ${W} ${H}`);
   svg.replaceChildren();
   const m = { l: 38, r: 10, t: 10, b: 24 };
   const w = W - m.l - m.r, h = H - m.t - m.b;
-  const tMax = Math.max(10, opts.tMax || 0, ...curve.map((p) => p[0]));
   const x = (t) => m.l + (t / tMax) * w;
   const y = (c) => m.t + (1 - Math.min(1, Math.max(0, c))) * h;
   for (const c of [0, 0.25, 0.5, 0.75, 1]) {
     el("line", { x1: m.l, x2: m.l + w, y1: y(c), y2: y(c), class: "grid" }, svg);
     el("text", { x: m.l - 6, y: y(c) + 3, "text-anchor": "end", class: "tick" }, svg).textContent = `${Math.round(c * 100)}%`;
   }
+  return { x, y, m, w, h };
+}
+
+export function drawCoverage(svg, curve, opts = {}) {
+  const tMax = Math.max(10, opts.tMax || 0, ...curve.map((p) => p[0]));
+  const { x, y, m, w, h } = coverageFrame(svg, tMax, 200, 140);
   const step = niceStep(tMax, 5);
   for (let t = 0; t <= tMax + 1e-9; t += step) {
     el("text", { x: x(t), y: m.t + h + 15, "text-anchor": "middle", class: "tick" }, svg).textContent = `${Math.round(t)}s`;

@@ -1,15 +1,10 @@
 // The semantic graph seen from above: regions at their (x, y) centroids, conn edges, colours by
 // state; the route of the last decision highlighted; a click selects a region.
 
-const NS = "http://www.w3.org/2000/svg";
+import { svgEl as el } from "./svg.js";
+
 const COLOURS = { current: "#ffc400", explored: "#3cc878", unexplored: "#5096ff", infeasible: "#eb4646" };
 
-function el(name, attrs, parent) {
-  const node = document.createElementNS(NS, name);
-  for (const [k, v] of Object.entries(attrs)) node.setAttribute(k, v);
-  if (parent) parent.appendChild(node);
-  return node;
-}
 
 export class GraphMap {
   constructor(svg, onSelect) {
