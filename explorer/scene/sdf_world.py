@@ -58,16 +58,21 @@ def pose_matrix(text: str | None) -> np.ndarray:
     return out
 
 
+def _parse_xml(text: str, source: str, what: str) -> ET.Element:
+    """The root element of `text`; a UserError naming `source` when it is not XML."""
+    try:
+        return ET.fromstring(text.lstrip())
+    except ET.ParseError as exc:
+        raise UserError(f"{source}: not a readable {what}: {exc}") from None
+
+
 def _model_name(uri: str) -> str:
     return uri.strip().removeprefix("model://").split("/")[0]
 
 
 def world_placements(world_xml: str, source: str = "<world>") -> list[Placement]:
     """Every `<include>` of a world file, in file order."""
-    try:
-        root = ET.fromstring(world_xml.lstrip())
-    except ET.ParseError as exc:
-        raise UserError(f"{source}: not a readable SDF world: {exc}") from None
+    root = _parse_xml(world_xml, source, "SDF world")
     out = []
     for i, inc in enumerate(root.iter("include")):
         uri = inc.findtext("uri")
@@ -83,10 +88,7 @@ def world_placements(world_xml: str, source: str = "<world>") -> list[Placement]
 
 def model_collisions(model_xml: str, source: str = "<model.sdf>") -> list[Collision]:
     """The collision geometries (meshes and boxes) of a model.sdf, posed relative to the model."""
-    try:
-        root = ET.fromstring(model_xml.lstrip())
-    except ET.ParseError as exc:
-        raise UserError(f"{source}: not a readable model.sdf: {exc}") from None
+    root = _parse_xml(model_xml, source, "model.sdf")
     out = []
     for link in root.iter("link"):
         link_pose = pose_matrix(link.findtext("pose"))
