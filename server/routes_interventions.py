@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException
 
-from explorer.knowledge import Reasoner
 from explorer.knowledge.reasoner import RULES_PATH, RuleError
 from explorer.knowledge.rule_check import check_rules_bounded
 
@@ -57,8 +56,7 @@ def set_rules(body: schemas.RulesIn, console: ConsoleDep, _: TokenDep) -> schema
     """New rules in place of rules.lp, for the flying mission (before its next decision) and those
     after it. 422 with clingo's message and line when clingo refuses them; the old rules stay."""
     try:
-        check_rules_bounded(body.source, source="rules")  # in a child with time and memory limits
-        Reasoner().replace_rules(body.source, source="rules")
+        check_rules_bounded(body.source, source="rules")  # clingo's check, in a child with time and memory limits
     except RuleError as exc:
         raise HTTPException(422, f"rules: line {exc.line}: {exc.message}" if exc.line else f"rules: {exc.message}") \
             from None
