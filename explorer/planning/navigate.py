@@ -181,7 +181,7 @@ def _prepare_start_and_goal(flight: _Flight, goal: Goal) -> Generator[Event, Non
     moved to the nearest valid state. Returns "" or what went wrong."""
     robot = flight.robot
     validity = robot.planner.validity
-    if not validity.is_valid(robot.drone.position[None])[0]:
+    if not validity.plannable(robot.drone.position[None])[0]:
         here = np.asarray(robot.drone.position, dtype=np.float64)
         target = validity.nearest_valid_state(here, toward=goal.position, max_radius_m=flight.params.max_recovery_m)
         if target is None:
@@ -192,7 +192,7 @@ def _prepare_start_and_goal(flight: _Flight, goal: Goal) -> Generator[Event, Non
             ok = yield from recover_to(flight.world, robot, target, flight.params, flight.stats, flight.flown)
         if not ok:
             return "start not valid (too close to a wall or unknown) and no valid state nearby"
-    if not validity.is_valid(goal.position[None])[0]:
+    if not validity.plannable(goal.position[None])[0]:
         moved = validity.nearest_valid_state(goal.position, toward=robot.drone.position)
         if moved is None:
             return "goal no longer valid in the map"

@@ -150,6 +150,15 @@ class ValidityChecker:
             return np.asarray(at_least(p, self.required_clearance_m), dtype=bool)
         return np.asarray(self.vmap.clearance_at(p), dtype=np.float64) >= self.required_clearance_m
 
+    def plannable(self, points: np.ndarray) -> np.ndarray:
+        """(n,) bool: which of the (n, 3) points the planner will take as a start or goal: valid
+        themselves and in the planner's snapshot, which judges a point by its voxel's centre. A point
+        can be valid while its voxel's centre is not (a drone that stopped at a hazard's margin), and
+        then every plan from it failed at once as an invalid start while Navigate saw nothing to
+        recover from."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        return self.is_valid(p) & self.snapshot().is_valid(p)
+
     def first_invalid(self, path: np.ndarray, step_m: float | None = None) -> int | None:
         """Index into `densify(path, step_m)` of the first invalid sample, None if all are valid.
 
@@ -263,7 +272,7 @@ class ValidityChecker:
         point = np.asarray(point, dtype=np.float64).reshape(3)
         roomy = roomy_margin_m <= 0 or (float(np.asarray(self.vmap.clearance_at(point[None]))[0])
                                         >= self.required_clearance_m + roomy_margin_m)
-        if roomy and self.is_valid(point[None])[0] and (accept is None or accept(point[None])[0]):
+        if roomy and self.plannable(point[None])[0] and (accept is None or accept(point[None])[0]):
             return point.copy()
         res = self.resolution_m
         r_vox = int(np.ceil(max_radius_m / res))
