@@ -12,7 +12,11 @@ Ray's overhead per mission = (Ray's sweep wall - the pool's sweep wall) / missio
 pool's wall per mission; also given without Ray's fixed start (the bare start of the same round).
 
 Usage: .venv/bin/python benchmarks/bench_sweeps.py [--rounds 5] [--scenes tjunction,corridor]
-       [--strategies frontier,nearest] [--seeds 0-1] [--json results.json]
+       [--strategies frontier,nearest] [--seeds 0-1] [--configs ray-1,pool-1,ray-2,pool-2] [--json results.json]
+
+`--configs` picks some of the four (the ratios of the ones left out are not printed): scaling from 1 to
+2 workers alone, over a sweep long enough that Ray's start and the last mission's tail are small parts
+of it, is `--configs ray-1,ray-2`.
 """
 
 from __future__ import annotations
@@ -59,16 +63,21 @@ def main() -> int:
     parser.add_argument("--scenes", default="tjunction,corridor")
     parser.add_argument("--strategies", default="frontier,nearest")
     parser.add_argument("--seeds", default="0-1")
+    parser.add_argument("--configs", default=",".join(f"{b}-{w}" for b, w in CONFIGS))
     parser.add_argument("--json", dest="json_path", default=None)
     args = parser.parse_args()
+    wanted = args.configs.split(",")
+    configs = tuple(c for c in CONFIGS if f"{c[0]}-{c[1]}" in wanted)
+    if len(configs) != len(wanted):
+        raise SystemExit(f"--configs: expected some of {', '.join(f'{b}-{w}' for b, w in CONFIGS)}, got {args.configs}")
     sweep = ["--scenes", args.scenes, "--strategies", args.strategies, "--seeds", args.seeds]
-    for backend, workers in (("pool", 1), ("ray", 1)):  # warm-up: caches filled, not counted
+    for backend, workers in configs[:1]:  # warm-up: caches filled, not counted
         run_sweep(backend, workers, sweep)
-    walls: dict[str, list[float]] = {f"{b}-{w}": [] for b, w in CONFIGS}
+    walls: dict[str, list[float]] = {f"{b}-{w}": [] for b, w in configs}
     starts: dict[int, list[float]] = {1: [], 2: []}
     missions = 0
     for r in range(args.rounds):
-        order = CONFIGS[r % len(CONFIGS):] + CONFIGS[:r % len(CONFIGS)]
+        order = configs[r % len(configs):] + configs[:r % len(configs)]
         for backend, workers in order:
             wall, missions = run_sweep(backend, workers, sweep)
             walls[f"{backend}-{workers}"].append(wall)
@@ -76,14 +85,15 @@ def main() -> int:
         for workers in (1, 2):
             starts[workers].append(ray_start(workers))
     med = {k: statistics.median(v) for k, v in walls.items()}
-    ratio = {
-        "ray/pool x1": [a / b for a, b in zip(walls["ray-1"], walls["pool-1"], strict=True)],
-        "ray/pool x2": [a / b for a, b in zip(walls["ray-2"], walls["pool-2"], strict=True)],
-        "ray x1/x2": [a / b for a, b in zip(walls["ray-1"], walls["ray-2"], strict=True)],
-        "pool x1/x2": [a / b for a, b in zip(walls["pool-1"], walls["pool-2"], strict=True)],
-    }
+    pairs = {"ray/pool x1": ("ray-1", "pool-1"), "ray/pool x2": ("ray-2", "pool-2"), "ray x1/x2": ("ray-1", "ray-2"),
+             "pool x1/x2": ("pool-1", "pool-2")}
+    ratio = {name: [x / y for x, y in zip(walls[a], walls[b], strict=True)]
+             for name, (a, b) in pairs.items() if a in walls and b in walls}
+    if "ray-1" in walls and "ray-2" in walls:  # throughput once Ray has started (a long sweep's)
+        ratio["ray x1/x2 without Ray's start"] = [(x - s1) / (y - s2) for x, y, s1, s2 in zip(
+            walls["ray-1"], walls["ray-2"], starts[1], starts[2], strict=True)]
     overhead = {}
-    for w in (1, 2):
+    for w in (w for w in (1, 2) if f"ray-{w}" in walls and f"pool-{w}" in walls):
         per = [(r - p) / p for r, p in zip(walls[f"ray-{w}"], walls[f"pool-{w}"], strict=True)]
         bare = [(r - s - p) / p for r, s, p in zip(walls[f"ray-{w}"], starts[w], walls[f"pool-{w}"], strict=True)]
         overhead[f"x{w}"] = {"per_mission_s": statistics.median(
