@@ -134,7 +134,7 @@ class Reasoner:
         if "phi2" in atoms["flags"] or (best and "phi3" not in atoms["flags"]):
             formula = "phi2"
             chosen = next(args[0] for name, args in atoms["derived"] if name == "best")
-            route = [graph.robot_region, chosen]
+            route = [r for r in (graph.robot_region, chosen) if r is not None]
         elif "phi3" in atoms["flags"]:
             formula, chosen = "phi3", atoms["goal"]
             route = _route(graph.robot_region, atoms["next"])
