@@ -37,6 +37,7 @@ from explorer.regions.grids import (
     window_around,
 )
 from explorer.regions.rings import RingParams, cast_ring, classify_codes, openness
+from explorer.regions.split import split_chambers
 from explorer.regions.segment_kernels import (
     box_max_filter,
     count_labels,
@@ -69,7 +70,11 @@ class SegmentParams:
     `alcove_m3`: smaller passage pieces that touch only a chamber are part of it; smaller passage
     pieces than `isolated_m3` that touch no other region are dropped (free specks seen through an
     obscurant);
-    `width_search_m`: how far from an interface the narrowest cross-section is searched."""
+    `width_search_m`: how far from an interface the narrowest cross-section is searched;
+    `chamber_tile_m`: a chamber longer than this along an axis is cut into tiles of this edge fixed to
+    the map (split.py; 0: chambers stay whole; the region tracker sets it from
+    `RegionParams.chamber_tile_m`), and a piece under `chamber_piece_min_share` of a whole
+    tile's volume joins the piece it touches most."""
 
     ring: RingParams = field(default_factory=RingParams)
     min_core_m3: float = 1.5
@@ -83,6 +88,8 @@ class SegmentParams:
     min_throat_m3: float = 0.3
     isolated_m3: float = 4.0
     alcove_m3: float = 15.0
+    chamber_tile_m: float = 0.0
+    chamber_piece_min_share: float = 0.1
 
 
 @dataclass
@@ -301,7 +308,8 @@ def _touching(labels: np.ndarray, boundary_faces: np.ndarray | None, resolution_
 
 def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParams | None = None,
                    boundary_faces: np.ndarray | None = None, ring_reuse: tuple | None = None,
-                   measure_widths: bool = True, strict: np.ndarray | None = None) -> Segmentation:
+                   measure_widths: bool = True, strict: np.ndarray | None = None,
+                   grid_offset: np.ndarray | None = None) -> Segmentation:
     """Segment the free space of `states` ((nx, ny, nz) int8) into regions with entrances.
 
     `boundary_faces`: (3, 2) bool, which faces of the grid are the map's outer bounds (a region that
@@ -309,7 +317,9 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     `states` (see `Segmentation.ridge_code`): ridge voxels where `valid` is True keep their earlier
     ring instead of casting a new one. `measure_widths` False leaves the entrance widths at 0 (the
     caller measures them on a finer map). `strict`: (nx, ny, nz) bool, the voxels no wall crosses
-    (`coarsen_with_counts`); throats are measured on them (by default on `states`)."""
+    (`coarsen_with_counts`); throats are measured on them (by default on `states`). `grid_offset`: (3,)
+    the index of states[0, 0, 0] in the map's grid at this resolution, where the chamber tiles are
+    anchored (by default 0)."""
     params = params or SegmentParams()
     free = states == FREE
     clear = clearance_grid(states, resolution_m)
@@ -365,10 +375,14 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     remap = np.zeros(len(shapes) + 1, np.int32)
     remap[keep] = np.arange(1, len(keep) + 1)
     labels = remap[labels]
-    sizes = count_labels(labels, len(keep))
+    kept_shapes = [shapes[k - 1] for k in keep]
+    if params.chamber_tile_m > 0:
+        tile_vox = max(1, round(params.chamber_tile_m / resolution_m))
+        split_chambers(labels, kept_shapes, tile_vox, np.zeros(3, np.int64) if grid_offset is None else grid_offset,
+                       int(params.chamber_piece_min_share * tile_vox**3))
+    sizes = count_labels(labels, len(kept_shapes))
     touching = _touching(labels, boundary_faces, resolution_m)
-    segments = {i + 1: Segment(i + 1, shapes[k - 1], int(sizes[i + 1]), (i + 1) in touching)
-                for i, k in enumerate(keep)}
+    segments = {i: Segment(i, shape, int(sizes[i]), i in touching) for i, shape in enumerate(kept_shapes, start=1)}
     entrances = []
     for (a, b), pts in _interfaces(labels).items():
         centre = pts[np.argmax(clear[tuple(np.floor(pts).astype(np.int64).T)])]

@@ -17,7 +17,7 @@ entrance widths and the opening widths are reused wherever nothing changed withi
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import cast
 
 import numpy as np
@@ -46,7 +46,9 @@ class RegionParams:
     openings within `opening_merge_m` are one; the probe of an opening lies `probe_m` behind it; a
     placeholder matches an opening within `placeholder_match_m`. `incremental`: reuse ray rings,
     entrance widths and opening widths where the map did not change within their reach (False:
-    recompute everything, the reference)."""
+    recompute everything, the reference). `chamber_tile_m`: chambers longer than this are cut into
+    tiles of this edge (split.py); None: the sensor's range, so that one viewpoint sees a piece whole;
+    0: chambers stay whole."""
 
     coarse_factor: int = 2
     segment: SegmentParams = field(default_factory=SegmentParams)
@@ -55,6 +57,7 @@ class RegionParams:
     probe_m: float = 1.0
     placeholder_match_m: float = 2.5
     incremental: bool = True
+    chamber_tile_m: float | None = None
 
 
 class RegionTracker:
@@ -67,6 +70,8 @@ class RegionTracker:
         self.robot_radius_m = robot_radius_m
         self.sensor_range_m = sensor_range_m
         self.params = params or RegionParams()
+        tile_m = sensor_range_m if self.params.chamber_tile_m is None else self.params.chamber_tile_m
+        self._segment_params = replace(self.params.segment, chamber_tile_m=float(tile_m))
         self._graph = RegionGraph()
         self._labels = np.zeros((0, 0, 0), np.int32)
         self._coarse = np.zeros((0, 0, 0), np.int8)
@@ -155,8 +160,8 @@ class RegionTracker:
             reuse = (self._changes.far_grid(reach, f, coarse.shape),
                      realign(self._ridge_code, self._clo, clo, coarse.shape, 0),
                      realign(self._ridge_open, self._clo, clo, coarse.shape, 0.0))
-        seg = segment_states(coarse, self.vmap.resolution_m * f, self.params.segment, faces, ring_reuse=reuse,
-                             measure_widths=False, strict=strict)
+        seg = segment_states(coarse, self.vmap.resolution_m * f, self._segment_params, faces, ring_reuse=reuse,
+                             measure_widths=False, strict=strict, grid_offset=clo)
         assert seg.ridge_code is not None and seg.ridge_open is not None  # segment_states always sets them
         self.last_stats = {"rings_cast": seg.n_cast, "ridge": int((seg.ridge_code > 0).sum()),
                            "changed_voxels": self._changes.n_changed if reuse is not None else -1}
