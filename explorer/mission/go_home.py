@@ -77,7 +77,7 @@ def go_home(world: WorldModel, memory: ExplorationMemory, robot: Robot, reason: 
     if world.graph is not None and reasoner is not None:
         route_points = yield from best_region_home(world, memory, robot, reasoner, policy)
     homeward = robot.params.homeward()
-    attempts = (lambda: [robot.home], lambda: [*route_points, robot.home], lambda: _field_points(robot),
+    attempts = (lambda: [robot.home], lambda: [*_ahead(robot, route_points), robot.home], lambda: _field_points(robot),
                 lambda: _retrace_points(robot))
     for attempt in attempts:
         if robot.drone.at_home(robot.params.home_tolerance_m):
@@ -92,6 +92,22 @@ def go_home(world: WorldModel, memory: ExplorationMemory, robot: Robot, reason: 
     yield StatusEvent(robot.clock.time_s, phase=Phase.HOME if home else Phase.STRANDED,
                       message="home" if home else "could not reach home", current_region=current_region(world))
     return home
+
+
+def _ahead(robot: Robot, points: list[np.ndarray]) -> list[np.ndarray]:
+    """The waypoints of a way home that lie nearer home than the drone does now, by the way-home
+    field's distance. phi4's route is found where GoHome began; when the straight attempt failed after
+    it had flown most of the way (its re-plans give up, not the drone), the route's first waypoints lie
+    behind the drone, and flying back to them emptied the battery (three medium mines of the corpus)."""
+    if not points:
+        return points
+    field = GeodesicField(robot.planner.validity, robot.home, coarsen=robot.params.home_coarsen)
+    distance = field.distance_at(np.vstack([np.asarray(robot.drone.position, dtype=np.float64)[None],
+                                            np.asarray(points, dtype=np.float64)]))
+    here, theirs = float(distance[0]), distance[1:]
+    if not np.isfinite(here):
+        return points
+    return [p for p, d in zip(points, theirs, strict=True) if not np.isfinite(d) or d < here]
 
 
 def _fly_through(world: WorldModel, robot: Robot, points: list[np.ndarray],

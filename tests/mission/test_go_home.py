@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from explorer.mission import go_home
 from explorer.mission.go_home import _retrace_points
 from explorer.mission.policy import MissionPolicy
 from explorer.planning import NavParams
@@ -48,3 +49,22 @@ def test_the_retraced_way_home_cuts_the_loops_of_the_flown_trajectory():
     length = float(np.sum(np.linalg.norm(np.diff(way, axis=0), axis=1)))
     assert np.allclose(way[-1], robot.home) and 28.0 < length < 33.0
     assert np.all(way[:, 1] < 1.0), "no point of the loop's far side"
+
+
+def test_a_fallback_route_home_keeps_only_the_waypoints_nearer_home_than_the_drone(monkeypatch):
+    """phi4's route was found where GoHome began; a fallback after the straight attempt had flown most
+    of the way must not send the drone back to the route's first waypoints (by the way-home field)."""
+
+    class Field:  # stands in for the way-home field: the distance home is the straight one here
+        def __init__(self, validity, source, coarsen=1):
+            self.source = np.asarray(source, dtype=np.float64)
+
+        def distance_at(self, points):
+            return np.linalg.norm(np.asarray(points, dtype=np.float64) - self.source, axis=1)
+
+    monkeypatch.setattr(go_home, "GeodesicField", Field)
+    robot = SimpleNamespace(planner=SimpleNamespace(validity=None), home=np.zeros(3), params=NavParams(),
+                            drone=SimpleNamespace(position=np.array([10.0, 0.0, 0.0])))
+    route = [np.array([40.0, 0.0, 0.0]), np.array([25.0, 0.0, 0.0]), np.array([5.0, 0.0, 0.0])]
+    assert [float(p[0]) for p in go_home._ahead(robot, route)] == [5.0]
+    assert go_home._ahead(robot, []) == []
