@@ -37,7 +37,6 @@ from explorer.regions.grids import (
     window_around,
 )
 from explorer.regions.rings import RingParams, cast_ring, classify_codes, openness
-from explorer.regions.split import split_chambers
 from explorer.regions.segment_kernels import (
     box_max_filter,
     count_labels,
@@ -46,6 +45,7 @@ from explorer.regions.segment_kernels import (
     ridge_mask,
     wide_near,
 )
+from explorer.regions.split import split_chambers
 from explorer.regions.types import Shape
 
 __all__ = ["Segment", "SegmentEntrance", "SegmentParams", "Segmentation", "clearance_grid", "coarsen_states",
