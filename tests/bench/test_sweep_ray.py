@@ -85,7 +85,9 @@ def test_a_mission_that_fails_twice_is_stored_as_failed(tmp_path: Path, backend:
 @pytest.mark.slow
 def test_ctrl_c_leaves_a_store_that_resumes(tmp_path: Path) -> None:
     out = tmp_path / "store"
-    sweep = ["--scenes", "corridor", "--strategies", "frontier,nearest,semantic", "--seeds", "0-0", "--jobs", "1"]
+    # nine missions on one worker: after the first is stored, the other eight take many seconds more
+    # (with three, a quiet machine had flown them all before the signal came)
+    sweep = ["--scenes", "corridor", "--strategies", "frontier,nearest,semantic", "--seeds", "0-2", "--jobs", "1"]
     cmd = [sys.executable, "-m", "explorer.cli", "bench", *sweep, "--out", str(out), "--json-progress", "--no-report"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ))
     assert proc.stdout is not None
@@ -96,10 +98,10 @@ def test_ctrl_c_leaves_a_store_that_resumes(tmp_path: Path) -> None:
     assert proc.returncode == 130, err
     assert "--resume" in err
     stored = ResultsStore(out).statuses()
-    assert 1 <= len(stored) < 3 and set(stored.values()) == {"ok"}
+    assert 1 <= len(stored) < 9 and set(stored.values()) == {"ok"}
     assert not list(out.rglob(".tmp-*"))
     assert main(["bench", "--resume", "--out", str(out), "--json-progress", "--no-report"]) == 0
-    assert len(ResultsStore(out).statuses()) == 3
+    assert len(ResultsStore(out).statuses()) == 9
 
 
 def test_a_task_stopped_by_ctrl_c_is_flown_again_not_failed() -> None:
