@@ -89,7 +89,11 @@ def test_ctrl_c_leaves_a_store_that_resumes(tmp_path: Path) -> None:
     # (with three, a quiet machine had flown them all before the signal came)
     sweep = ["--scenes", "corridor", "--strategies", "frontier,nearest,semantic", "--seeds", "0-2", "--jobs", "1"]
     cmd = [sys.executable, "-m", "explorer.cli", "bench", *sweep, "--out", str(out), "--json-progress", "--no-report"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    # the child must get Ctrl+C as a terminal gives it: a process started with SIGINT ignored (as after
+    # an in-process Ray, or from a background shell job) inherits that, and Python then never raises
+    # KeyboardInterrupt
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ),
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert proc.stdout is not None
     first = json.loads(proc.stdout.readline())  # the first mission is stored: stop the sweep now
     assert first["done"] == 1
