@@ -94,6 +94,11 @@ def go_home(world: WorldModel, memory: ExplorationMemory, robot: Robot, reason: 
     return home
 
 
+def _way_home_field(robot: Robot) -> GeodesicField:
+    """Distances home through known free space as the map is now, on CheckPower's grid."""
+    return GeodesicField(robot.planner.validity, robot.home, coarsen=robot.params.home_coarsen)
+
+
 def _ahead(robot: Robot, points: list[np.ndarray]) -> list[np.ndarray]:
     """The waypoints of a way home that lie nearer home than the drone does now, by the way-home
     field's distance. phi4's route is found where GoHome began; when the straight attempt failed after
@@ -101,8 +106,7 @@ def _ahead(robot: Robot, points: list[np.ndarray]) -> list[np.ndarray]:
     behind the drone, and flying back to them emptied the battery (three medium mines of the corpus)."""
     if not points:
         return points
-    field = GeodesicField(robot.planner.validity, robot.home, coarsen=robot.params.home_coarsen)
-    distance = field.distance_at(np.vstack([np.asarray(robot.drone.position, dtype=np.float64)[None],
+    distance = _way_home_field(robot).distance_at(np.vstack([np.asarray(robot.drone.position, dtype=np.float64)[None],
                                             np.asarray(points, dtype=np.float64)]))
     here, theirs = float(distance[0]), distance[1:]
     if not np.isfinite(here):
@@ -135,8 +139,7 @@ def _field_points(robot: Robot) -> list[np.ndarray]:
     """The way home CheckPower priced: the field's shortest way through known free space from here,
     thinned to a waypoint every retrace_spacing_m (each leg planned by the motion planner). Where one
     long query home failed in a rough cave, short legs along this way succeed."""
-    field = GeodesicField(robot.planner.validity, robot.home, coarsen=robot.params.home_coarsen)
-    way = field.way_to_source(robot.drone.position)
+    way = _way_home_field(robot).way_to_source(robot.drone.position)
     return _thinned(list(way[1:]), robot.params.retrace_spacing_m, robot.home)
 
 

@@ -72,9 +72,9 @@ class SegmentParams:
     obscurant);
     `width_search_m`: how far from an interface the narrowest cross-section is searched;
     `chamber_tile_m`: a chamber longer than this along an axis is cut into tiles of this edge fixed to
-    the map (split.py; 0: chambers stay whole; the region tracker sets it from
-    `RegionParams.chamber_tile_m`), and a piece under `chamber_piece_min_share` of a whole
-    tile's volume joins the piece it touches most."""
+    the map (split.py; 0: chambers stay whole; None: the region tracker takes the sensor's range, so
+    that one viewpoint sees a piece whole, and `segment_states` alone keeps chambers whole), and a
+    piece under `chamber_piece_min_share` of a whole tile's volume joins the piece it touches most."""
 
     ring: RingParams = field(default_factory=RingParams)
     min_core_m3: float = 1.5
@@ -88,7 +88,7 @@ class SegmentParams:
     min_throat_m3: float = 0.3
     isolated_m3: float = 4.0
     alcove_m3: float = 15.0
-    chamber_tile_m: float = 0.0
+    chamber_tile_m: float | None = None
     chamber_piece_min_share: float = 0.1
 
 
@@ -376,7 +376,7 @@ def segment_states(states: np.ndarray, resolution_m: float, params: SegmentParam
     remap[keep] = np.arange(1, len(keep) + 1)
     labels = remap[labels]
     kept_shapes = [shapes[k - 1] for k in keep]
-    if params.chamber_tile_m > 0:
+    if params.chamber_tile_m:
         tile_vox = max(1, round(params.chamber_tile_m / resolution_m))
         split_chambers(labels, kept_shapes, tile_vox, np.zeros(3, np.int64) if grid_offset is None else grid_offset,
                        int(params.chamber_piece_min_share * tile_vox**3))

@@ -46,9 +46,8 @@ class RegionParams:
     openings within `opening_merge_m` are one; the probe of an opening lies `probe_m` behind it; a
     placeholder matches an opening within `placeholder_match_m`. `incremental`: reuse ray rings,
     entrance widths and opening widths where the map did not change within their reach (False:
-    recompute everything, the reference). `chamber_tile_m`: chambers longer than this are cut into
-    tiles of this edge (split.py); None: the sensor's range, so that one viewpoint sees a piece whole;
-    0: chambers stay whole."""
+    recompute everything, the reference). The tracker cuts chambers at tiles of the sensor's range
+    unless `segment.chamber_tile_m` says otherwise."""
 
     coarse_factor: int = 2
     segment: SegmentParams = field(default_factory=SegmentParams)
@@ -57,7 +56,6 @@ class RegionParams:
     probe_m: float = 1.0
     placeholder_match_m: float = 2.5
     incremental: bool = True
-    chamber_tile_m: float | None = None
 
 
 class RegionTracker:
@@ -70,8 +68,9 @@ class RegionTracker:
         self.robot_radius_m = robot_radius_m
         self.sensor_range_m = sensor_range_m
         self.params = params or RegionParams()
-        tile_m = sensor_range_m if self.params.chamber_tile_m is None else self.params.chamber_tile_m
-        self._segment_params = replace(self.params.segment, chamber_tile_m=float(tile_m))
+        segment = self.params.segment
+        self._segment_params = (segment if segment.chamber_tile_m is not None
+                                else replace(segment, chamber_tile_m=float(sensor_range_m)))
         self._graph = RegionGraph()
         self._labels = np.zeros((0, 0, 0), np.int32)
         self._coarse = np.zeros((0, 0, 0), np.int8)

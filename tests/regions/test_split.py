@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from test_regions_support import GridMap, carve, tunnel_x
 
-from explorer.regions import RegionParams, RegionTracker, RegionType, Shape
+from explorer.regions import RegionParams, RegionTracker, RegionType, SegmentParams, Shape
 from explorer.regions.split import split_chambers
 
 RES = 0.2
@@ -49,7 +49,7 @@ def test_a_hall_becomes_pieces_of_the_sensor_range_and_a_whole_hall_without_spli
     split = RegionTracker(GridMap(states, RES), robot_radius_m=0.3, sensor_range_m=10.0)
     split.update(np.array([20.0, 9.0, 3.0]), [], 0.0)
     whole = RegionTracker(GridMap(states, RES), robot_radius_m=0.3, sensor_range_m=10.0,
-                          params=RegionParams(chamber_tile_m=0.0))
+                          params=RegionParams(segment=SegmentParams(chamber_tile_m=0.0)))
     whole.update(np.array([20.0, 9.0, 3.0]), [], 0.0)
     assert len(_voids(whole)) == 1
     pieces = _voids(split)
