@@ -76,10 +76,14 @@ generated:
   - {size: small, seed: 103}
   - {size: small, seed: 104}
   - {size: small, seed: 105}
+  - {size: small, seed: 106}
   - {size: medium, seed: 201}
   - {size: medium, seed: 202}
   - {size: medium, seed: 203}
   - {size: medium, seed: 204}
+  - {size: medium, seed: 205}
+  - {size: medium, seed: 206}
+  - {size: medium, seed: 207}
   - {size: large, seed: 301}
   - {size: large, seed: 302}
   - {size: large, seed: 303}

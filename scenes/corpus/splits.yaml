@@ -7,6 +7,8 @@ tune:
   - gen-small-101
   - gen-small-102
   - gen-medium-201
+  - gen-medium-205
+  - gen-medium-206
   - gen-large-303
 report:
   - lava-tube-indian
@@ -15,8 +17,10 @@ report:
   - gen-small-103
   - gen-small-104
   - gen-small-105
+  - gen-small-106
   - gen-medium-202
   - gen-medium-203
   - gen-medium-204
+  - gen-medium-207
   - gen-large-301
   - gen-large-302
