@@ -116,7 +116,8 @@ class MissionPolicy:
     frontiers: FrontierParams = field(default_factory=FrontierParams)
     knowledge: KnowledgeParams = field(default_factory=KnowledgeParams)
     navigation: NavParams = field(default_factory=lambda: NavParams(reserve_s=20.0, home_coarsen=2,
-                                                                    planning_time_s=0.5))
+                                                                    planning_time_s=0.5,
+                                                                    home_reserve_fraction=0.25))
     world: WorldParams = field(default_factory=WorldParams)
     tour: TourParams = field(default_factory=TourParams)
     occupancy: OccupancyParams = field(default_factory=OccupancyParams)

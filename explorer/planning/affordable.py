@@ -54,12 +54,15 @@ def sure_refusal(kept: list[AffordablePart], here: np.ndarray, goal: np.ndarray,
     affordable when along + home(p) <= B (the metres the battery affords, as `affordable_part` counts
     them); the way home from p is at least home(goal) - d(p, goal) with the field's grid distance d at
     most grid_stretch times the path's s plus grid_slack_m, so s >= (L + home(goal) - B - slack) /
-    (1 + stretch), L >= the straight line."""
+    (1 + stretch), L >= the straight line. With a share f of the way home kept back, the way home
+    counts k = 1 + f times: s >= (L + k (home(goal) - slack) - B) / (1 + k stretch)."""
     if not kept or not np.isfinite(home_at_goal_m):
         return False
     straight_m = float(np.linalg.norm(goal - here))
     if params.power(battery_s, straight_m, home_at_goal_m, speed_mps).ok:
         return False
     afford_m = params.affordable_m(battery_s - params.part_margin_s, speed_mps)
-    short_at_least = (straight_m + home_at_goal_m - afford_m - params.grid_slack_m) / (1.0 + params.grid_stretch)
+    k = 1.0 + params.home_reserve_fraction
+    short_at_least = ((straight_m + k * (home_at_goal_m - params.grid_slack_m) - afford_m)
+                      / (1.0 + k * params.grid_stretch))
     return min(k.short_of_goal_m for k in kept) <= short_at_least

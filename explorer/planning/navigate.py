@@ -218,8 +218,17 @@ def _call_mp(flight: _Flight, goal: Goal) -> Generator[Event, None, PlanResult]:
 
 
 def _plan(flight: _Flight, goal: Goal) -> Generator[Event, None, PlanResult]:
-    """CallMP, and once more when the plan went round (see _goes_round); the shorter plan is kept."""
+    """CallMP up to `plan_tries` times while the plan is more than `retry_excess_m` longer than the
+    straight line (a shorter one may exist), and once more when the plan went round (see _goes_round);
+    the shortest plan is kept."""
     plan = yield from _call_mp(flight, goal)
+    straight_m = float(np.linalg.norm(goal.position - flight.robot.drone.position))
+    for _ in range(flight.params.plan_tries - 1):
+        if not plan.ok or plan.length_m <= straight_m + flight.params.retry_excess_m:
+            break
+        again = yield from _call_mp(flight, goal)
+        if again.ok and again.length_m < plan.length_m:
+            plan = again
     if plan.ok and _goes_round(flight.robot, plan, flight.params):
         again = yield from _call_mp(flight, goal)
         log.info("the plan went round (%.1f m); asked again: %s", plan.length_m,

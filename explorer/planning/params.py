@@ -15,6 +15,14 @@ class NavParams:
     scan_spacing_m:     metres flown between scans (None: max speed / the sensor's rate).
     reserve_s, reserve_fraction, allowance_s: what CheckPower keeps back on top of the way home
                         (seconds, a share of the battery, seconds).
+    home_reserve_fraction: and a share of the way home's own flight time, which grows with it: a way
+                        home crosses a map that still changes, and its re-plans and detours make it take
+                        longer than its estimate (see `power.py`), where a fixed reserve covers a short
+                        way home and not a long one. The mission's 0.25: on the tune split
+                        (gen-medium-206, tour) a way home's first plan was 1.28x CheckPower's estimate and
+                        its re-plans went round a loop, and the battery ran out on the way; 36 missions
+                        of six medium mines (three of them new seeds) flown with 0, 0.1 and 0.25 (and
+                        three plans home) all came home, 0.25 costing no coverage beyond the spread.
     planning_time_s:    OMPL's time limit per query (None: the planner's own, 0.5 s).
     check_power:        CheckPower on (off on the way home, which must be flown whatever it costs).
     home_coarsen:       grid coarsening of the way-home field (2: 0.4 m cells on a 0.2 m map).
@@ -44,6 +52,12 @@ class NavParams:
                         round_slack_m went round a loop, and is asked again once (mine-loops seed 1: 41 m
                         flown to a goal 6.9 m away by the valid voxels).
     homeward_planning_time_s: OMPL's time limit on the way home, where a failure strands the drone.
+    plan_tries, homeward_plan_tries: plans asked per (re-)plan, the shortest kept; on the way home more
+                        than one: RRT-Connect returns the first path its trees join, and a re-plan after
+                        a conflict took a 23 m detour on a 94 m way home (gen-medium-203), where a second
+                        query costs some 30 ms and the way home has no battery to spare.
+    retry_excess_m:     and only while the plan is more than this longer than the straight line (the
+                        way home's short legs along the field are not asked three times).
     retrace_spacing_m:  the ways home along CheckPower's field and along the flown trajectory are thinned
                         to a waypoint every this (metres).
     home_tolerance_m:   the drone is home within this distance of its home point (metres).
@@ -54,6 +68,7 @@ class NavParams:
     reserve_s: float = 30.0
     reserve_fraction: float = 0.0
     allowance_s: float = 0.0
+    home_reserve_fraction: float = 0.0
     planning_time_s: float | None = None
     check_power: bool = True
     home_coarsen: int = 1
@@ -70,18 +85,24 @@ class NavParams:
     round_factor: float = 2.0
     round_slack_m: float = 8.0
     homeward_planning_time_s: float = 2.0
+    plan_tries: int = 1
+    homeward_plan_tries: int = 3
+    retry_excess_m: float = 1.0
     retrace_spacing_m: float = 3.0
     home_tolerance_m: float = 0.5
 
     def power(self, battery_s: float, path_m: float, home_m: float, speed_mps: float) -> PowerEstimate:
         """CheckPower's estimate with these reserves: `path_m` then `home_m` at `speed_mps`."""
         return estimate_power(battery_s, path_m, home_m, speed_mps, self.reserve_s, self.reserve_fraction,
-                              self.allowance_s)
+                              self.allowance_s, self.home_reserve_fraction)
 
     def affordable_m(self, battery_s: float, speed_mps: float) -> float:
-        """Metres of flight (out and home together) the battery affords beyond the reserves, >= 0."""
+        """Metres of flight (out and home together) the battery affords beyond the reserves, >= 0 (the share
+        of the way home kept back is not counted: this is a bound from above, the way home's length
+        unknown here)."""
         return max(self.power(battery_s, 0.0, 0.0, speed_mps).margin_s * speed_mps, 0.0)
 
     def homeward(self) -> NavParams:
         """These parameters for the way home: no CheckPower, and more planning time."""
-        return replace(self, check_power=False, planning_time_s=self.homeward_planning_time_s)
+        return replace(self, check_power=False, planning_time_s=self.homeward_planning_time_s,
+                       plan_tries=self.homeward_plan_tries)

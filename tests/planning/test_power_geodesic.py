@@ -88,3 +88,13 @@ def test_the_way_to_the_source_follows_the_corridor_and_costs_what_the_field_say
     assert length == pytest.approx(field.distance_at(corner_end[None])[0], abs=1.0)
     assert np.all(validity.vmap.states_at(way) == FREE), "every cell of the way is known free"
     assert len(field.way_to_source(np.array([5.0, 7.0, 1.1]))) == 0, "the sealed chamber has no way"
+
+
+def test_a_share_of_the_way_home_is_kept_back():
+    # 40 out, 40 home, 10 fixed and a quarter of the way home: 100 s exactly
+    assert check_power(100.0, 40.0, 40.0, 1.0, reserve_s=10.0, home_reserve_fraction=0.25)
+    assert not check_power(100.0, 40.0, 41.0, 1.0, reserve_s=10.0, home_reserve_fraction=0.25)
+    est = estimate_power(100.0, 10.0, 60.0, 2.0, reserve_s=10.0, home_reserve_fraction=0.25)
+    assert est.home_s == pytest.approx(30.0) and est.reserve_s == pytest.approx(17.5)
+    assert not check_power(1e6, 1.0, np.inf, 1.0, home_reserve_fraction=0.25), "no known way home: refuse"
+    assert np.isfinite(estimate_power(1e6, 1.0, np.inf, 1.0).reserve_s), "0 x inf is not a reserve"
