@@ -16,7 +16,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from explorer.common.events import Event, MapUpdateEvent, PlanEvent
+from explorer.common.events import Event, MapUpdateEvent, PlanEvent, StatusEvent
+from explorer.common.results import Phase
 
 PACING_RADIUS_M = 1.0  # a flight whose goal is this close to an earlier flight's goal ...
 PACING_GAIN_M3 = 0.5  # ... and that added less than this to the known volume, is pacing
@@ -34,14 +35,18 @@ class Flight:
 
 
 def flights_from_events(events: Iterable[Event], same_goal_m: float = PACING_RADIUS_M) -> list[Flight]:
-    """The flights of a mission's events: a PlanEvent with an exact plan starts one, unless its goal is
-    within `same_goal_m` of the flight under way (a re-plan after a conflict continues that flight). The
-    known volume is read from the MapUpdateEvents."""
+    """The exploring flights of a mission's events: a PlanEvent with an exact plan starts one, unless its
+    goal is within `same_goal_m` of the flight under way (a re-plan after a conflict continues that
+    flight). The known volume is read from the MapUpdateEvents. The way home (from the StatusEvent that
+    says the drone is returning) is no exploring flight: it goes back through known space by design,
+    through the waypoints it was sent to on the way out."""
     known = 0.0
     goal: np.ndarray | None = None
     started_s, known_at_start = 0.0, 0.0
     out: list[Flight] = []
     for event in events:
+        if isinstance(event, StatusEvent) and event.phase == Phase.RETURNING:
+            break
         if isinstance(event, MapUpdateEvent):
             known = float(event.free_volume_m3 + event.occupied_volume_m3)
         elif isinstance(event, PlanEvent) and event.status == "EXACT":
@@ -145,7 +150,7 @@ def reachable_frontier_count(vmap, frontier_idx: np.ndarray, truth) -> int:
 def _observe(events: Iterator[Event]) -> Iterator[Event]:
     """Only the events pacing needs are kept (a scan event holds a point cloud)."""
     for event in events:
-        if isinstance(event, MapUpdateEvent | PlanEvent):
+        if isinstance(event, MapUpdateEvent | PlanEvent | StatusEvent):
             yield event
 
 

@@ -130,7 +130,7 @@ def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: SceneP
         pacing_count,
         reachable_frontier_count,
     )
-    from explorer.common.events import MapUpdateEvent, PlanEvent
+    from explorer.common.events import MapUpdateEvent, PlanEvent, StatusEvent
     from explorer.mission.config import MissionConfig
     from explorer.mission.mission import Mission
     from explorer.oracle import remember_oracle
@@ -145,7 +145,7 @@ def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: SceneP
     kept = []
     for event in mission.run():
         lines.append(json.dumps(_finite(_compact(event)), allow_nan=False))
-        if isinstance(event, MapUpdateEvent | PlanEvent):
+        if isinstance(event, MapUpdateEvent | PlanEvent | StatusEvent):
             kept.append(event)
     m = mission.metrics()
     values = m.to_dict()

@@ -12,7 +12,8 @@ import yaml
 
 from explorer.bench.corpus_bench import Flight, flights_from_events, pacing_count
 from explorer.cli import main
-from explorer.common.events import MapUpdateEvent, PlanEvent
+from explorer.common.events import MapUpdateEvent, PlanEvent, StatusEvent
+from explorer.common.results import Phase
 from explorer.scene.loader import BUNDLED_SCENES_DIR
 
 
@@ -28,6 +29,20 @@ def test_flights_take_their_gain_from_the_map_updates() -> None:
     flights = flights_from_events(events)
     assert [f.goal for f in flights] == [(1.0, 0.0, 0.0), (5.0, 0.0, 0.0)]
     assert [round(f.gain_m3, 3) for f in flights] == [22.0, 1.0]
+
+
+def test_the_way_home_is_no_exploring_flight() -> None:
+    """GoHome flies back through the waypoints of the way out, for no gain by design: its flights are
+    not counted (they made 5 of the 6 pacing flights of a SubT tunnel mission)."""
+    events = [MapUpdateEvent(0.0, free_volume_m3=10.0, occupied_volume_m3=2.0),
+              PlanEvent(1.0, status="EXACT", goal=np.array([1.0, 0.0, 0.0])),
+              MapUpdateEvent(2.0, free_volume_m3=30.0, occupied_volume_m3=4.0),
+              StatusEvent(3.0, phase=Phase.RETURNING, message="going home (explored)"),
+              PlanEvent(3.5, status="EXACT", goal=np.array([1.2, 0.0, 0.0])),
+              MapUpdateEvent(4.0, free_volume_m3=30.0, occupied_volume_m3=4.0),
+              PlanEvent(5.0, status="EXACT", goal=np.array([0.0, 0.0, 0.0]))]
+    flights = flights_from_events(events)
+    assert [f.goal for f in flights] == [(1.0, 0.0, 0.0)] and pacing_count(flights) == 0
 
 
 def test_pacing_is_a_return_to_an_old_goal_for_nothing() -> None:
