@@ -62,7 +62,7 @@ def sure_refusal(kept: list[AffordablePart], here: np.ndarray, goal: np.ndarray,
     if params.power(battery_s, straight_m, home_at_goal_m, speed_mps).ok:
         return False
     afford_m = params.affordable_m(battery_s - params.part_margin_s, speed_mps)
-    k = 1.0 + params.home_reserve_fraction
-    short_at_least = ((straight_m + k * (home_at_goal_m - params.grid_slack_m) - afford_m)
-                      / (1.0 + k * params.grid_stretch))
-    return min(k.short_of_goal_m for k in kept) <= short_at_least
+    home_weight = 1.0 + params.home_reserve_fraction
+    short_at_least = ((straight_m + home_weight * (home_at_goal_m - params.grid_slack_m) - afford_m)
+                      / (1.0 + home_weight * params.grid_stretch))
+    return min(part.short_of_goal_m for part in kept) <= short_at_least
