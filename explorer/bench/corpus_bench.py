@@ -96,6 +96,7 @@ class CorpusRow:
     pacing_count: int = 0
     feasible_m3: float = 0.0
     wall_time_s: float = 0.0
+    path_over_oracle: float | None = None  # the flown path over the full-knowledge oracle's tour (scoring)
     error: str = ""
     extra: dict = field(default_factory=dict)  # "flights": [[x, y, z, time_s, gain_m3]], to recount pacing
 
@@ -187,6 +188,7 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     row.path_length_m, row.exploration_time_s, row.battery_left_s = m.path_length_m, m.exploration_time_s, \
         m.battery_left_s
     row.flights, row.pacing_count = len(flights), pacing_count(flights)
+    row.path_over_oracle = m.path_over_oracle
     row.extra = {"flights": [[*f.goal, f.time_s, f.gain_m3] for f in flights]}
     row.feasible_m3 = float(truth.feasible_free_volume_m3)
     row.wall_time_s = time.perf_counter() - t0

@@ -14,36 +14,49 @@ from explorer.bench.corpus_bench import EARLY_COVERAGE, CorpusRow
 CSV_FIELDS = ("scene", "split", "strategy", "seed", "coverage", "end_reason", "explored_early",
               "frontier_voxels_left", "frontier_voxels_reachable", "returned_home", "hazards_entered",
               "entered_infeasible", "path_length_m", "exploration_time_s", "battery_left_s", "flights",
-              "pacing_count", "feasible_m3", "wall_time_s", "error")
+              "pacing_count", "feasible_m3", "wall_time_s", "path_over_oracle", "error")
 _HEADER = ("| scene | split | strategy | coverage | end | frontier left (reachable) | home | hazards | "
-           "path m | time s | pacing | flights |")
+           "path m | path / oracle | time s | pacing | flights |")
 
 
 def _row_md(r: CorpusRow) -> str:
     if r.error:
-        return f"| {r.scene} | {r.split} | {r.strategy} | - | error: {r.error} | - | - | - | - | - | - | - |"
+        return f"| {r.scene} | {r.split} | {r.strategy} | - | error: {r.error} | - | - | - | - | - | - | - | - |"
     end = r.end_reason + (" (early)" if r.explored_early else "")
     hazards = str(r.hazards_entered) + (" +infeasible" if r.entered_infeasible else "")
     return (f"| {r.scene} | {r.split} | {r.strategy} | {r.coverage:.3f} | {end} | {r.frontier_voxels_left} "
             f"({r.frontier_voxels_reachable}) | {'yes' if r.returned_home else 'NO'} | {hazards} | "
-            f"{r.path_length_m:.0f} | {r.exploration_time_s:.0f} | {r.pacing_count} | {r.flights} |")
+            f"{r.path_length_m:.0f} | {_ratio(r.path_over_oracle)} | {r.exploration_time_s:.0f} | {r.pacing_count} | "
+            f"{r.flights} |")
+
+
+def _ratio(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f}"
 
 
 def summary_lines(rows: list[CorpusRow]) -> list[str]:
     """Per split and strategy: missions, median and least coverage, how many reached 0.95, ended home,
-    ended `explored` early, entered a hazard, and the pacing flights in all."""
+    ended `explored` early, entered a hazard, the pacing flights in all, and the median and largest path
+    over the oracle's tour."""
     lines = ["| split | strategy | missions | median coverage | least | >= 0.95 | home | explored early | "
-             "hazard entered | pacing (sum) |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "hazard entered | pacing (sum) | path / oracle: median | most |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     keys = sorted({(r.split, r.strategy) for r in rows if not r.error})
     for split, strategy in keys:
         group = [r for r in rows if r.split == split and r.strategy == strategy and not r.error]
         cov = [r.coverage for r in group]
+        ratios = [r.path_over_oracle for r in group if r.path_over_oracle is not None]
         lines.append(f"| {split} | {strategy} | {len(group)} | {statistics.median(cov):.3f} | {min(cov):.3f} | "
                      f"{sum(c >= EARLY_COVERAGE for c in cov)} | {sum(r.returned_home for r in group)} | "
                      f"{sum(r.explored_early for r in group)} | "
                      f"{sum(r.hazards_entered > 0 or r.entered_infeasible for r in group)} | "
-                     f"{sum(r.pacing_count for r in group)} |")
+                     f"{sum(r.pacing_count for r in group)} | {_ratio(_median(ratios))} | "
+                     f"{_ratio(max(ratios, default=None))} |")
     return lines
+
+
+def _median(values: list[float]) -> float | None:
+    return statistics.median(values) if values else None
 
 
 def table_markdown(rows: list[CorpusRow], title: str = "Corpus benchmark") -> str:
@@ -55,7 +68,8 @@ def table_markdown(rows: list[CorpusRow], title: str = "Corpus benchmark") -> st
              "could have flown to and looked into). `(early)`: ended "
              f"`explored` below {EARLY_COVERAGE} coverage or with reachable frontier left. Pacing: flights whose "
              "goal lies within 1 m of an earlier flight's goal and that gained under 0.5 m3 of known volume "
-             "(re-plans towards the goal under way belong to its flight).",
+             "(re-plans towards the goal under way belong to its flight; the way home is not counted). Path / "
+             "oracle: the flown path over the full-knowledge oracle's tour of the scene (docs/oracle.md).",
              "", "## Summary", "", *summary_lines(rows), "", "## Missions", "", _HEADER,
              "|" + "---|" * (_HEADER.count("|") - 1)]
     lines += [_row_md(r) for r in rows]

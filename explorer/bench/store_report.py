@@ -11,6 +11,7 @@ in `failed.md` and left out of the medians.
 from __future__ import annotations
 
 import json
+import math
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,7 +76,16 @@ def to_corpus_row(row: dict, split: str) -> CorpusRow:
                      exploration_time_s=row["exploration_time_s"], battery_left_s=row["battery_left_s"],
                      flights=int(row["flights"]), pacing_count=int(row["pacing_count"]),
                      feasible_m3=row["feasible_m3"], wall_time_s=row["wall_time_s"],
+                     path_over_oracle=_finite_or_none(row.get("path_over_oracle")),
                      extra={"flights": json.loads(row.get("flights_json") or "[]")})
+
+
+def _finite_or_none(value: object) -> float | None:
+    """A stored ratio, or None where the store has none (no oracle: NaN or null)."""
+    if value is None:
+        return None
+    number = float(value)  # type: ignore[arg-type]
+    return number if math.isfinite(number) else None
 
 
 def oracle_tours(store: ResultsStore) -> dict[str, OracleTour | None]:

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
-from explorer.bench.corpus_bench import Flight, flights_from_events, pacing_count
+from explorer.bench.corpus_bench import CorpusRow, Flight, flights_from_events, pacing_count
+from explorer.bench.corpus_report import summary_lines, table_markdown
 from explorer.cli import main
 from explorer.common.events import MapUpdateEvent, PlanEvent, StatusEvent
 from explorer.common.results import Phase
@@ -78,3 +79,16 @@ def test_a_tiny_corpus_bench_writes_its_table(tmp_path: Path, monkeypatch, capsy
     # frontier voxels stay at the portal and against the walls, but none borders unseen feasible space
     assert int(rows[0]["frontier_voxels_left"]) > 0 and int(rows[0]["frontier_voxels_reachable"]) == 0
     shutil.rmtree(out)
+
+
+def test_the_corpus_summary_gives_the_path_over_the_oracles_tour() -> None:
+    rows = [CorpusRow("a", "report", "tour", coverage=0.99, end_reason="explored", returned_home=True,
+                      path_over_oracle=1.2),
+            CorpusRow("b", "report", "tour", coverage=0.98, end_reason="explored", returned_home=True,
+                      path_over_oracle=1.8),
+            CorpusRow("c", "report", "tour", coverage=0.97, end_reason="explored", returned_home=True,
+                      path_over_oracle=1.4),
+            CorpusRow("d", "report", "tour", coverage=0.97, end_reason="explored", returned_home=True)]
+    row = summary_lines(rows)[2]
+    assert row.startswith("| report | tour | 4 |") and row.endswith("| 1.40 | 1.80 |")
+    assert "| 1.20 |" in table_markdown(rows) and "| - |" in table_markdown(rows)  # no oracle: a dash
