@@ -30,7 +30,7 @@ FactRows = dict[str, list[str]]
 _BASE_INPUT = (("fdim", 2), ("loc", 2), ("region", 6), ("home", 1), ("conn", 2), ("cost", 3), ("dist", 2),
                ("unreachable", 1), ("battery_pct", 1), ("worth", 2), ("flown", 1), ("query", 1))
 _ROUTE_INPUT = (("route_cost", 2), ("route_parent", 2))
-_TOUR_INPUT = (("tcost", 3), ("tworth", 2), ("afford", 1), ("nn", 2))
+_TOUR_INPUT = (("tcost", 3), ("tworth", 2), ("afford", 1), ("nn", 2), ("tkept", 2))
 
 
 def _feeder_rule(name: str, arity: int) -> str:

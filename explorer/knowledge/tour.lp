@@ -10,6 +10,8 @@
 %   afford(M)         under a budget: the battery affords M cm of flight beyond its reserve; the tour
 %                     then visits the regions worth the most that still let the drone come home.
 %   nn(A, B)          a nearest-neighbour tour, where the solver starts its search.
+%   tkept(A, K)       under a budget: the share of A's way home that CheckPower keeps back (cm), which
+%                     the tour must afford on top when it goes home from A.
 
 % ---- base: the candidates --------------------------------------------------------------------------
 % Every region phi1 finds safe (unexplored, clear, not flammable, wide enough, not avoided, not
@@ -20,7 +22,7 @@ tour_safe(X) :- query(tour), open(X), vis(X, clear), gas(X, notFlammable), fsize
 tcand(X) :- tour_safe(X), dist(X, _), worth(X, _).
 
 #program tour.
-#defined tcost/3.  #defined tworth/2.  #defined afford/1.  #defined nn/2.
+#defined tcost/3.  #defined tworth/2.  #defined afford/1.  #defined nn/2.  #defined tkept/2.
 budgeted :- afford(_).
 { visit(X) } :- tcand(X), budgeted.
 visit(X) :- tcand(X), not budgeted.
@@ -35,7 +37,7 @@ reached(B) :- reached(A), next(A, B).
 :- vnode(X), not reached(X).
 
 % Under a budget: the way round and home must fit what the battery affords (orienteering).
-:- afford(M), #sum { C, A, B : next(A, B), tcost(A, B, C) } > M.
+:- afford(M), #sum { C, A, B : next(A, B), tcost(A, B, C); K, A, kept : next(A, tour_end), tkept(A, K) } > M.
 #maximize { W@2, X : visit(X), tworth(X, W) }.
 #minimize { C@1, A, B : next(A, B), tcost(A, B, C) }.
 #heuristic next(A, B) : nn(A, B). [10, true]

@@ -54,12 +54,15 @@ class TourCosts:
     candidates; `home_m` each candidate's way home; `robot_home_m` the drone's. The drone's way to each
     candidate is fMinDist (RegionCosts.robot_to_region_m). `afford_m`: what the battery affords beyond
     its reserve; when a tour of every candidate would not fit it, the tour becomes an orienteering one,
-    the most frontier worth within it (None: no limit)."""
+    the most frontier worth within it (None: no limit). `home_reserve_fraction`: the share of the last
+    leg home that CheckPower keeps back on top (NavParams), counted against `afford_m` too, so that the
+    tour keeps only what CheckPower will let the drone fly."""
 
     between: Callable[[list[str]], np.ndarray]
     home_m: Callable[[list[str]], np.ndarray]
     robot_home_m: float
     afford_m: float | None = None
+    home_reserve_fraction: float = 0.0
 
 
 class TourPlanner:
@@ -128,9 +131,13 @@ class TourPlanner:
         legs = list(zip(path[:-1], path[1:], strict=True))
         rows: FactRows = {"tcost/3": tcost, "nn/2": [f"{names[a]},{names[b]}" for a, b in legs],
                           "tworth/2": [f"{c},{metres_to_cm(costs.frontier_worth_m.get(c, 0.0))}" for c in candidates]}
-        nn_m = float(sum(m[a, b] for a, b in legs))
+        share = tour.home_reserve_fraction
+        nn_m = float(sum(m[a, b] for a, b in legs)) + share * float(m[legs[-1]])
         if tour.afford_m is not None and nn_m > tour.afford_m:  # not everything fits: orienteering
             rows["afford/1"] = [str(metres_to_cm(tour.afford_m))]
+            if share > 0:
+                rows["tkept/2"] = [f"{names[i]},{metres_to_cm(share * m[i, k + 1])}" for i in range(k + 1)
+                                   if np.isfinite(m[i, k + 1])]
         return rows
 
     def _search(self, ctl: clingo.Control) -> tuple[list[clingo.Symbol], bool]:

@@ -68,4 +68,5 @@ def tour_costs(graph: SemanticGraph, costs: RegionCosts, robot: Robot) -> TourCo
         d, ids = network_distances(graph, costs, [here])
         robot_home_m = float(d[0, ids.index(home)])
     afford_m = robot.params.affordable_m(robot.drone.battery_remaining_s, robot.drone.max_speed_mps)
-    return TourCosts(between=between, home_m=home_m, robot_home_m=robot_home_m, afford_m=afford_m)
+    return TourCosts(between=between, home_m=home_m, robot_home_m=robot_home_m, afford_m=afford_m,
+                     home_reserve_fraction=robot.params.home_reserve_fraction)

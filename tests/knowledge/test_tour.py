@@ -58,3 +58,15 @@ def test_no_candidate_no_tour():
     graph, costs, between, home_m = _line(1)
     decision = TourPlanner(Reasoner()).plan(graph, costs, TourCosts(between, home_m, robot_home_m=0.0))
     assert decision.chosen is None and decision.route == []
+
+
+def test_under_a_budget_the_tour_affords_the_share_of_the_way_home_kept_back():
+    # rgn3 is 20 m out: 40 m there and home fits 41 m, but not with a quarter of the last leg home kept
+    # (rgn3 last: 5 m more; rgn3 then rgn2: 2.5 m more)
+    graph, costs, between, home_m = _line(5)
+    costs.frontier_worth_m["rgn3"] = 50.0
+    plain = TourPlanner(Reasoner()).plan(graph, costs, TourCosts(between, home_m, 0.0, afford_m=41.0))
+    kept = TourPlanner(Reasoner()).plan(graph, costs, TourCosts(between, home_m, 0.0, afford_m=41.0,
+                                                                home_reserve_fraction=0.25))
+    assert "rgn3" in plain.route and "rgn3" not in kept.route
+    assert kept.route[1:] == ["rgn2"]  # 10 out, 10 home and 2.5 kept: 22.5 m
