@@ -61,6 +61,25 @@ def flights_from_events(events: Iterable[Event], same_goal_m: float = PACING_RAD
     return out
 
 
+PLATEAU_GAIN = 0.005  # coverage gained over a stretch of the mission below which it is a plateau
+
+
+def longest_plateau_s(curve: Iterable[tuple[float, float]], min_gain: float = PLATEAU_GAIN) -> float:
+    """The longest stretch of a coverage curve ((time_s, coverage) pairs, time ascending) over which
+    coverage rose by less than `min_gain`: the drone flew without seeing anything new. Some of it is
+    the flight between two regions; the longest one says how long the worst such flight was. The
+    curve counts up to its last gain: the way home after it sees nothing new by design."""
+    points = np.asarray(list(curve), dtype=np.float64).reshape(-1, 2)
+    if len(points) < 2:
+        return 0.0
+    t, coverage = points[:, 0], np.maximum.accumulate(points[:, 1])
+    end = int(np.searchsorted(coverage, coverage[-1], side="left")) + 1
+    t, coverage = t[:end], coverage[:end]
+    # for each start, the last sample still within min_gain of it (coverage only grows)
+    last = np.searchsorted(coverage, coverage + min_gain, side="left") - 1
+    return float(np.max(t[last] - t))
+
+
 def pacing_count(flights: list[Flight], radius_m: float = PACING_RADIUS_M, gain_m3: float = PACING_GAIN_M3) -> int:
     """Flights whose goal lies within `radius_m` of an earlier flight's goal and that gained less than
     `gain_m3` of known volume: the drone went back to where it had already been sent, for nothing.
@@ -97,6 +116,7 @@ class CorpusRow:
     feasible_m3: float = 0.0
     wall_time_s: float = 0.0
     path_over_oracle: float | None = None  # the flown path over the full-knowledge oracle's tour (scoring)
+    longest_plateau_s: float | None = None  # the longest stretch without a coverage gain (longest_plateau_s)
     error: str = ""
     extra: dict = field(default_factory=dict)  # "flights": [[x, y, z, time_s, gain_m3]], to recount pacing
 
@@ -189,6 +209,7 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
         m.battery_left_s
     row.flights, row.pacing_count = len(flights), pacing_count(flights)
     row.path_over_oracle = m.path_over_oracle
+    row.longest_plateau_s = longest_plateau_s(m.coverage_curve)
     row.extra = {"flights": [[*f.goal, f.time_s, f.gain_m3] for f in flights]}
     row.feasible_m3 = float(truth.feasible_free_volume_m3)
     row.wall_time_s = time.perf_counter() - t0

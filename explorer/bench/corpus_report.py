@@ -14,19 +14,20 @@ from explorer.bench.corpus_bench import EARLY_COVERAGE, CorpusRow
 CSV_FIELDS = ("scene", "split", "strategy", "seed", "coverage", "end_reason", "explored_early",
               "frontier_voxels_left", "frontier_voxels_reachable", "returned_home", "hazards_entered",
               "entered_infeasible", "path_length_m", "exploration_time_s", "battery_left_s", "flights",
-              "pacing_count", "feasible_m3", "wall_time_s", "path_over_oracle", "error")
+              "pacing_count", "feasible_m3", "wall_time_s", "path_over_oracle", "longest_plateau_s", "error")
 _HEADER = ("| scene | split | strategy | coverage | end | frontier left (reachable) | home | hazards | "
-           "path m | path / oracle | time s | pacing | flights |")
+           "path m | path / oracle | time s | longest plateau s | pacing | flights |")
 
 
 def _row_md(r: CorpusRow) -> str:
     if r.error:
-        return f"| {r.scene} | {r.split} | {r.strategy} | - | error: {r.error} | - | - | - | - | - | - | - | - |"
+        return f"| {r.scene} | {r.split} | {r.strategy} | - | error: {r.error} | - | - | - | - | - | - | - | - | - |"
     end = r.end_reason + (" (early)" if r.explored_early else "")
     hazards = str(r.hazards_entered) + (" +infeasible" if r.entered_infeasible else "")
     return (f"| {r.scene} | {r.split} | {r.strategy} | {r.coverage:.3f} | {end} | {r.frontier_voxels_left} "
             f"({r.frontier_voxels_reachable}) | {'yes' if r.returned_home else 'NO'} | {hazards} | "
-            f"{r.path_length_m:.0f} | {_ratio(r.path_over_oracle)} | {r.exploration_time_s:.0f} | {r.pacing_count} | "
+            f"{r.path_length_m:.0f} | {_ratio(r.path_over_oracle)} | {r.exploration_time_s:.0f} | "
+            f"{'-' if r.longest_plateau_s is None else f'{r.longest_plateau_s:.0f}'} | {r.pacing_count} | "
             f"{r.flights} |")
 
 
@@ -69,7 +70,8 @@ def table_markdown(rows: list[CorpusRow], title: str = "Corpus benchmark") -> st
              f"`explored` below {EARLY_COVERAGE} coverage or with reachable frontier left. Pacing: flights whose "
              "goal lies within 1 m of an earlier flight's goal and that gained under 0.5 m3 of known volume "
              "(re-plans towards the goal under way belong to its flight; the way home is not counted). Path / "
-             "oracle: the flown path over the full-knowledge oracle's tour of the scene (docs/oracle.md).",
+             "oracle: the flown path over the full-knowledge oracle's tour of the scene (docs/oracle.md). Longest "
+             "plateau: the longest stretch of the mission over which coverage rose by less than 0.005.",
              "", "## Summary", "", *summary_lines(rows), "", "## Missions", "", _HEADER,
              "|" + "---|" * (_HEADER.count("|") - 1)]
     lines += [_row_md(r) for r in rows]

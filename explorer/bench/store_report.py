@@ -63,7 +63,9 @@ def to_metrics(row: dict, curve: dict | None) -> Metrics:
     return m
 
 
-def to_corpus_row(row: dict, split: str) -> CorpusRow:
+def to_corpus_row(row: dict, split: str, curve: dict | None = None) -> CorpusRow:
+    from explorer.bench.corpus_bench import longest_plateau_s
+
     name = row["scene"].split(":", 1)[-1]
     if row["status"] != "ok":
         return CorpusRow(scene=name, split=split, strategy=row["strategy"], seed=int(row["seed"]), error=row["error"])
@@ -77,6 +79,8 @@ def to_corpus_row(row: dict, split: str) -> CorpusRow:
                      flights=int(row["flights"]), pacing_count=int(row["pacing_count"]),
                      feasible_m3=row["feasible_m3"], wall_time_s=row["wall_time_s"],
                      path_over_oracle=_finite_or_none(row.get("path_over_oracle")),
+                     longest_plateau_s=None if not curve else longest_plateau_s(
+                         zip(curve["curve_time_s"], curve["curve_coverage"], strict=True)),
                      extra={"flights": json.loads(row.get("flights_json") or "[]")})
 
 
@@ -142,7 +146,8 @@ def write_store_report(store: ResultsStore, out: Path | None = None, version: st
     corpus = [r for r in rows if r["scene"].startswith("corpus:") and r["budget"] == "none"]
     if corpus:
         splits = _splits()
-        table, results = write_corpus_outputs(out, [to_corpus_row(r, splits.get(r["scene"][7:], "-")) for r in corpus])
+        corpus_rows = [to_corpus_row(r, splits.get(r["scene"][7:], "-"), curves.get(r["key"])) for r in corpus]
+        table, results = write_corpus_outputs(out, corpus_rows)
         files += [table, results]
     out.mkdir(parents=True, exist_ok=True)
     lines = [f"# Failed missions ({len(failed)})", "", f"Code version {version}.", ""]

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-from explorer.bench.corpus_bench import CorpusRow, Flight, flights_from_events, pacing_count
+from explorer.bench.corpus_bench import CorpusRow, Flight, flights_from_events, longest_plateau_s, pacing_count
 from explorer.bench.corpus_report import summary_lines, table_markdown
 from explorer.cli import main
 from explorer.common.events import MapUpdateEvent, PlanEvent, StatusEvent
@@ -92,3 +92,11 @@ def test_the_corpus_summary_gives_the_path_over_the_oracles_tour() -> None:
     row = summary_lines(rows)[2]
     assert row.startswith("| report | tour | 4 |") and row.endswith("| 1.40 | 1.80 |")
     assert "| 1.20 |" in table_markdown(rows) and "| - |" in table_markdown(rows)  # no oracle: a dash
+
+
+def test_the_longest_plateau_is_the_longest_stretch_without_a_coverage_gain() -> None:
+    curve = [(0, 0.0), (10, 0.3), (20, 0.302), (50, 0.304), (60, 0.5), (70, 0.9), (75, 0.9), (80, 0.901)]
+    assert longest_plateau_s(curve) == 40.0  # 10 s to 50 s: +0.004
+    assert longest_plateau_s(curve, min_gain=0.0015) == 10.0  # 70 s to 80 s: +0.001; 10-20 s gains 0.002
+    assert longest_plateau_s([(0, 0.5)]) == 0.0
+    assert longest_plateau_s([(0, 0.0), (10, 0.5), (200, 0.5)]) == 0.0, "the way home after the last gain"
