@@ -89,8 +89,9 @@ def assemble(scene: Scene, config: MissionConfig) -> tuple[WorldModel, Explorati
                             time_limit_s=policy.navigation.planning_time_s or 0.5, seed=config.seed,
                             deterministic=config.think_time_s is not None)
     planner.validity = HazardAwareValidity(planner.validity, world.hazards, world.no_go)
+    commands = OperatorCommands(max_steps=policy.explore.step_cap(spec.endurance_s))
     robot = Robot(drone=drone, sensor=sensor, clock=MissionClock(config.think_time_s), planner=planner, home=home,
-                  params=policy.navigation, commands=OperatorCommands(max_steps=policy.explore.max_steps))
+                  params=policy.navigation, commands=commands)
     return world, ExplorationMemory(goals=GoalMemory(radius_m=policy.frontiers.banned_goal_radius_m)), robot
 
 

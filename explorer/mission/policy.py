@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -30,7 +31,11 @@ class ExploreParams:
         from where the drone can fly (voxels straddling a rough wall, blind cones, range-noise specks),
         and the goal it flew to is no goal again. Explore runs until its region has no usable frontier
         left, and a mission until its map has none (explorer/mission/completion.py).
-    max_steps: a hard cap on a mission's steps (decisions and flights), so that any mission ends.
+    max_steps, steps_per_endurance_min: a hard cap on a mission's steps (decisions and flights), so that
+        any mission ends: max_steps, or steps_per_endurance_min per minute of the drone's endurance when
+        that is more. A fixed 400 stopped nearest-frontier at 0.83-0.85 coverage on both large mines of
+        the corpus's report split (1 km of tunnels, a step per short flight: 400 steps in 1,455 s, one
+        every 3.6 s); 30 a minute is a step every 2 s of battery.
     """
 
     max_goals_per_region: int = 40
@@ -38,6 +43,11 @@ class ExploreParams:
     min_gain_m3: float = 0.5
     min_rate_m3_s: float = 0.5
     max_steps: int = 400
+    steps_per_endurance_min: float = 30.0
+
+    def step_cap(self, endurance_s: float) -> int:
+        """The most steps a mission with `endurance_s` seconds of battery may take."""
+        return max(self.max_steps, math.ceil(self.steps_per_endurance_min * endurance_s / 60.0))
 
 
 @dataclass(frozen=True)

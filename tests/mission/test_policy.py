@@ -31,3 +31,9 @@ def test_policies_are_frozen():
     policy = MissionPolicy()
     with pytest.raises(dataclasses.FrozenInstanceError):
         policy.explore.max_steps = 1  # type: ignore[misc]
+
+
+def test_the_step_cap_grows_with_the_battery() -> None:
+    explore = MissionPolicy().explore
+    assert explore.step_cap(300.0) == explore.max_steps == 400  # a short mission keeps the floor
+    assert explore.step_cap(3600.0) == 1800  # an hour's battery: a step every 2 s
