@@ -21,8 +21,8 @@ from explorer.bench.store import ResultsStore
 STRATEGIES = ("tour", "frontier", "nearest")
 
 
-def budget_rows(store: ResultsStore) -> tuple[list[str], list[dict]]:
-    """The Markdown lines of the comparison, and the budgeted missions it read."""
+def budget_rows(store: ResultsStore) -> list[str]:
+    """The Markdown lines of the comparison."""
     missions = [r for r in store.rows() if r["budget"] != "none" and r["status"] == "ok"]
     by: dict[tuple, dict[str, dict]] = defaultdict(dict)
     for r in missions:
@@ -43,7 +43,7 @@ def budget_rows(store: ResultsStore) -> tuple[list[str], list[dict]]:
     lines += ["", f"{problems} scene-budgets: `tour` explored at least 1.2x `frontier`'s volume in {over_frontier}, "
               f"at least `nearest`'s in {over_nearest} (target: 80 % each). {home} of {len(missions)} missions "
               f"came home; {hazards} entered a hazard."]
-    return lines, missions
+    return lines
 
 
 def main() -> None:
@@ -51,7 +51,7 @@ def main() -> None:
     parser.add_argument("store", type=Path)
     parser.add_argument("--out", type=Path, default=None, help="write the table here too (Markdown)")
     args = parser.parse_args()
-    lines, _ = budget_rows(ResultsStore(args.store))
+    lines = budget_rows(ResultsStore(args.store))
     text = "\n".join(lines) + "\n"
     print(text, end="")
     if args.out is not None:

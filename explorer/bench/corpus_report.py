@@ -27,12 +27,13 @@ def _row_md(r: CorpusRow) -> str:
     return (f"| {r.scene} | {r.split} | {r.strategy} | {r.coverage:.3f} | {end} | {r.frontier_voxels_left} "
             f"({r.frontier_voxels_reachable}) | {'yes' if r.returned_home else 'NO'} | {hazards} | "
             f"{r.path_length_m:.0f} | {_ratio(r.path_over_oracle)} | {r.exploration_time_s:.0f} | "
-            f"{'-' if r.longest_plateau_s is None else f'{r.longest_plateau_s:.0f}'} | {r.pacing_count} | "
+            f"{_ratio(r.longest_plateau_s, '.0f')} | {r.pacing_count} | "
             f"{r.flights} |")
 
 
-def _ratio(value: float | None) -> str:
-    return "-" if value is None else f"{value:.2f}"
+def _ratio(value: float | None, spec: str = ".2f") -> str:
+    """A measure that a mission may lack (no oracle, no curve): a dash then."""
+    return "-" if value is None else format(value, spec)
 
 
 def summary_lines(rows: list[CorpusRow]) -> list[str]:

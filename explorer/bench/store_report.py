@@ -11,14 +11,14 @@ in `failed.md` and left out of the medians.
 from __future__ import annotations
 
 import json
-import math
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
-from explorer.bench.corpus_bench import CorpusRow
+from explorer.bench.corpus_bench import CorpusRow, longest_plateau_s
 from explorer.bench.store import ResultsStore
 from explorer.errors import UserError
+from explorer.export import finite_json
 from explorer.mission.metrics import Metrics
 from explorer.oracle import OracleTour
 
@@ -64,8 +64,6 @@ def to_metrics(row: dict, curve: dict | None) -> Metrics:
 
 
 def to_corpus_row(row: dict, split: str, curve: dict | None = None) -> CorpusRow:
-    from explorer.bench.corpus_bench import longest_plateau_s
-
     name = row["scene"].split(":", 1)[-1]
     if row["status"] != "ok":
         return CorpusRow(scene=name, split=split, strategy=row["strategy"], seed=int(row["seed"]), error=row["error"])
@@ -78,18 +76,10 @@ def to_corpus_row(row: dict, split: str, curve: dict | None = None) -> CorpusRow
                      exploration_time_s=row["exploration_time_s"], battery_left_s=row["battery_left_s"],
                      flights=int(row["flights"]), pacing_count=int(row["pacing_count"]),
                      feasible_m3=row["feasible_m3"], wall_time_s=row["wall_time_s"],
-                     path_over_oracle=_finite_or_none(row.get("path_over_oracle")),
+                     path_over_oracle=finite_json(row.get("path_over_oracle")),
                      longest_plateau_s=None if not curve else longest_plateau_s(
                          zip(curve["curve_time_s"], curve["curve_coverage"], strict=True)),
                      extra={"flights": json.loads(row.get("flights_json") or "[]")})
-
-
-def _finite_or_none(value: object) -> float | None:
-    """A stored ratio, or None where the store has none (no oracle: NaN or null)."""
-    if value is None:
-        return None
-    number = float(value)  # type: ignore[arg-type]
-    return number if math.isfinite(number) else None
 
 
 def oracle_tours(store: ResultsStore) -> dict[str, OracleTour | None]:
