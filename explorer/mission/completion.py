@@ -13,18 +13,20 @@ the decision says so.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Generator
 from dataclasses import dataclass, field
 from enum import StrEnum
 
 import numpy as np
 
+from explorer.common.clock import ComputeKind, compute_time
 from explorer.common.events import DecisionEvent, Event
 from explorer.common.results import EndReason, NavResult
 from explorer.mapping import FrontierCluster
 from explorer.mission.frontier_goals import note_failure, note_unaffordable, seen_close_up
 from explorer.mission.memory import ExplorationMemory
-from explorer.mission.network import update_regions
+from explorer.mission.network import region_anchor_points, update_regions
 from explorer.mission.policy import MissionPolicy
 from explorer.mission.progress import FlightGain
 from explorer.planning import GeodesicField, NavGoal, NavOutcome, Robot, ValidityChecker, cluster_target, navigate
@@ -86,12 +88,13 @@ def _unresolvable(world: WorldModel, memory: ExplorationMemory, cluster: Frontie
             or memory.goals.is_banned(centroid))
 
 
-def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot,
-                      policy: MissionPolicy) -> FrontierReport:
+def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,
+                      field: GeodesicField | None = None) -> FrontierReport:
     """Every frontier cluster of the map now, by fate (see FrontierFate). Reachability is a grid field
-    over the planner's valid voxels (clearance and no-fly zones) from the drone; a cluster it does not
-    reach is out of reach by the drone's clearance, or reachable only through a no-fly zone when a
-    field without the zones reaches it."""
+    over the planner's valid voxels (clearance and no-fly zones) from the drone (`field`, when the
+    caller has one of the map as it is now); a cluster it does not reach is out of reach by the
+    drone's clearance, or reachable only through a no-fly zone when a field without the zones reaches
+    it."""
     report = FrontierReport()
     v_fov = robot.sensor.spec.v_fov_deg
     knowledge = policy.knowledge
@@ -114,8 +117,7 @@ def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot
     if not pending:
         return report
     targets = np.stack([t for _, t in pending])
-    field_ = GeodesicField(robot.planner.validity, robot.drone.position, coarsen=knowledge.cost_field_coarsen,
-                           snap_radius_m=knowledge.cost_field_snap_m)
+    field_ = field or drone_field(robot, policy)
     distance = field_.distance_at(targets)
     unreached = ~np.isfinite(distance)
     through_zones = np.zeros(len(pending), bool)
@@ -136,20 +138,29 @@ def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot
     return report
 
 
+def drone_field(robot: Robot, policy: MissionPolicy) -> GeodesicField:
+    """The grid field of path lengths from the drone through the planner's valid voxels, as fMinDist's."""
+    knowledge = policy.knowledge
+    return GeodesicField(robot.planner.validity, robot.drone.position, coarsen=knowledge.cost_field_coarsen,
+                         snap_radius_m=knowledge.cost_field_snap_m)
+
+
 def sweep_step(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,
-               report: FrontierReport, why: str) -> Generator[Event, None, NavResult | None]:
+               report: FrontierReport, why: str, sentence: str | None = None
+               ) -> Generator[Event, None, NavResult | None]:
     """The strategy would stop (`why`), but `report` holds goals: fly to the nearest of them by path,
-    saying so in a DecisionEvent. Returns the flight's result (None: no goal). A goal the planner
-    cannot reach is set aside; one CheckPower refuses is banned (the battery only goes down)."""
+    saying so in a DecisionEvent (its `sentence`, by default what is left and that the drone goes on).
+    Returns the flight's result (None: no goal). A goal the planner cannot reach is set aside; one
+    CheckPower refuses is banned (the battery only goes down)."""
     if not report.goals:
         return None
     cluster, distance_m = report.goals[0]
     memory.sweeps += 1
     yield DecisionEvent(robot.clock.time_s, formula="sweep", chosen=f"frontier {cluster.id}", explanation={
         "formula": "sweep", "why": why,
-        "sentence": (f"{why}; but {report.clusters[FrontierFate.GOAL]} frontier cluster(s) "
-                     f"({report.voxels[FrontierFate.GOAL]} voxels) remain that the drone can reach and see: "
-                     f"flying to the nearest, {distance_m:.1f} m away"),
+        "sentence": sentence or (f"{why}; but {report.clusters[FrontierFate.GOAL]} frontier cluster(s) "
+                                 f"({report.voxels[FrontierFate.GOAL]} voxels) remain that the drone can reach "
+                                 f"and see: flying to the nearest, {distance_m:.1f} m away"),
         "frontier_left": report.to_dict(),
         "candidates": [{"cluster": int(c.id), "path_m": d, "centroid": np.asarray(c.centroid).tolist()}
                        for c, d in report.goals[:10]]})
@@ -157,6 +168,30 @@ def sweep_step(world: WorldModel, memory: ExplorationMemory, robot: Robot, polic
     outcome = yield from navigate(world, robot, NavGoal(region_type=None, clusters=[cluster]))
     note_goal_outcome(world, memory, outcome, cluster, gain.stale(policy.explore))
     return outcome.result
+
+
+def pick_up_on_the_way(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,
+                       ahead: list[str], next_region: str) -> Generator[Event, None, NavResult | None]:
+    """Before flying to `next_region`, the first of the regions still `ahead` on a tour: a frontier the
+    drone can reach and see that none of those regions holds (left in a region explored before it
+    grew, or in one the rules set aside) and that is nearer by path than `next_region` is flown to
+    first. Left for later, it is what the final sweep flies back for across the mine. Returns the
+    flight's result, or None when there is no such frontier nearer."""
+    t0 = compute_time()
+    field_ = drone_field(robot, policy)
+    held = {c.id for rid in ahead for c in world.regions.frontiers_of(rid)}
+    report = classify_frontier(world, memory, robot, policy, field_)
+    report.goals = [(c, d) for c, d in report.goals if c.id not in held]
+    region = world.regions.regions.get(next_region)
+    next_m = float(np.min(field_.distance_at(region_anchor_points(world, region)))) if region else math.inf
+    robot.think(ComputeKind.REASONING, compute_time() - t0)
+    if not report.goals or report.goals[0][1] >= next_m:
+        return None
+    distance_m = report.goals[0][1]
+    why = f"a frontier no region ahead holds is nearer than {next_region}"
+    sentence = (f"on the way to {next_region} ({next_m:.1f} m away): first the frontier {distance_m:.1f} m away "
+                f"that none of the regions ahead holds, instead of flying back for it at the end")
+    return (yield from sweep_step(world, memory, robot, policy, report, why, sentence))
 
 
 def complete_exploration(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,

@@ -18,7 +18,7 @@ from explorer.common.events import DecisionEvent, Event, StatusEvent
 from explorer.common.results import EndReason, ExploreResult, NavResult, Phase
 from explorer.knowledge import Decision, Reasoner, TourPlanner
 from explorer.log import get_logger
-from explorer.mission.completion import classify_frontier, sweep_step
+from explorer.mission.completion import classify_frontier, drone_field, pick_up_on_the_way, sweep_step
 from explorer.mission.costs import region_costs
 from explorer.mission.explore import explore, mark_seen_regions
 from explorer.mission.frontier_goals import frontier_worth_m, note_failure, usable_by_region, usable_clusters
@@ -27,7 +27,7 @@ from explorer.mission.network import current_region, region_anchor_points, updat
 from explorer.mission.policy import MissionPolicy
 from explorer.mission.progress import FlightGain
 from explorer.mission.tour_costs import tour_costs
-from explorer.planning import NavGoal, Robot, expand_map, navigate
+from explorer.planning import GeodesicField, NavGoal, Robot, expand_map, navigate
 from explorer.regions import RegionType
 from explorer.world import WorldModel
 
@@ -111,10 +111,12 @@ _LEFT_BECAUSE = {ExploreResult.UNREACHABLE: "no frontier of it can be reached; g
 
 
 def semantic_strategy(world: WorldModel, memory: ExplorationMemory, robot: Robot, reasoner: Reasoner,
-                      policy: MissionPolicy, tour: TourPlanner | None = None) -> Generator[Event, None, EndReason]:
+                      policy: MissionPolicy, tour: TourPlanner | None = None,
+                      pick_up: bool = False) -> Generator[Event, None, EndReason]:
     """Algorithm 3 with Explore (Algorithm 2); returns why exploration ended. With a `tour` planner the
     next region is the first of the tour through every candidate (strategy `tour`), planned anew at
-    every decision, instead of NextBestRgn's phi2 / phi3."""
+    every decision, instead of NextBestRgn's phi2 / phi3. With `pick_up`, a frontier that no region
+    on the way holds and that is nearer than the next region is flown to first (`pick_up_on_the_way`)."""
     yield from initial_scans(world, robot)
     yield from update_regions(world, memory, robot, policy.knowledge)  # InitGraph
     if world.graph is None:
@@ -133,16 +135,21 @@ def semantic_strategy(world: WorldModel, memory: ExplorationMemory, robot: Robot
                                   message=f"{region_id}: {_LEFT_BECAUSE[res]}")
         yield from update_regions(world, memory, robot, policy.knowledge)
         decision = yield from decide(world, memory, robot, reasoner, policy, tour=tour)
+        flown: EndReason | NavResult | None = None
         if decision.chosen is None:
             flown = yield from _no_candidate(world, memory, robot, decision, policy)
-            if isinstance(flown, EndReason):
-                return flown
+        elif pick_up:
+            flown = yield from _pick_up_first(world, memory, robot, policy, decision)
+        if isinstance(flown, EndReason):
+            return flown
+        if flown is not None:  # a flight to a frontier or an inspection instead of a region
             refusals += flown is NavResult.BATTERY_LIMIT
             if refusals >= policy.explore.max_battery_refusals:
                 return EndReason.BUDGET
             region_id = None
             continue
         target = decision.chosen
+        assert target is not None
         result = yield from go_to_region(world, memory, robot, target, policy)
         if result is NavResult.ABORTED:
             robot.commands.abort_now()
@@ -155,6 +162,19 @@ def semantic_strategy(world: WorldModel, memory: ExplorationMemory, robot: Robot
             continue
         yield from update_regions(world, memory, robot, policy.knowledge)
         region_id = region_to_explore(world, memory, target)
+
+
+def _pick_up_first(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,
+                   decision: Decision) -> Generator[Event, None, NavResult | None]:
+    """A frontier left behind that is nearer than the decision's region, flown to first
+    (`pick_up_on_the_way`; the regions ahead are the decision's route past the drone's region)."""
+    assert decision.chosen is not None
+    here = world.graph.robot_region if world.graph is not None else None
+    ahead = [r for r in decision.route if r != here] or [decision.chosen]
+    picked = yield from pick_up_on_the_way(world, memory, robot, policy, ahead, decision.chosen)
+    if picked is NavResult.ABORTED:
+        robot.commands.abort_now()
+    return picked
 
 
 def _no_candidate(world: WorldModel, memory: ExplorationMemory, robot: Robot, decision: Decision,
@@ -205,21 +225,38 @@ def inspectable(decision: Decision) -> list[str]:
             if rejections and all(r.unknown_reading for r in rejections)]
 
 
+def nearest_anchor(world: WorldModel, region_ids: list[str], field: GeodesicField) -> tuple[str, np.ndarray]:
+    """The region of `region_ids` whose anchor point (an entrance, or its centroid) is nearest the drone
+    by path through known free space (`field`, from the drone), and that point; by the straight line
+    when the field reaches none (the flight then says why it cannot get there). The straight line
+    ranks an entrance beyond a wall as near, however far round the tunnels it is."""
+    here = field.source
+    options = []
+    for rid in region_ids:
+        anchors = region_anchor_points(world, world.regions.regions[rid])
+        by_path = field.distance_at(anchors)
+        straight = np.linalg.norm(anchors - here, axis=1)
+        best = int(np.argmin(by_path)) if np.isfinite(by_path).any() else int(np.argmin(straight))
+        options.append((float(by_path[best]), float(straight[best]), rid, anchors[best]))
+    _, _, rid, point = min(options, key=lambda o: (o[0], o[1]))
+    return rid, point
+
+
 def inspect_unknown_hazards(world: WorldModel, memory: ExplorationMemory, robot: Robot, decision: Decision,
                             policy: MissionPolicy) -> Generator[Event, None, Inspection]:
     """The gas detector reads only a few metres: before giving up on a region whose gas (or vision)
     is unknown, fly towards its entrance, without entering, so the sensors can tell. Each region is
-    inspected at most `inspections_per_region` times."""
+    inspected at most `inspections_per_region` times, the nearest by path first. Inspections come
+    before the frontiers left: a region behind an unknown reading may hold a whole branch, a frontier
+    left is mostly a crumb (with the frontiers near the drone first, missions on the tune split flew up
+    to a third farther)."""
     limit = policy.knowledge.inspections_per_region
     todo = [rid for rid in inspectable(decision)
             if memory.inspections[rid] < limit and rid in world.regions.regions and rid not in memory.unreachable]
     if not todo:
         return Inspection.NOTHING_TO_INSPECT
-    anchors = {rid: region_anchor_points(world, world.regions.regions[rid]) for rid in todo}
-    here = robot.drone.position
-    rid = min(todo, key=lambda r: float(np.min(np.linalg.norm(anchors[r] - here, axis=1))))
+    rid, target = nearest_anchor(world, todo, drone_field(robot, policy))
     memory.inspections[rid] += 1
-    target = anchors[rid][int(np.argmin(np.linalg.norm(anchors[rid] - here, axis=1)))]
     yield StatusEvent(robot.clock.time_s, phase=Phase.INSPECTING,
                       message=f"{rid}: hazard values unknown; approaching its entrance to sense them",
                       current_region=current_region(world))

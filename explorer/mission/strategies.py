@@ -46,7 +46,7 @@ STRATEGY_REGISTRY: dict[str, Strategy] = {s.name: s for s in (
     Strategy("tour", "beyond the paper: clingo plans the tour through every candidate region (phi1 keeps "
                      "its safety rules), re-planned at every decision; under a budget, the most it can see",
              lambda world, memory, robot, policy, reasoner: semantic_strategy(
-                 world, memory, robot, reasoner, policy, tour=TourPlanner(reasoner, policy.tour)),
+                 world, memory, robot, reasoner, policy, tour=TourPlanner(reasoner, policy.tour), pick_up=True),
              reasons_home=True),
 )}
 

@@ -1,0 +1,57 @@
+"""Frontiers left behind are picked up on the way: a frontier that no region ahead on the tour holds
+is flown to first when it is nearer than the next region."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from explorer.common.results import NavResult
+from explorer.mission import Mission, MissionConfig
+from explorer.mission.completion import classify_frontier, pick_up_on_the_way
+from explorer.mission.high_level import initial_scans
+from explorer.mission.network import update_regions
+from explorer.scene import load_scene
+
+
+def _started(scene_name: str = "tjunction") -> Mission:
+    """A mission after its first scans at the start, with its regions."""
+    mission = Mission(load_scene(scene_name), MissionConfig(strategy="tour", think_time_s=0.05))
+    list(initial_scans(mission.world, mission.robot))
+    update_regions(mission.world, mission.memory, mission.robot, mission.config.policy.knowledge)
+    return mission
+
+
+def _run(gen):
+    """Drive a mission generator to its end: (events, returned value)."""
+    events = []
+    while True:
+        try:
+            events.append(next(gen))
+        except StopIteration as stop:
+            return events, stop.value
+
+
+def test_no_pick_up_when_the_regions_ahead_hold_every_frontier():
+    mission = _started()
+    world = mission.world
+    ahead = list(world.regions.regions)
+    before = mission.robot.drone.position.copy()
+    events, result = _run(pick_up_on_the_way(world, mission.memory, mission.robot, mission.config.policy,
+                                             ahead, ahead[0]))
+    assert result is None and not [e for e in events if e.kind == "decision"]
+    assert np.array_equal(mission.robot.drone.position, before)
+
+
+def test_a_frontier_no_region_ahead_holds_is_flown_to_first_when_nearer():
+    mission = _started()
+    world, policy = mission.world, mission.config.policy
+    goals = classify_frontier(world, mission.memory, mission.robot, policy).goals
+    assert goals
+    nearest, _ = goals[0]
+    # The next region is one that does not exist any more (as far as can be): every goal is nearer.
+    events, result = _run(pick_up_on_the_way(world, mission.memory, mission.robot, policy, [], "rgn-gone"))
+    decisions = [e for e in events if e.kind == "decision"]
+    assert result is NavResult.EXECUTED
+    assert decisions[0].formula == "sweep" and decisions[0].chosen == f"frontier {nearest.id}"
+    assert decisions[0].explanation["sentence"].startswith("on the way to rgn-gone")
+    assert mission.memory.sweeps == 1
