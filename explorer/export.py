@@ -7,24 +7,12 @@ mission flies, by explorer.recording."""
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from explorer.common.jsonable import finite_json
 from explorer.knowledge import graph_to_facts, graph_to_json, write_graphml
-
-
-def finite_json(value: Any) -> Any:
-    """`value` (dicts, lists, tuples, numbers) with NaN and infinities replaced by None: JSON has neither,
-    and `json.dumps` would write `NaN` / `Infinity`, which JSON readers refuse."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: finite_json(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [finite_json(v) for v in value]
-    return value
 
 
 def _json(value: Any, **kwargs: Any) -> str:

@@ -7,12 +7,12 @@ Everything here is a pure function: no I/O, no threads, no viser handles.
 from __future__ import annotations
 
 import json
-import math
 from typing import Any
 
 import numpy as np
 
 from explorer.common.events import DecisionEvent, Event, ScanEvent
+from explorer.common.jsonable import finite_json
 from explorer.recording.view import region_label, region_state
 from explorer.scene.model import Scene
 
@@ -49,17 +49,6 @@ def scene_detail(name: str, origin: str, scene: Scene, volumes: Any | None) -> s
 
 
 # -- events and mission state ------------------------------------------------------------------------
-
-
-def finite_json(value: Any) -> Any:
-    """JSON has no NaN/inf: they become None."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: finite_json(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [finite_json(v) for v in value]
-    return value
 
 
 def event_to_stream(event: Event) -> dict[str, Any]:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import gzip
 import json
-import math
 import socket
 import time
 from dataclasses import dataclass, field
@@ -22,6 +21,7 @@ import numpy as np
 from explorer.bench.scene_ref import SceneRef, rebuild
 from explorer.bench.store import METRIC_COLUMNS, code_version, git_describe, mission_key
 from explorer.bench.sweep import MissionJob, parse_budget
+from explorer.common.jsonable import finite_json
 from explorer.errors import UserError
 from explorer.sim.ground_truth import GroundTruth
 
@@ -109,16 +109,6 @@ def _compact(event: Any) -> dict[str, Any]:
     return event.to_dict()
 
 
-def _finite(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite(v) for v in value]
-    return value
-
-
 def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: ScenePrep, backend: str,
                 payload: dict[str, bytes] | None = None) -> MissionOutcome:
     """Fly `job` in `ref`'s scene with the shared `truth` and oracle; raises on failure (the backend
@@ -144,7 +134,7 @@ def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: SceneP
     lines: list[str] = []
     kept = []
     for event in mission.run():
-        lines.append(json.dumps(_finite(_compact(event)), allow_nan=False))
+        lines.append(json.dumps(finite_json(_compact(event)), allow_nan=False))
         if isinstance(event, MapUpdateEvent | PlanEvent | StatusEvent):
             kept.append(event)
     m = mission.metrics()
@@ -168,4 +158,4 @@ def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: SceneP
              "track_t": track[:, 0].tolist(), "track_x": track[:, 1].tolist(), "track_y": track[:, 2].tolist(),
              "track_z": track[:, 3].tolist()}
     recording = gzip.compress(("\n".join(lines) + "\n").encode(), compresslevel=6)
-    return MissionOutcome(_finite(row), curve, recording)
+    return MissionOutcome(finite_json(row), curve, recording)

@@ -17,8 +17,8 @@ from pathlib import Path
 
 from explorer.bench.corpus_bench import CorpusRow, longest_plateau_s
 from explorer.bench.store import ResultsStore
+from explorer.common.jsonable import finite_json
 from explorer.errors import UserError
-from explorer.export import finite_json
 from explorer.mission.metrics import Metrics
 from explorer.oracle import OracleTour
 

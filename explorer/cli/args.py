@@ -22,7 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NoReturn
 
-from explorer.export import finite_json
+from explorer.common.jsonable import finite_json
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -43,6 +43,7 @@ from explorer.common.events import (
     ScanEvent,
     StatusEvent,
 )
+from explorer.common.jsonable import finite_json
 from explorer.knowledge import graph_to_json
 from explorer.log import get_logger
 from explorer.recording import foxglove_msgs as fx
@@ -67,18 +68,8 @@ class RecorderParams:
     compression_level: int = 0
 
 
-def _finite(value: Any) -> Any:
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
-    return value
-
-
 def _json(value: Any) -> bytes:
-    return json.dumps(_finite(value), separators=(",", ":"), allow_nan=False).encode()
+    return json.dumps(finite_json(value), separators=(",", ":"), allow_nan=False).encode()
 
 
 def status_of(state: Any) -> dict[str, Any]:
