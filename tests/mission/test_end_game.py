@@ -1,5 +1,6 @@
-"""Frontiers left behind are picked up on the way: a frontier that no region ahead on the tour holds
-is flown to first when it is nearer than the next region."""
+"""What is left, in a sensible order: a frontier that no region ahead on the tour holds is flown to
+first when it is nearer than the next region, and the region inspected for an unknown reading is the
+nearest by path."""
 
 from __future__ import annotations
 
@@ -7,9 +8,9 @@ import numpy as np
 
 from explorer.common.results import NavResult
 from explorer.mission import Mission, MissionConfig
-from explorer.mission.completion import classify_frontier, pick_up_on_the_way
-from explorer.mission.high_level import initial_scans
-from explorer.mission.network import update_regions
+from explorer.mission.completion import classify_frontier, drone_field, pick_up_on_the_way
+from explorer.mission.high_level import initial_scans, nearest_anchor
+from explorer.mission.network import region_anchor_points, update_regions
 from explorer.scene import load_scene
 
 
@@ -55,3 +56,15 @@ def test_a_frontier_no_region_ahead_holds_is_flown_to_first_when_nearer():
     assert decisions[0].formula == "sweep" and decisions[0].chosen == f"frontier {nearest.id}"
     assert decisions[0].explanation["sentence"].startswith("on the way to rgn-gone")
     assert mission.memory.sweeps == 1
+
+
+def test_the_region_inspected_is_the_nearest_by_path():
+    mission = _started()
+    world = mission.world
+    field = drone_field(mission.robot, mission.config.policy)
+    ids = list(world.regions.regions)
+    by_path = {rid: float(np.min(field.distance_at(region_anchor_points(world, world.regions.regions[rid]))))
+               for rid in ids}
+    rid, point = nearest_anchor(world, ids, field)
+    assert by_path[rid] == min(by_path.values())
+    assert float(field.distance_at(point[None])[0]) == by_path[rid]
