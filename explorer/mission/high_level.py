@@ -248,8 +248,7 @@ def inspect_unknown_hazards(world: WorldModel, memory: ExplorationMemory, robot:
     is unknown, fly towards its entrance, without entering, so the sensors can tell. Each region is
     inspected at most `inspections_per_region` times, the nearest by path first. Inspections come
     before the frontiers left: a region behind an unknown reading may hold a whole branch, a frontier
-    left is mostly a crumb (with the frontiers near the drone first, missions on the tune split flew up
-    to a third farther)."""
+    left is mostly a crumb."""
     limit = policy.knowledge.inspections_per_region
     todo = [rid for rid in inspectable(decision)
             if memory.inspections[rid] < limit and rid in world.regions.regions and rid not in memory.unreachable]
