@@ -26,12 +26,12 @@ def _row_md(r: CorpusRow) -> str:
     hazards = str(r.hazards_entered) + (" +infeasible" if r.entered_infeasible else "")
     return (f"| {r.scene} | {r.split} | {r.strategy} | {r.coverage:.3f} | {end} | {r.frontier_voxels_left} "
             f"({r.frontier_voxels_reachable}) | {'yes' if r.returned_home else 'NO'} | {hazards} | "
-            f"{r.path_length_m:.0f} | {_ratio(r.path_over_oracle)} | {r.exploration_time_s:.0f} | "
-            f"{_ratio(r.longest_plateau_s, '.0f')} | {r.pacing_count} | "
+            f"{r.path_length_m:.0f} | {_optional(r.path_over_oracle)} | {r.exploration_time_s:.0f} | "
+            f"{_optional(r.longest_plateau_s, '.0f')} | {r.pacing_count} | "
             f"{r.flights} |")
 
 
-def _ratio(value: float | None, spec: str = ".2f") -> str:
+def _optional(value: float | None, spec: str = ".2f") -> str:
     """A measure that a mission may lack (no oracle, no curve): a dash then."""
     return "-" if value is None else format(value, spec)
 
@@ -52,8 +52,8 @@ def summary_lines(rows: list[CorpusRow]) -> list[str]:
                      f"{sum(c >= EARLY_COVERAGE for c in cov)} | {sum(r.returned_home for r in group)} | "
                      f"{sum(r.explored_early for r in group)} | "
                      f"{sum(r.hazards_entered > 0 or r.entered_infeasible for r in group)} | "
-                     f"{sum(r.pacing_count for r in group)} | {_ratio(_median(ratios))} | "
-                     f"{_ratio(max(ratios, default=None))} |")
+                     f"{sum(r.pacing_count for r in group)} | {_optional(_median(ratios))} | "
+                     f"{_optional(max(ratios, default=None))} |")
     return lines
 
 

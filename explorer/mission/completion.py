@@ -88,6 +88,23 @@ def _unresolvable(world: WorldModel, memory: ExplorationMemory, cluster: Frontie
             or memory.goals.is_banned(centroid))
 
 
+def _fate_before_reach(world: WorldModel, memory: ExplorationMemory, cluster: FrontierCluster, policy: MissionPolicy,
+                       v_fov_deg: float, excluded: set[int]) -> FrontierFate | None:
+    """A cluster's fate by what the map says of it alone (None: a goal if the drone can reach it)."""
+    if cluster.id in excluded:
+        return FrontierFate.NOT_PLANNED
+    if _is_small(cluster, policy):
+        return FrontierFate.SMALL
+    if _unresolvable(world, memory, cluster, policy, v_fov_deg):
+        return FrontierFate.UNRESOLVABLE
+    hazards = world.hazards
+    centroid = np.asarray(cluster.centroid, dtype=np.float64)
+    margin_m = hazards.margin_m + policy.frontiers.hazard_clearance_m
+    if not hazards.empty and hazards.too_close(centroid[None], margin_m)[0]:
+        return FrontierFate.NO_FLY
+    return None
+
+
 def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,
                       field: GeodesicField | None = None) -> FrontierReport:
     """Every frontier cluster of the map now, by fate (see FrontierFate). Reachability is a grid field
@@ -102,18 +119,11 @@ def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot
     pending: list[tuple[FrontierCluster, np.ndarray]] = []
     excluded = world.frontiers.excluded_ids
     for cluster in world.frontiers.clusters:
-        centroid = np.asarray(cluster.centroid, dtype=np.float64)
-        if cluster.id in excluded:
-            report.add(FrontierFate.NOT_PLANNED, cluster)
-        elif _is_small(cluster, policy):
-            report.add(FrontierFate.SMALL, cluster)
-        elif _unresolvable(world, memory, cluster, policy, v_fov):
-            report.add(FrontierFate.UNRESOLVABLE, cluster)
-        elif not hazards.empty and hazards.too_close(
-                centroid[None], hazards.margin_m + policy.frontiers.hazard_clearance_m)[0]:
-            report.add(FrontierFate.NO_FLY, cluster)
-        else:
+        fate = _fate_before_reach(world, memory, cluster, policy, v_fov, excluded)
+        if fate is None:
             pending.append((cluster, cluster_target(cluster, world.vmap)))
+        else:
+            report.add(fate, cluster)
     if not pending:
         return report
     targets = np.stack([t for _, t in pending])
@@ -180,18 +190,38 @@ def pick_up_on_the_way(world: WorldModel, memory: ExplorationMemory, robot: Robo
     t0 = compute_time()
     field_ = drone_field(robot, policy)
     held = {c.id for rid in ahead for c in world.regions.frontiers_of(rid)}
-    report = classify_frontier(world, memory, robot, policy, field_)
-    report.goals = [(c, d) for c, d in report.goals if c.id not in held]
     region = world.regions.regions.get(next_region)
     next_m = float(np.min(field_.distance_at(region_anchor_points(world, region)))) if region else math.inf
+    report = None
+    if _goal_nearer(world, memory, robot, policy, field_, held, next_m):  # the whole report only then
+        report = classify_frontier(world, memory, robot, policy, field_)
+        report.goals = [(c, d) for c, d in report.goals if c.id not in held]
     robot.think(ComputeKind.REASONING, compute_time() - t0)
-    if not report.goals or report.goals[0][1] >= next_m:
+    if report is None or not report.goals:
         return None
     distance_m = report.goals[0][1]
     why = f"a frontier no region ahead holds is nearer than {next_region}"
     sentence = (f"on the way to {next_region} ({next_m:.1f} m away): first the frontier {distance_m:.1f} m away "
                 f"that none of the regions ahead holds, instead of flying back for it at the end")
     return (yield from sweep_step(world, memory, robot, policy, report, why, sentence))
+
+
+def _goal_nearer(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,
+                 field: GeodesicField, held: set[int], limit_m: float) -> bool:
+    """Whether some frontier goal (as classify_frontier would call it) outside `held` lies nearer than
+    `limit_m` by `field`: the cheap tests and the path length first, the costly ones (wall skin, seen
+    close up) only for the clusters near enough, nearest first, up to the first goal. At most
+    decisions there is none, and classifying the whole map's frontier at every decision took `tour`'s
+    thinking from 1.9 to 4.1 % of a large mine's mission."""
+    excluded = world.frontiers.excluded_ids
+    near = [c for c in world.frontiers.clusters
+            if c.id not in held and c.id not in excluded and not _is_small(c, policy)]
+    if not near:
+        return False
+    distance = field.distance_at(np.stack([cluster_target(c, world.vmap) for c in near]))
+    v_fov = robot.sensor.spec.v_fov_deg
+    return any(_fate_before_reach(world, memory, near[i], policy, v_fov, excluded) is None
+               for i in np.argsort(distance, kind="stable") if np.isfinite(distance[i]) and distance[i] < limit_m)
 
 
 def complete_exploration(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,

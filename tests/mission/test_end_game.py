@@ -12,6 +12,7 @@ from explorer.mission.completion import classify_frontier, drone_field, pick_up_
 from explorer.mission.high_level import initial_scans, nearest_anchor
 from explorer.mission.network import region_anchor_points, update_regions
 from explorer.scene import load_scene
+from tests.drive import drive
 
 
 def _started(scene_name: str = "tjunction") -> Mission:
@@ -22,22 +23,12 @@ def _started(scene_name: str = "tjunction") -> Mission:
     return mission
 
 
-def _run(gen):
-    """Drive a mission generator to its end: (events, returned value)."""
-    events = []
-    while True:
-        try:
-            events.append(next(gen))
-        except StopIteration as stop:
-            return events, stop.value
-
-
 def test_no_pick_up_when_the_regions_ahead_hold_every_frontier():
     mission = _started()
     world = mission.world
     ahead = list(world.regions.regions)
     before = mission.robot.drone.position.copy()
-    events, result = _run(pick_up_on_the_way(world, mission.memory, mission.robot, mission.config.policy,
+    events, result = drive(pick_up_on_the_way(world, mission.memory, mission.robot, mission.config.policy,
                                              ahead, ahead[0]))
     assert result is None and not [e for e in events if e.kind == "decision"]
     assert np.array_equal(mission.robot.drone.position, before)
@@ -50,7 +41,7 @@ def test_a_frontier_no_region_ahead_holds_is_flown_to_first_when_nearer():
     assert goals
     nearest, _ = goals[0]
     # The next region is one that does not exist any more (as far as can be): every goal is nearer.
-    events, result = _run(pick_up_on_the_way(world, mission.memory, mission.robot, policy, [], "rgn-gone"))
+    events, result = drive(pick_up_on_the_way(world, mission.memory, mission.robot, policy, [], "rgn-gone"))
     decisions = [e for e in events if e.kind == "decision"]
     assert result is NavResult.EXECUTED
     assert decisions[0].formula == "sweep" and decisions[0].chosen == f"frontier {nearest.id}"

@@ -22,6 +22,7 @@ from explorer.planning import (
 from explorer.scene import load_scene
 from explorer.sim.drone import Drone
 from explorer.world import WorldModel
+from tests.drive import drive
 
 
 def _mapped(name: str):
@@ -70,11 +71,6 @@ def test_navigate_flies_the_tjunction_collision_free(tjunction):
     robot = Robot(drone=Drone(start, scene.robot), sensor=sensor, clock=MissionClock(think_time_s=0.1),
                   planner=planner, home=start.copy(), params=NavParams(scan_spacing_m=0.5))
     gen = navigate(WorldModel.create(vmap, scene.robot.radius_m, scene.sensor.range_m), robot, goal)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            out = stop.value
-            break
+    _, out = drive(gen)
     assert out.result is NavResult.EXECUTED, out.message
     assert mesh_distance(scene, densify(out.flown, 0.02)).min() >= scene.robot.radius_m

@@ -42,19 +42,10 @@ from explorer.scene.model import RobotSpec
 from explorer.sim.drone import Drone
 from explorer.sim.sensor import ToFSensor
 from explorer.world import WorldModel
+from tests.drive import drive
 
 RADIUS = 0.3
 START = np.array([1.0, 1.0, 1.2])
-
-
-def run(gen):
-    """Drive a navigate generator; returns (events, outcome)."""
-    events = []
-    while True:
-        try:
-            events.append(next(gen))
-        except StopIteration as stop:
-            return events, stop.value
 
 
 @dataclass
@@ -65,7 +56,7 @@ class Flight:
     robot: Robot
 
     def go(self, goal):
-        return run(navigate(self.world, self.robot, goal))
+        return drive(navigate(self.world, self.robot, goal))
 
 
 def make_ctx(vmap, sensor, start=START, endurance_s=900.0, **params) -> Flight:
@@ -275,7 +266,7 @@ def test_expand_map_scans_in_place_and_keeps_the_snapshot_in_step(corridor):
     _, vmap, sensor = corridor
     ctx = make_ctx(vmap, sensor)
     ctx.robot.planner.validity.snapshot()
-    events, update = run(expand_map(ctx.world, ctx.robot))
+    events, update = drive(expand_map(ctx.world, ctx.robot))
     assert [type(e) for e in events][:2] == [ScanEvent, MapUpdateEvent]
     assert ctx.robot.log.stats.scans == 1 and ctx.robot.drone.path_length_m == 0.0
     assert update.changed_voxels == 0 or ctx.robot.planner.validity._dirty  # noted for the next snapshot
