@@ -35,23 +35,33 @@ class Flight:
 
 
 def flights_from_events(events: Iterable[Event], same_goal_m: float = PACING_RADIUS_M) -> list[Flight]:
-    """The exploring flights of a mission's events: a PlanEvent with an exact plan starts one, unless its
-    goal is within `same_goal_m` of the flight under way (a re-plan after a conflict continues that
-    flight). The known volume is read from the MapUpdateEvents. The way home (from the StatusEvent that
-    says the drone is returning) is no exploring flight: it goes back through known space by design,
-    through the waypoints it was sent to on the way out."""
+    """The exploring flights of a mission's events: one per Navigate call, from its first exact plan
+    (`PlanEvent.call_plan` tells a call's first plan from the retries and re-plans that continue it,
+    whose goal a re-plan may have moved; events without it fall back to the goal: a plan within
+    `same_goal_m` of the flight under way continues it). The known volume is read from the
+    MapUpdateEvents. The way home (from the StatusEvent that says the drone is returning) is no
+    exploring flight: it goes back through known space by design, through the waypoints it was sent
+    to on the way out."""
     known = 0.0
     goal: np.ndarray | None = None
     started_s, known_at_start = 0.0, 0.0
+    new_call = False
     out: list[Flight] = []
     for event in events:
         if isinstance(event, StatusEvent) and event.phase == Phase.RETURNING:
             break
         if isinstance(event, MapUpdateEvent):
             known = float(event.free_volume_m3 + event.occupied_volume_m3)
-        elif isinstance(event, PlanEvent) and event.status == "EXACT":
+        elif isinstance(event, PlanEvent):
+            new_call = new_call or event.call_plan == 1
+            if event.status != "EXACT":
+                continue
             new_goal = np.asarray(event.goal, dtype=np.float64).reshape(3)
-            if goal is not None and float(np.linalg.norm(new_goal - goal)) <= same_goal_m:
+            if event.call_plan:
+                if not new_call:
+                    continue
+                new_call = False
+            elif goal is not None and float(np.linalg.norm(new_goal - goal)) <= same_goal_m:
                 continue
             if goal is not None:
                 out.append(Flight(tuple(goal.tolist()), started_s, known - known_at_start))  # type: ignore[arg-type]

@@ -94,13 +94,16 @@ class DecisionEvent(Event):
 
 @dataclass
 class PlanEvent(Event):
-    """A motion plan: `path` (k, 3) waypoints; `status` the PlanStatus name."""
+    """A motion plan: `path` (k, 3) waypoints; `status` the PlanStatus name; `call_plan` which plan of
+    its Navigate call this is (1 the first; the retries and re-plans after it continue the same flight,
+    though a re-plan may move the goal; 0 unknown)."""
 
     KIND = "plan"
     status: str = ""
     path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     planning_time_s: float = 0.0
     goal: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    call_plan: int = 0
 
 
 @dataclass

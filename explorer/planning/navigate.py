@@ -213,7 +213,7 @@ def _call_mp(flight: _Flight, goal: Goal) -> Generator[Event, None, PlanResult]:
     stats.validity_checks += plan.validity_checks
     _think(flight, ComputeKind.PLANNING, plan.planning_time_s)
     yield PlanEvent(robot.clock.time_s, status=plan.status.name, path=plan.path,
-                    planning_time_s=plan.planning_time_s, goal=goal.position.copy())
+                    planning_time_s=plan.planning_time_s, goal=goal.position.copy(), call_plan=stats.planner_calls)
     return plan
 
 

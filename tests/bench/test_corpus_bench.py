@@ -32,6 +32,26 @@ def test_flights_take_their_gain_from_the_map_updates() -> None:
     assert [round(f.gain_m3, 3) for f in flights] == [22.0, 1.0]
 
 
+def test_a_flight_is_one_navigate_call_whatever_its_replans_do_to_the_goal() -> None:
+    """A re-plan after a conflict may move the goal metres away (to the nearest valid state the map now
+    allows): still the same flight. A new Navigate call to the old goal is a new flight, one that paces
+    when it gains nothing."""
+    events = [MapUpdateEvent(0.0, free_volume_m3=10.0, occupied_volume_m3=0.0),
+              PlanEvent(1.0, status="EXACT", goal=np.array([1.0, 0.0, 0.0]), call_plan=1),
+              MapUpdateEvent(2.0, free_volume_m3=20.0, occupied_volume_m3=0.0),
+              PlanEvent(3.0, status="EXACT", goal=np.array([4.0, 0.0, 0.0]), call_plan=2),  # goal moved
+              MapUpdateEvent(4.0, free_volume_m3=21.0, occupied_volume_m3=0.0),
+              PlanEvent(5.0, status="INVALID_START", goal=np.array([9.0, 0.0, 0.0]), call_plan=1),
+              PlanEvent(6.0, status="EXACT", goal=np.array([9.0, 0.0, 0.0]), call_plan=2),
+              MapUpdateEvent(7.0, free_volume_m3=31.0, occupied_volume_m3=0.0),
+              PlanEvent(8.0, status="EXACT", goal=np.array([1.2, 0.0, 0.0]), call_plan=1),
+              MapUpdateEvent(9.0, free_volume_m3=31.1, occupied_volume_m3=0.0)]
+    flights = flights_from_events(events)
+    assert [f.goal[0] for f in flights] == [1.0, 9.0, 1.2]
+    assert [round(f.gain_m3, 3) for f in flights] == [11.0, 10.0, 0.1]
+    assert pacing_count(flights) == 1
+
+
 def test_the_way_home_is_no_exploring_flight() -> None:
     """GoHome flies back through the waypoints of the way out, for no gain by design: its flights are
     not counted (they made 5 of the 6 pacing flights of a SubT tunnel mission)."""
