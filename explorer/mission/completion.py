@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from collections.abc import Generator
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 
@@ -24,24 +23,13 @@ from explorer.common.clock import ComputeKind, compute_time
 from explorer.common.events import DecisionEvent, Event
 from explorer.common.results import EndReason, NavResult
 from explorer.mapping import FrontierCluster
-from explorer.mission.frontier_goals import note_failure, note_unaffordable, seen_close_up
+from explorer.mission.frontier_goals import FrontierFate, fate_by_map, is_small, note_failure, note_unaffordable
 from explorer.mission.memory import ExplorationMemory
 from explorer.mission.network import region_anchor_points, update_regions
 from explorer.mission.policy import MissionPolicy
 from explorer.mission.progress import FlightGain
 from explorer.planning import GeodesicField, NavGoal, NavOutcome, Robot, ValidityChecker, cluster_target, navigate
 from explorer.world import WorldModel
-
-
-class FrontierFate(StrEnum):
-    """Why a frontier cluster is (or is not) a goal."""
-
-    GOAL = "goal"  # reachable and seeable: worth a flight
-    SMALL = "small"  # a speck between wall returns or a floor/ceiling pocket: no opening
-    UNRESOLVABLE = "unresolvable"  # wall skin, seen close up, or flown to already: the sensor cannot resolve it
-    NO_FLY = "no_fly"  # inside a sensed hazard's no-fly zone, or reachable only through one
-    OUT_OF_REACH = "out_of_reach"  # no viewpoint the drone's clearance can reach (narrow passages, unknown)
-    NOT_PLANNED = "not_planned"  # the planner found no path to it (set aside until the map changes)
 
 
 @dataclass
@@ -73,38 +61,6 @@ class FrontierReport:
                 "clusters": {f.value: n for f, n in self.clusters.items()}}
 
 
-def _is_small(cluster: FrontierCluster, policy: MissionPolicy) -> bool:
-    p = policy.frontiers
-    return cluster.size <= p.speck_max_voxels or (
-        cluster.size <= p.pocket_max_voxels and abs(float(np.asarray(cluster.direction)[2])) >= p.pocket_min_vertical)
-
-
-def _unresolvable(world: WorldModel, memory: ExplorationMemory, cluster: FrontierCluster, policy: MissionPolicy,
-                  v_fov_deg: float) -> bool:
-    p = policy.frontiers
-    centroid = np.asarray(cluster.centroid, dtype=np.float64)
-    close_m = p.seen_close_m if cluster.size >= p.opening_min_voxels else p.small_seen_close_m
-    return (world.surfaces.is_skin(cluster) or seen_close_up(world, centroid, close_m, v_fov_deg)
-            or memory.goals.is_banned(centroid))
-
-
-def _fate_before_reach(world: WorldModel, memory: ExplorationMemory, cluster: FrontierCluster, policy: MissionPolicy,
-                       v_fov_deg: float, excluded: set[int]) -> FrontierFate | None:
-    """A cluster's fate by what the map says of it alone (None: a goal if the drone can reach it)."""
-    if cluster.id in excluded:
-        return FrontierFate.NOT_PLANNED
-    if _is_small(cluster, policy):
-        return FrontierFate.SMALL
-    if _unresolvable(world, memory, cluster, policy, v_fov_deg):
-        return FrontierFate.UNRESOLVABLE
-    hazards = world.hazards
-    centroid = np.asarray(cluster.centroid, dtype=np.float64)
-    margin_m = hazards.margin_m + policy.frontiers.hazard_clearance_m
-    if not hazards.empty and hazards.too_close(centroid[None], margin_m)[0]:
-        return FrontierFate.NO_FLY
-    return None
-
-
 def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot, policy: MissionPolicy,
                       field: GeodesicField | None = None) -> FrontierReport:
     """Every frontier cluster of the map now, by fate (see FrontierFate). Reachability is a grid field
@@ -119,7 +75,7 @@ def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot
     pending: list[tuple[FrontierCluster, np.ndarray]] = []
     excluded = world.frontiers.excluded_ids
     for cluster in world.frontiers.clusters:
-        fate = _fate_before_reach(world, memory, cluster, policy, v_fov, excluded)
+        fate = fate_by_map(world, memory, cluster, policy.frontiers, v_fov, excluded)
         if fate is None:
             pending.append((cluster, cluster_target(cluster, world.vmap)))
         else:
@@ -215,12 +171,12 @@ def _goal_nearer(world: WorldModel, memory: ExplorationMemory, robot: Robot, pol
     thinking from 1.9 to 4.1 % of a large mine's mission."""
     excluded = world.frontiers.excluded_ids
     near = [c for c in world.frontiers.clusters
-            if c.id not in held and c.id not in excluded and not _is_small(c, policy)]
+            if c.id not in held and c.id not in excluded and not is_small(c, policy.frontiers)]
     if not near:
         return False
     distance = field.distance_at(np.stack([cluster_target(c, world.vmap) for c in near]))
     v_fov = robot.sensor.spec.v_fov_deg
-    return any(_fate_before_reach(world, memory, near[i], policy, v_fov, excluded) is None
+    return any(fate_by_map(world, memory, near[i], policy.frontiers, v_fov, excluded) is None
                for i in np.argsort(distance, kind="stable") if np.isfinite(distance[i]) and distance[i] < limit_m)
 
 

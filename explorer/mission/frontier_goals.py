@@ -4,6 +4,8 @@ these, so that they differ only in how they choose among the goals."""
 
 from __future__ import annotations
 
+from enum import StrEnum
+
 import numpy as np
 
 from explorer.mapping import FrontierCluster
@@ -13,34 +15,51 @@ from explorer.planning import NavOutcome
 from explorer.world import WorldModel
 
 
+class FrontierFate(StrEnum):
+    """Why a frontier cluster is (or is not) a goal."""
+
+    GOAL = "goal"  # reachable and seeable: worth a flight
+    SMALL = "small"  # a speck between wall returns or a floor/ceiling pocket: no opening
+    UNRESOLVABLE = "unresolvable"  # wall skin, seen close up, or flown to already: the sensor cannot resolve it
+    NO_FLY = "no_fly"  # inside a sensed hazard's no-fly zone, or reachable only through one
+    OUT_OF_REACH = "out_of_reach"  # no viewpoint the drone's clearance can reach (narrow passages, unknown)
+    NOT_PLANNED = "not_planned"  # the planner found no path to it (set aside until the map changes)
+
+
 def usable_clusters(world: WorldModel, memory: ExplorationMemory, clusters: list[FrontierCluster],
                     params: FrontierParams, v_fov_deg: float) -> list[FrontierCluster]:
-    """FindFrontier's filter: frontiers the drone may go to. Not excluded (PathNotFound), not a speck,
-    not a floor or ceiling pocket, not the skin of a rough wall (explorer/mapping/frontier_surface.py),
-    not one the camera (of `v_fov_deg` vertical field of view) already had in view close up
-    (`seen_close_up`), not inside a no-fly zone of a sensed hazard, not at a banned goal."""
+    """FindFrontier's filter: frontiers the drone may go to, those `fate_by_map` has no fate for."""
     excluded = world.frontiers.excluded_ids
-    out = []
-    for c in clusters:
-        if c.id in excluded:
-            continue
-        if c.size <= params.speck_max_voxels:
-            continue
-        if c.size <= params.pocket_max_voxels and abs(float(np.asarray(c.direction)[2])) >= params.pocket_min_vertical:
-            continue
-        if world.surfaces.is_skin(c):
-            continue
-        centroid = np.asarray(c.centroid, dtype=np.float64)
-        close_m = params.seen_close_m if c.size >= params.opening_min_voxels else params.small_seen_close_m
-        if seen_close_up(world, centroid, close_m, v_fov_deg):
-            continue
-        hazards = world.hazards
-        if not hazards.empty and hazards.too_close(centroid[None], hazards.margin_m + params.hazard_clearance_m)[0]:
-            continue
-        if memory.goals.is_banned(centroid):
-            continue
-        out.append(c)
-    return out
+    return [c for c in clusters if fate_by_map(world, memory, c, params, v_fov_deg, excluded) is None]
+
+
+def fate_by_map(world: WorldModel, memory: ExplorationMemory, cluster: FrontierCluster, params: FrontierParams,
+                v_fov_deg: float, excluded: set[int]) -> FrontierFate | None:
+    """A cluster's fate by what the map says of it alone (None: a goal if the drone can reach it): set
+    aside by the planner (PathNotFound, in `excluded`), a speck or a floor or ceiling pocket, the skin of
+    a rough wall (explorer/mapping/frontier_surface.py), one the camera (of `v_fov_deg` vertical field
+    of view) already had in view close up (`seen_close_up`), a banned goal, or inside the no-fly zone of
+    a sensed hazard."""
+    if cluster.id in excluded:
+        return FrontierFate.NOT_PLANNED
+    if is_small(cluster, params):
+        return FrontierFate.SMALL
+    centroid = np.asarray(cluster.centroid, dtype=np.float64)
+    close_m = params.seen_close_m if cluster.size >= params.opening_min_voxels else params.small_seen_close_m
+    if (world.surfaces.is_skin(cluster) or seen_close_up(world, centroid, close_m, v_fov_deg)
+            or memory.goals.is_banned(centroid)):
+        return FrontierFate.UNRESOLVABLE
+    hazards = world.hazards
+    if not hazards.empty and hazards.too_close(centroid[None], hazards.margin_m + params.hazard_clearance_m)[0]:
+        return FrontierFate.NO_FLY
+    return None
+
+
+def is_small(cluster: FrontierCluster, params: FrontierParams) -> bool:
+    """A speck between wall returns, or a floor or ceiling pocket (see FrontierParams): no opening."""
+    return cluster.size <= params.speck_max_voxels or (
+        cluster.size <= params.pocket_max_voxels
+        and abs(float(np.asarray(cluster.direction)[2])) >= params.pocket_min_vertical)
 
 
 def usable_by_region(world: WorldModel, memory: ExplorationMemory, params: FrontierParams,
