@@ -49,11 +49,11 @@ def frontier_loop(world: WorldModel, memory: ExplorationMemory, robot: Robot, po
     """Go to the best-ranked frontier cluster; on PathNotFound exclude it and try the next."""
     yield from initial_scans(world, robot)
     yield StatusEvent(robot.clock.time_s, phase=Phase.EXPLORING, message=f"exploring by {label.replace('_', ' ')}")
-    v_fov = robot.sensor.spec.v_fov_deg
+    sensor = robot.sensor.spec
     while True:
         robot.commands.checkpoint()
         t0 = compute_time()
-        clusters = usable_clusters(world, memory, world.frontiers.clusters, policy.frontiers, v_fov)
+        clusters = usable_clusters(world, memory, world.frontiers.clusters, policy.frontiers, sensor)
         ranked = rank(world, robot, clusters, policy.knowledge) if clusters else []
         robot.think(ComputeKind.REASONING, compute_time() - t0)
         yield DecisionEvent(robot.clock.time_s, formula=label, chosen=str(ranked[0][0].id) if ranked else None,

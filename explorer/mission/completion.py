@@ -69,13 +69,13 @@ def classify_frontier(world: WorldModel, memory: ExplorationMemory, robot: Robot
     drone's clearance, or reachable only through a no-fly zone when a field without the zones reaches
     it."""
     report = FrontierReport()
-    v_fov = robot.sensor.spec.v_fov_deg
+    sensor = robot.sensor.spec
     knowledge = policy.knowledge
     hazards = world.hazards
     pending: list[tuple[FrontierCluster, np.ndarray]] = []
     excluded = world.frontiers.excluded_ids
     for cluster in world.frontiers.clusters:
-        fate = fate_by_map(world, memory, cluster, policy.frontiers, v_fov, excluded)
+        fate = fate_by_map(world, memory, cluster, policy.frontiers, sensor, excluded)
         if fate is None:
             pending.append((cluster, cluster_target(cluster, world.vmap)))
         else:
@@ -175,8 +175,8 @@ def _goal_nearer(world: WorldModel, memory: ExplorationMemory, robot: Robot, pol
     if not near:
         return False
     distance = field.distance_at(np.stack([cluster_target(c, world.vmap) for c in near]))
-    v_fov = robot.sensor.spec.v_fov_deg
-    return any(fate_by_map(world, memory, near[i], policy.frontiers, v_fov, excluded) is None
+    sensor = robot.sensor.spec
+    return any(fate_by_map(world, memory, near[i], policy.frontiers, sensor, excluded) is None
                for i in np.argsort(distance, kind="stable") if np.isfinite(distance[i]) and distance[i] < limit_m)
 
 

@@ -39,14 +39,14 @@ def explore(world: WorldModel, memory: ExplorationMemory, robot: Robot, region_i
     attempts = 0  # flights asked for in this Explore
     refused = 0
     params, filters = policy.explore, policy.frontiers
-    v_fov = robot.sensor.spec.v_fov_deg
+    sensor = robot.sensor.spec
     for _ in range(params.max_goals_per_region):
         robot.commands.checkpoint()
         yield from update_regions(world, memory, robot, policy.knowledge)
         if region_id not in world.regions.regions:  # merged into an older region (a loop closed)
             log.info("%s merged into another region while exploring it", region_id)
             break
-        frontier_clusters = usable_clusters(world, memory, world.regions.frontiers_of(region_id), filters, v_fov)
+        frontier_clusters = usable_clusters(world, memory, world.regions.frontiers_of(region_id), filters, sensor)
         if not frontier_clusters:
             break
         region = world.regions.regions[region_id]

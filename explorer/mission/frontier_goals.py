@@ -4,14 +4,16 @@ these, so that they differ only in how they choose among the goals."""
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 
 import numpy as np
 
-from explorer.mapping import FrontierCluster
+from explorer.mapping import FREE, FrontierCluster
 from explorer.mission.memory import ExplorationMemory
 from explorer.mission.policy import FrontierParams, KnowledgeParams
-from explorer.planning import NavOutcome
+from explorer.planning import NavOutcome, cluster_target
+from explorer.scene import SensorSpec
 from explorer.world import WorldModel
 
 
@@ -27,27 +29,31 @@ class FrontierFate(StrEnum):
 
 
 def usable_clusters(world: WorldModel, memory: ExplorationMemory, clusters: list[FrontierCluster],
-                    params: FrontierParams, v_fov_deg: float) -> list[FrontierCluster]:
+                    params: FrontierParams, sensor: SensorSpec) -> list[FrontierCluster]:
     """FindFrontier's filter: frontiers the drone may go to, those `fate_by_map` has no fate for."""
     excluded = world.frontiers.excluded_ids
-    return [c for c in clusters if fate_by_map(world, memory, c, params, v_fov_deg, excluded) is None]
+    return [c for c in clusters if fate_by_map(world, memory, c, params, sensor, excluded) is None]
 
 
 def fate_by_map(world: WorldModel, memory: ExplorationMemory, cluster: FrontierCluster, params: FrontierParams,
-                v_fov_deg: float, excluded: set[int]) -> FrontierFate | None:
+                sensor: SensorSpec, excluded: set[int]) -> FrontierFate | None:
     """A cluster's fate by what the map says of it alone (None: a goal if the drone can reach it): set
     aside by the planner (PathNotFound, in `excluded`), a speck or a floor or ceiling pocket, the skin of
-    a rough wall (explorer/mapping/frontier_surface.py), one the camera (of `v_fov_deg` vertical field
-    of view) already had in view close up (`seen_close_up`), a banned goal, or inside the no-fly zone of
-    a sensed hazard."""
+    a rough wall (explorer/mapping/frontier_surface.py), one the camera already had in view close up
+    (`seen_close_up`) or in open view from where its rays resolve a voxel (`seen_in_open_view`), a
+    banned goal, or inside the no-fly zone of a sensed hazard."""
     if cluster.id in excluded:
         return FrontierFate.NOT_PLANNED
     if is_small(cluster, params):
         return FrontierFate.SMALL
     centroid = np.asarray(cluster.centroid, dtype=np.float64)
     close_m = params.seen_close_m if cluster.size >= params.opening_min_voxels else params.small_seen_close_m
+    v_fov_deg = sensor.v_fov_deg
     if (world.surfaces.is_skin(cluster) or seen_close_up(world, centroid, close_m, v_fov_deg)
-            or memory.goals.is_banned(centroid)):
+            or memory.goals.is_banned(centroid)
+            or seen_in_open_view(world, cluster_target(cluster, world.vmap),
+                                 resolving_distance_m(sensor, world.vmap.resolution_m, params.resolving_rays),
+                                 v_fov_deg)):
         return FrontierFate.UNRESOLVABLE
     hazards = world.hazards
     if not hazards.empty and hazards.too_close(centroid[None], hazards.margin_m + params.hazard_clearance_m)[0]:
@@ -63,10 +69,10 @@ def is_small(cluster: FrontierCluster, params: FrontierParams) -> bool:
 
 
 def usable_by_region(world: WorldModel, memory: ExplorationMemory, params: FrontierParams,
-                     v_fov_deg: float) -> dict[str, list[FrontierCluster]]:
+                     sensor: SensorSpec) -> dict[str, list[FrontierCluster]]:
     """Region id -> its usable frontier clusters, for every region not explored yet (one pass serves
     both what a decision needs: which regions were seen completely, and what the others are worth)."""
-    return {rid: usable_clusters(world, memory, world.regions.frontiers_of(rid), params, v_fov_deg)
+    return {rid: usable_clusters(world, memory, world.regions.frontiers_of(rid), params, sensor)
             for rid in world.regions.regions if rid not in memory.explored}
 
 
@@ -93,6 +99,47 @@ def seen_close_up(world: WorldModel, point: np.ndarray, radius_m: float, v_fov_d
     half_fov = np.radians(v_fov_deg / 2.0)
     horizontal = np.hypot(offsets[:, 0], offsets[:, 1])
     return bool(np.any(np.abs(offsets[:, 2]) <= np.tan(half_fov) * horizontal))
+
+
+def resolving_distance_m(sensor: SensorSpec, resolution_m: float, rays: float) -> float:
+    """How far the camera's rays still fall `rays` apart across a map voxel: resolution / (rays x the
+    tangent of its angular step). At 1 degree and 0.2 m, two rays a voxel reach 5.7 m."""
+    step = math.radians(max(sensor.h_res_deg, sensor.v_res_deg, 1e-3))
+    return float(resolution_m / (rays * math.tan(step)))
+
+
+def seen_in_open_view(world: WorldModel, point: np.ndarray, radius_m: float, v_fov_deg: float,
+                      batch: int = 8) -> bool:
+    """Whether the camera had `point` ((3,) metres, a frontier voxel) in open view from within
+    `radius_m`: from a place it scanned at that distance, with `point` inside its vertical field of
+    view and nothing but known free space between them (the voxel and a half next to `point` aside:
+    the frontier voxel itself and its rim). Its rays then fell close enough to resolve the voxel; a
+    frontier that is still one is a leftover no flight resolves (a gap at a grazing ledge, a crack).
+    Origins are tried nearest first, `batch` at a time, until one has the view."""
+    tree = world.scan_origins.tree
+    if tree is None:
+        return False
+    near = tree.query_ball_point(point, radius_m)
+    if not near:
+        return False
+    origins = tree.data[near]
+    offsets = point - origins
+    in_view = np.abs(offsets[:, 2]) <= math.tan(math.radians(v_fov_deg / 2.0)) * np.hypot(offsets[:, 0], offsets[:, 1])
+    if not in_view.any():
+        return False
+    origins, offsets = origins[in_view], offsets[in_view]
+    distance = np.linalg.norm(offsets, axis=1)
+    order = np.argsort(distance, kind="stable")
+    resolution = world.vmap.resolution_m
+    samples = np.linspace(0.0, 1.0, max(2, int(math.ceil(float(distance.max()) / (resolution / 2.0))) + 1))
+    for first in range(0, len(order), batch):
+        pick = order[first:first + batch]
+        points = origins[pick, None, :] + samples[None, :, None] * offsets[pick, None, :]  # (b, s, 3)
+        rim = np.linalg.norm(points - point, axis=2) <= 1.5 * resolution
+        states = np.asarray(world.vmap.states_at(points.reshape(-1, 3))).reshape(rim.shape)
+        if np.any(np.all((states == FREE) | rim, axis=1)):
+            return True
+    return False
 
 
 def note_failure(world: WorldModel, memory: ExplorationMemory, outcome: NavOutcome,

@@ -53,7 +53,7 @@ def decide(world: WorldModel, memory: ExplorationMemory, robot: Robot, reasoner:
     the first region of the tour through every candidate; yields the DecisionEvent."""
     t0 = compute_time()
     assert world.graph is not None
-    usable = usable_by_region(world, memory, policy.frontiers, robot.sensor.spec.v_fov_deg) if not home else {}
+    usable = usable_by_region(world, memory, policy.frontiers, robot.sensor.spec) if not home else {}
     if not home:
         yield from mark_seen_regions(world, memory, robot, usable)
     costs = region_costs(world, memory, robot, policy.knowledge)
@@ -82,7 +82,7 @@ def go_to_region(world: WorldModel, memory: ExplorationMemory, robot: Robot, reg
     is flown to the entrance (SetGoal for an entry: its middle), from where the camera sees into it."""
     region = world.regions.regions[region_id]
     clusters = world.regions.frontiers_of(region_id)
-    usable = usable_clusters(world, memory, clusters, policy.frontiers, robot.sensor.spec.v_fov_deg) \
+    usable = usable_clusters(world, memory, clusters, policy.frontiers, robot.sensor.spec) \
         if region.known else []
     entrance = None
     if region.entrance_ids:

@@ -286,7 +286,7 @@ class Mission:
             return len(explored), 0
         rejections = self.reasoner.rejections(graph)
         infeasible = 0
-        filters, v_fov = self.config.policy.frontiers, self.robot.sensor.spec.v_fov_deg
+        filters, sensor = self.config.policy.frontiers, self.robot.sensor.spec
         for rid in graph.regions:
             if rid in explored:
                 continue
@@ -295,6 +295,6 @@ class Mission:
                 continue
             region = world.regions.regions.get(rid)
             if region is not None and region.known and not usable_clusters(
-                    world, memory, world.regions.frontiers_of(rid), filters, v_fov):
+                    world, memory, world.regions.frontiers_of(rid), filters, sensor):
                 explored.add(rid)
         return len(explored), infeasible

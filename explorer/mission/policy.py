@@ -60,7 +60,12 @@ class FrontierParams:
     speck_max_voxels: any patch this small (0.16 m2 at 0.2 m) is a speck between wall returns.
     pocket_max_voxels, pocket_min_vertical: a small patch facing straight up or down (|direction z| at
         least this) is a pocket of floor or ceiling the camera's vertical field of view has not covered
-        yet (right under a hover point); it is seen as soon as the drone flies on.
+        yet (right under a hover point); it is seen as soon as the drone flies on, or it is rock. On the
+        tune split (5 small mines x 2 seeds x semantic and tour) 92 of 599 frontier goals were such
+        patches of 41-80 voxels: they took 820 of the 5,072 m flown, and 2 of them bordered unknown space
+        the drone could fly (ground truth, scoring only). 80 instead of 40, with the open-view rule
+        (resolving_rays), side by side on the same missions: semantic's path in all 10 % shorter (8 of
+        10 shorter), tour's 13 % (9 of 10), coverage unchanged.
     seen_close_m: a frontier the camera had in its field of view from closer than this and that is still
         a frontier is one the sensor cannot resolve from the flyable space around it (a voxel at a
         grazing angle, a gap behind a ledge): at 1 degree a ray every 3.5 cm at 2 m resolves any 0.2 m
@@ -69,6 +74,14 @@ class FrontierParams:
     small_seen_close_m: a patch smaller than an opening is a leftover already when seen from within this:
         in budget-120 traces, flights to 21-62 voxel patches seen from 2.0-2.5 m gained 0.1-0.8 m3 each
         for 3-20 s of flight (a branch's SetGoal sends the drone to the farthest one).
+    resolving_rays: a frontier the camera had in open view (inside its field of view, nothing but known
+        free space between) from where its rays fell at least this many across a map voxel (5.7 m at
+        1 degree and 0.2 m) and that is still a frontier is one no flight resolves (`seen_in_open_view`):
+        the rays that reached it ended there. On the tune split (5 small mines x 2 seeds x semantic and
+        tour), 30 of 599 frontier flights went to such patches; by ground truth (scoring only) none of
+        them bordered unknown space the drone could fly, and they took 302 m of the 5,072 m flown for
+        51 m3. Every flight that did border such space (250) was to a patch no place within 7 m had in
+        open view.
     hazard_clearance_m: a patch whose centroid lies within the no-fly margin plus this of a sensed
         hazard is no goal.
     banned_goal_radius_m: two goals this close are the same goal (a goal tried twice is banned).
@@ -76,10 +89,11 @@ class FrontierParams:
 
     opening_min_voxels: int = 120
     speck_max_voxels: int = 20
-    pocket_max_voxels: int = 40
+    pocket_max_voxels: int = 80
     pocket_min_vertical: float = 0.8
     seen_close_m: float = 2.0
     small_seen_close_m: float = 3.0
+    resolving_rays: float = 2.0
     hazard_clearance_m: float = 0.5
     banned_goal_radius_m: float = 1.5
 
