@@ -1,6 +1,7 @@
 """The way home, for every strategy: the affordable part of a refused flight at the end of a budget,
 BestRgnHome (phi4: the cheapest chain of regions home, for `semantic`) and GoHome (fly it with the
-motion planner, falling back to straight home, then to the flown trajectory in reverse)."""
+motion planner, falling back to straight home, then to the flown trajectory in reverse, planned leg by
+leg, and last to that trajectory itself, flown without the planner)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,11 @@ from explorer.mission.memory import ExplorationMemory
 from explorer.mission.network import current_region, locate_robot, update_regions
 from explorer.mission.policy import MissionPolicy
 from explorer.planning import NavGoal, NavParams, Robot, navigate
+from explorer.planning.flight import move_and_scan, scan_spacing_m
 from explorer.planning.geodesic import GeodesicField
+from explorer.planning.no_fly import HazardAwareValidity
+from explorer.planning.robot import NavStats
+from explorer.planning.validity import ValidityChecker, densify
 from explorer.world import WorldModel
 
 log = get_logger(__name__)
@@ -66,8 +71,9 @@ def go_home(world: WorldModel, memory: ExplorationMemory, robot: Robot, reason: 
             reasoner: Reasoner | None = None) -> Generator[Event, None, bool]:
     """GoHome after exploring ended for `reason`: the cheapest chain of regions home (BestRgnHome, when
     a `reasoner` is given), flown with the motion planner. Falls back to the entrances of that chain
-    one by one, then to the flown trajectory in reverse (space the drone has already flown through).
-    Returns whether the drone is home."""
+    one by one, then to the way home CheckPower priced, then to the flown trajectory in reverse (space
+    the drone has already flown through), leg by leg, and last to that trajectory itself, without the
+    planner (`retrace_flown`). Returns whether the drone is home."""
     if reason is EndReason.BUDGET:
         yield from fly_affordable_part(world, robot)
     robot.commands.returning = True
@@ -87,6 +93,11 @@ def go_home(world: WorldModel, memory: ExplorationMemory, robot: Robot, reason: 
         ok = yield from _fly_through(world, robot, attempt(), homeward)
         if ok:
             break
+    if not robot.drone.at_home(robot.params.home_tolerance_m) and not robot.commands.abort.is_set():
+        yield StatusEvent(robot.clock.time_s, phase=Phase.RETURNING,
+                          message="the planner found no way home that holds; flying back along the flown "
+                                  "trajectory itself", current_region=current_region(world))
+        yield from retrace_flown(world, robot, homeward)
     home = robot.drone.at_home(robot.params.home_tolerance_m)
     locate_robot(world, memory, robot.drone.position)
     yield StatusEvent(robot.clock.time_s, phase=Phase.HOME if home else Phase.STRANDED,
@@ -144,15 +155,45 @@ def _field_points(robot: Robot) -> list[np.ndarray]:
 
 
 def _retrace_points(robot: Robot) -> list[np.ndarray]:
-    """The shortest way home through the flown trajectory: its configurations joined one to the next
-    and wherever two of them (of any times) lie within half of retrace_spacing_m, so the loops and the
-    there-and-back excursions of a wandering flight are cut out; thinned to a point every
-    retrace_spacing_m, ending at home. Every point was flown; a mission that wandered for kilometres
-    does not fly them all again."""
+    """The flown way home (`_flown_way`), thinned to a point every retrace_spacing_m, ending at home,
+    each leg planned by the motion planner. A mission that wandered for kilometres does not fly them
+    all again."""
+    return _thinned(_flown_way(robot), robot.params.retrace_spacing_m, robot.home)
+
+
+def retrace_flown(world: WorldModel, robot: Robot, params: NavParams) -> Generator[Event, None, bool]:
+    """The last way home, when every planned one gave up (a passage the drone flew through that noisy
+    returns have since narrowed below the planner's clearance, so that its plans went round a loop and
+    conflicted there): the flown way itself (`_flown_way`), configuration by configuration, with no
+    planner. Every configuration was flown and the rock has not moved, so each move is checked only
+    against the drone's own radius from the walls the map knows (no safety margin) and against the
+    no-fly zones; a move that fails that check ends it there. Returns whether the drone is home."""
+    validity = robot.planner.validity
+    body = HazardAwareValidity(ValidityChecker(world.vmap, validity.robot_radius_m, 0.0, 0.0),
+                               world.hazards, world.no_go)
+    way = np.asarray([robot.drone.position, *_flown_way(robot), robot.home], dtype=np.float64)
+    stats, flown = NavStats(), [np.asarray(robot.drone.position, dtype=np.float64).copy()]
+    for q in densify(way, scan_spacing_m(robot, params))[1:]:
+        if robot.commands.stop_flying():
+            break
+        if body.first_conflict(np.vstack([robot.drone.position, q])) is not None:
+            log.warning("retracing the flown way: %s is too close to the walls or in a no-fly zone now",
+                        np.round(q, 2).tolist())
+            break
+        yield from move_and_scan(world, robot, q, params, stats, flown)
+    robot.log.stats.add(stats)
+    return robot.drone.at_home(robot.params.home_tolerance_m)
+
+
+def _flown_way(robot: Robot) -> list[np.ndarray]:
+    """The shortest way home through the flown trajectory, from the drone to home: its configurations
+    joined one to the next and wherever two of them (of any times) lie within half of
+    retrace_spacing_m, so the loops and the there-and-back excursions of a wandering flight are cut
+    out. Every point was flown."""
     spacing_m = robot.params.retrace_spacing_m
     pts = np.asarray([p[1:] for p in robot.trajectory], dtype=np.float64).reshape(-1, 3)  # oldest first
     if len(pts) < 2:
-        return _thinned(list(pts), spacing_m, robot.home)
+        return list(pts)
     pairs = cKDTree(pts).query_pairs(0.5 * spacing_m, output_type="ndarray")
     steps = np.stack([np.arange(len(pts) - 1), np.arange(1, len(pts))], axis=1)
     edges = np.concatenate([steps, pairs]) if len(pairs) else steps
@@ -163,4 +204,4 @@ def _retrace_points(robot: Robot) -> list[np.ndarray]:
     while node >= 0:
         way.append(pts[node])
         node = int(previous[node])
-    return _thinned(way[::-1], spacing_m, robot.home)
+    return way[::-1]

@@ -27,11 +27,7 @@ def execute(world: WorldModel, robot: Robot, path: np.ndarray, params: NavParams
             flown: list) -> Generator[Event, None, str]:
     """Fly `path` (k, 3): one configuration every scan spacing; before each move, CheckCollision of all
     remaining configurations against the map as it is now. Returns "done", "abort" or the conflict."""
-    spacing = params.scan_spacing_m
-    if spacing is None:
-        period = float(getattr(robot.sensor, "period_s", 0.0)) or 0.2
-        spacing = robot.drone.max_speed_mps * period
-    configurations = densify(path, max(spacing, 1e-3))[1:]
+    configurations = densify(path, scan_spacing_m(robot, params))[1:]
     validity = robot.planner.validity
     step = 0.25 * validity.resolution_m
     k = 0
@@ -54,6 +50,16 @@ def execute(world: WorldModel, robot: Robot, path: np.ndarray, params: NavParams
         yield from move_and_scan(world, robot, configurations[k], params, stats, flown, following)
         k += 1
     return "done"
+
+
+def scan_spacing_m(robot: Robot, params: NavParams) -> float:
+    """Metres flown between scans: params.scan_spacing_m, or what the drone flies at full speed in
+    one sensor period."""
+    spacing = params.scan_spacing_m
+    if spacing is None:
+        period = float(getattr(robot.sensor, "period_s", 0.0)) or 0.2
+        spacing = robot.drone.max_speed_mps * period
+    return max(float(spacing), 1e-3)
 
 
 def _valid_prefix(remaining: np.ndarray, bad: int, step_m: float) -> int:

@@ -68,3 +68,52 @@ def test_a_fallback_route_home_keeps_only_the_waypoints_nearer_home_than_the_dro
     route = [np.array([40.0, 0.0, 0.0]), np.array([25.0, 0.0, 0.0]), np.array([5.0, 0.0, 0.0])]
     assert [float(p[0]) for p in go_home._ahead(robot, route)] == [5.0]
     assert go_home._ahead(robot, []) == []
+
+
+def _planner_gives_up(monkeypatch):
+    """Every planned way home gives up, as a passage narrowed below the planner's clearance does."""
+    from explorer.common.results import NavResult
+    from explorer.planning import NavOutcome
+
+    def gives_up(world, robot, goal, params=None):
+        return NavOutcome(NavResult.PATH_NOT_FOUND, None, np.asarray(robot.drone.position).copy(), "gave up")
+        yield
+
+    monkeypatch.setattr(go_home, "navigate", gives_up)
+
+
+def test_when_every_planned_way_home_gives_up_the_drone_flies_back_along_its_trajectory(fly, monkeypatch):
+    """The last way home needs no planner: the flown configurations, loops cut out, each move checked
+    against the drone's radius from the walls and the no-fly zones. The drone is home, and says how."""
+    _planner_gives_up(monkeypatch)
+    mission, events = fly("tjunction")
+    m = mission.metrics()
+    assert m.returned_home and m.end_reason == "explored"
+    said = [e.message for e in events if e.kind == "status" and e.phase == "returning"]
+    assert any("flown trajectory itself" in s for s in said)
+    assert not m.entered_hazard
+
+
+def test_the_flown_way_back_stops_short_of_a_no_fly_zone_sensed_on_it(fly, monkeypatch):
+    """A hazard sensed next to the flown way since it was flown: the retrace stops before it (the
+    drone is stranded, not in the hazard)."""
+    from explorer.common.events import StatusEvent
+    from explorer.common.results import Phase
+    from explorer.common.scan import HazardObservation
+
+    _planner_gives_up(monkeypatch)
+    original = go_home.retrace_flown
+    sensed = []
+
+    def with_a_hazard_on_the_way(world, robot, params):
+        way = go_home._flown_way(robot)
+        sensed.append(np.asarray(way[len(way) // 2]))
+        world.hazards.add([HazardObservation("gas", "flammable", sensed[0])])
+        return (yield from original(world, robot, params))
+
+    monkeypatch.setattr(go_home, "retrace_flown", with_a_hazard_on_the_way)
+    mission, events = fly("tjunction")
+    assert not mission.metrics().returned_home
+    hazards = mission.world.hazards
+    assert not hazards.too_close(mission.robot.drone.position[None], hazards.margin_m - 0.05)[0]
+    assert any(isinstance(e, StatusEvent) and e.phase == Phase.STRANDED for e in events)
