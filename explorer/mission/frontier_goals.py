@@ -22,7 +22,7 @@ class FrontierFate(StrEnum):
 
     GOAL = "goal"  # reachable and seeable: worth a flight
     SMALL = "small"  # a speck between wall returns or a floor/ceiling pocket: no opening
-    UNRESOLVABLE = "unresolvable"  # wall skin, seen close up, or flown to already: the sensor cannot resolve it
+    UNRESOLVABLE = "unresolvable"  # wall skin, seen close up or in open view, or flown to already
     NO_FLY = "no_fly"  # inside a sensed hazard's no-fly zone, or reachable only through one
     OUT_OF_REACH = "out_of_reach"  # no viewpoint the drone's clearance can reach (narrow passages, unknown)
     NOT_PLANNED = "not_planned"  # the planner found no path to it (set aside until the map changes)
@@ -95,10 +95,14 @@ def seen_close_up(world: WorldModel, point: np.ndarray, radius_m: float, v_fov_d
     near = tree.query_ball_point(point, radius_m)
     if not near:
         return False
-    offsets = point - tree.data[near]
-    half_fov = np.radians(v_fov_deg / 2.0)
+    return bool(np.any(in_camera_view(point - tree.data[near], v_fov_deg)))
+
+
+def in_camera_view(offsets: np.ndarray, v_fov_deg: float) -> np.ndarray:
+    """(n,) bool: which (n, 3) offsets from scan origins to a point fall inside the camera's vertical
+    field of view (360 degrees around; not in the blind cones straight above and below)."""
     horizontal = np.hypot(offsets[:, 0], offsets[:, 1])
-    return bool(np.any(np.abs(offsets[:, 2]) <= np.tan(half_fov) * horizontal))
+    return np.abs(offsets[:, 2]) <= math.tan(math.radians(v_fov_deg / 2.0)) * horizontal
 
 
 def resolving_distance_m(sensor: SensorSpec, resolution_m: float, rays: float) -> float:
@@ -124,7 +128,7 @@ def seen_in_open_view(world: WorldModel, point: np.ndarray, radius_m: float, v_f
         return False
     origins = tree.data[near]
     offsets = point - origins
-    in_view = np.abs(offsets[:, 2]) <= math.tan(math.radians(v_fov_deg / 2.0)) * np.hypot(offsets[:, 0], offsets[:, 1])
+    in_view = in_camera_view(offsets, v_fov_deg)
     if not in_view.any():
         return False
     origins, offsets = origins[in_view], offsets[in_view]
