@@ -58,7 +58,8 @@ def test_a_small_patch_is_a_leftover_from_farther_than_an_opening():
     assert PARAMS.small_seen_close_m > CLOSE + 0.5
     small, opening = _cluster(1, PARAMS.opening_min_voxels - 1, at), _cluster(2, PARAMS.opening_min_voxels, at)
     far_small = _cluster(3, PARAMS.opening_min_voxels - 1, [PARAMS.small_seen_close_m + 0.5, 0.0, 1.0])
-    usable = usable_clusters(world, ExplorationMemory(), [small, opening, far_small], PARAMS, SensorSpec(v_fov_deg=90.0))
+    usable = usable_clusters(world, ExplorationMemory(), [small, opening, far_small], PARAMS,
+                             SensorSpec(v_fov_deg=90.0))
     assert [c.id for c in usable] == [2, 3]
 
 
