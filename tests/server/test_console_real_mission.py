@@ -132,9 +132,12 @@ def test_abort_stops_the_real_mission_where_it_is(tmp_path: Path):
 
 
 def test_recall_brings_the_real_drone_home(tmp_path: Path):
-    app = create_app(Settings(data_dir=tmp_path / "recall", default_scene="tjunction"))
+    """In `mine` (exploring it takes minutes of simulated time) the recall comes while the drone still
+    explores, however fast the runner paces the mission: in `tjunction` the drone turned home on its own
+    7 s in, so a recall at 5 s could come after it."""
+    app = create_app(Settings(data_dir=tmp_path / "recall", default_scene="mine"))
     with TestClient(app, base_url="http://127.0.0.1") as client:
-        mission_id = client.post("/api/missions", json={"scene": "tjunction", "strategy": "nearest"}).json()["id"]
+        mission_id = client.post("/api/missions", json={"scene": "mine", "strategy": "nearest"}).json()["id"]
         _flying_a_while(client, mission_id, 5.0)
         assert client.post(f"/api/missions/{mission_id}/recall").json()["accepted"] is True
         done = wait_until_ended(client, mission_id, timeout_s=180)
