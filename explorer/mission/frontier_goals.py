@@ -89,20 +89,22 @@ def seen_close_up(world: WorldModel, point: np.ndarray, radius_m: float, v_fov_d
     the camera's vertical field of view (see FrontierParams.seen_close_m): a frontier there that is
     still a frontier is not worth a flight. Straight above or below a scan origin does not count (the
     camera's blind cones)."""
+    return len(origins_in_view(world, point, radius_m, v_fov_deg)) > 0
+
+
+def origins_in_view(world: WorldModel, point: np.ndarray, radius_m: float, v_fov_deg: float) -> np.ndarray:
+    """(k, 3): the places the drone scanned from within `radius_m` of `point` that had it inside the
+    camera's vertical field of view (360 degrees around; not in the blind cones above and below)."""
     tree = world.scan_origins.tree
     if tree is None:
-        return False
+        return np.zeros((0, 3))
     near = tree.query_ball_point(point, radius_m)
     if not near:
-        return False
-    return bool(np.any(in_camera_view(point - tree.data[near], v_fov_deg)))
-
-
-def in_camera_view(offsets: np.ndarray, v_fov_deg: float) -> np.ndarray:
-    """(n,) bool: which (n, 3) offsets from scan origins to a point fall inside the camera's vertical
-    field of view (360 degrees around; not in the blind cones straight above and below)."""
+        return np.zeros((0, 3))
+    origins = tree.data[near]
+    offsets = point - origins
     horizontal = np.hypot(offsets[:, 0], offsets[:, 1])
-    return np.abs(offsets[:, 2]) <= math.tan(math.radians(v_fov_deg / 2.0)) * horizontal
+    return origins[np.abs(offsets[:, 2]) <= math.tan(math.radians(v_fov_deg / 2.0)) * horizontal]
 
 
 def resolving_distance_m(sensor: SensorSpec, resolution_m: float, rays: float) -> float:
@@ -120,18 +122,10 @@ def seen_in_open_view(world: WorldModel, point: np.ndarray, radius_m: float, v_f
     the frontier voxel itself and its rim). Its rays then fell close enough to resolve the voxel; a
     frontier that is still one is a leftover no flight resolves (a gap at a grazing ledge, a crack).
     Origins are tried nearest first, `batch` at a time, until one has the view."""
-    tree = world.scan_origins.tree
-    if tree is None:
+    origins = origins_in_view(world, point, radius_m, v_fov_deg)
+    if not len(origins):
         return False
-    near = tree.query_ball_point(point, radius_m)
-    if not near:
-        return False
-    origins = tree.data[near]
     offsets = point - origins
-    in_view = in_camera_view(offsets, v_fov_deg)
-    if not in_view.any():
-        return False
-    origins, offsets = origins[in_view], offsets[in_view]
     distance = np.linalg.norm(offsets, axis=1)
     order = np.argsort(distance, kind="stable")
     resolution = world.vmap.resolution_m
