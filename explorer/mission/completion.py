@@ -174,9 +174,10 @@ def _goal_nearer(world: WorldModel, memory: ExplorationMemory, robot: Robot, pol
             if c.id not in held and c.id not in excluded and not is_small(c, policy.frontiers)]
     if not near:
         return False
-    distance = field.distance_at(np.stack([cluster_target(c, world.vmap) for c in near]))
+    targets = np.stack([cluster_target(c, world.vmap) for c in near])
+    distance = field.distance_at(targets)
     sensor = robot.sensor.spec
-    return any(fate_by_map(world, memory, near[i], policy.frontiers, sensor, excluded) is None
+    return any(fate_by_map(world, memory, near[i], policy.frontiers, sensor, excluded, targets[i]) is None
                for i in np.argsort(distance, kind="stable") if np.isfinite(distance[i]) and distance[i] < limit_m)
 
 

@@ -36,12 +36,13 @@ def usable_clusters(world: WorldModel, memory: ExplorationMemory, clusters: list
 
 
 def fate_by_map(world: WorldModel, memory: ExplorationMemory, cluster: FrontierCluster, params: FrontierParams,
-                sensor: SensorSpec, excluded: set[int]) -> FrontierFate | None:
+                sensor: SensorSpec, excluded: set[int], target: np.ndarray | None = None) -> FrontierFate | None:
     """A cluster's fate by what the map says of it alone (None: a goal if the drone can reach it): set
     aside by the planner (PathNotFound, in `excluded`), a speck or a floor or ceiling pocket, the skin of
     a rough wall (explorer/mapping/frontier_surface.py), one the camera already had in view close up
     (`seen_close_up`) or in open view from where its rays resolve a voxel (`seen_in_open_view`), a
-    banned goal, or inside the no-fly zone of a sensed hazard."""
+    banned goal, or inside the no-fly zone of a sensed hazard. `target`: its cluster_target, when the
+    caller has it already."""
     if cluster.id in excluded:
         return FrontierFate.NOT_PLANNED
     if is_small(cluster, params):
@@ -51,7 +52,7 @@ def fate_by_map(world: WorldModel, memory: ExplorationMemory, cluster: FrontierC
     v_fov_deg = sensor.v_fov_deg
     if (world.surfaces.is_skin(cluster) or seen_close_up(world, centroid, close_m, v_fov_deg)
             or memory.goals.is_banned(centroid)
-            or seen_in_open_view(world, cluster_target(cluster, world.vmap),
+            or seen_in_open_view(world, cluster_target(cluster, world.vmap) if target is None else target,
                                  resolving_distance_m(sensor, world.vmap.resolution_m, params.resolving_rays),
                                  v_fov_deg)):
         return FrontierFate.UNRESOLVABLE
