@@ -21,7 +21,6 @@ from explorer.common.results import Phase
 
 PACING_RADIUS_M = 1.0  # a flight whose goal is this close to an earlier flight's goal ...
 PACING_GAIN_M3 = 0.5  # ... and that added less than this to the known volume, is pacing
-EARLY_COVERAGE = 0.95  # an `explored` end below this coverage (or with reachable frontier left) is early
 
 
 @dataclass(frozen=True)
@@ -115,6 +114,7 @@ class CorpusRow:
     explored_early: bool = False
     frontier_voxels_left: int = 0
     frontier_voxels_reachable: int = 0  # of them, next to unknown feasible space (ground truth: scoring only)
+    frontier_voxels_reachable_at_turn: int | None = None  # the same when exploring ended (before the way home)
     returned_home: bool = False
     hazards_entered: int = 0  # blocking hazard boxes the trajectory passed through
     entered_infeasible: bool = False
@@ -149,35 +149,6 @@ def hazards_entered(trajectory: np.ndarray, scene, step_m: float = 0.1) -> int:
     return sum(1 for hz in scene.hazards if blocks_robot(hz) and bool(hz.box.contains(every).any()))
 
 
-def reachable_frontier_count(vmap, frontier_idx: np.ndarray, truth) -> int:
-    """How many of the (k, 3) frontier voxels of `vmap` border, on a face, an unknown voxel of the
-    coverage target (feasible free space, by ground truth: scoring only): frontier the drone could have
-    flown to and looked into. Frontier voxels against the walls' skin or the bounds border nothing of
-    the target, so they do not count."""
-    from explorer.mapping.voxel_map import UNKNOWN
-    from explorer.mission.scoring import coverage_target
-
-    idx = np.asarray(frontier_idx, dtype=np.int64).reshape(-1, 3)
-    if not len(idx):
-        return 0
-    target = coverage_target(truth)
-    counts = np.zeros(len(idx), dtype=bool)
-    for axis in range(3):
-        for sign in (-1, 1):
-            nb = idx.copy()
-            nb[:, axis] += sign
-            unknown = np.asarray(vmap.states(nb)) == UNKNOWN
-            if not unknown.any():
-                continue
-            points = np.asarray(vmap.index_to_world(nb[unknown]), dtype=np.float64).reshape(-1, 3)
-            cells = np.floor((points - truth.origin) / truth.resolution_m).astype(np.int64)
-            ok = np.all((cells >= 0) & (cells < np.array(target.shape)), axis=1)
-            hit = np.zeros(len(points), dtype=bool)
-            hit[ok] = target[cells[ok, 0], cells[ok, 1], cells[ok, 2]]
-            counts[np.flatnonzero(unknown)[hit]] = True
-    return int(np.count_nonzero(counts))
-
-
 def _observe(events: Iterator[Event]) -> Iterator[Event]:
     """Only the events pacing needs are kept (a scan event holds a point cloud)."""
     for event in events:
@@ -192,6 +163,7 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     from explorer.errors import UserError
     from explorer.mission.config import MissionConfig
     from explorer.mission.mission import Mission
+    from explorer.mission.scoring import reachable_frontier_count
     from explorer.scene import load_scene
 
     name, split, strategy, seed = job
@@ -212,7 +184,8 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     flights = flights_from_events(kept)
     row.coverage, row.end_reason, row.returned_home = m.coverage, m.end_reason, m.returned_home
     row.frontier_voxels_left, row.frontier_voxels_reachable = int(len(idx)), reachable
-    row.explored_early = m.end_reason.startswith("explored") and (m.coverage < EARLY_COVERAGE or reachable > 0)
+    row.explored_early = m.explored_early
+    row.frontier_voxels_reachable_at_turn = m.frontier_reachable_at_turn
     row.hazards_entered = hazards_entered(mission.trajectory, scene)
     row.entered_infeasible = m.entered_hazard
     row.path_length_m, row.exploration_time_s, row.battery_left_s = m.path_length_m, m.exploration_time_s, \

@@ -9,29 +9,33 @@ import json
 import statistics
 from pathlib import Path
 
-from explorer.bench.corpus_bench import EARLY_COVERAGE, CorpusRow
+from explorer.bench.corpus_bench import CorpusRow
+from explorer.mission.metrics import EARLY_COVERAGE
 
 CSV_FIELDS = ("scene", "split", "strategy", "seed", "coverage", "end_reason", "explored_early",
-              "frontier_voxels_left", "frontier_voxels_reachable", "returned_home", "hazards_entered",
+              "frontier_voxels_left", "frontier_voxels_reachable", "frontier_voxels_reachable_at_turn",
+              "returned_home", "hazards_entered",
               "entered_infeasible", "path_length_m", "exploration_time_s", "battery_left_s", "flights",
               "pacing_count", "feasible_m3", "wall_time_s", "path_over_oracle", "longest_plateau_s", "error")
-_HEADER = ("| scene | split | strategy | coverage | end | frontier left (reachable) | home | hazards | "
+_HEADER = ("| scene | split | strategy | coverage | end | frontier left (reachable) | reachable at turn | home | "
+           "hazards | "
            "path m | path / oracle | time s | longest plateau s | pacing | flights |")
 
 
 def _row_md(r: CorpusRow) -> str:
     if r.error:
-        return f"| {r.scene} | {r.split} | {r.strategy} | - | error: {r.error} | - | - | - | - | - | - | - | - | - |"
+        return f"| {r.scene} | {r.split} | {r.strategy} | - | error: {r.error} |" + " - |" * 10
     end = r.end_reason + (" (early)" if r.explored_early else "")
     hazards = str(r.hazards_entered) + (" +infeasible" if r.entered_infeasible else "")
     return (f"| {r.scene} | {r.split} | {r.strategy} | {r.coverage:.3f} | {end} | {r.frontier_voxels_left} "
-            f"({r.frontier_voxels_reachable}) | {'yes' if r.returned_home else 'NO'} | {hazards} | "
+            f"({r.frontier_voxels_reachable}) | {_optional(r.frontier_voxels_reachable_at_turn, 'd')} | "
+            f"{'yes' if r.returned_home else 'NO'} | {hazards} | "
             f"{r.path_length_m:.0f} | {_optional(r.path_over_oracle)} | {r.exploration_time_s:.0f} | "
             f"{_optional(r.longest_plateau_s, '.0f')} | {r.pacing_count} | "
             f"{r.flights} |")
 
 
-def _optional(value: float | None, spec: str = ".2f") -> str:
+def _optional(value: float | int | None, spec: str = ".2f") -> str:
     """A measure that a mission may lack (no oracle, no curve): a dash then."""
     return "-" if value is None else format(value, spec)
 
@@ -67,8 +71,10 @@ def table_markdown(rows: list[CorpusRow], title: str = "Corpus benchmark") -> st
              "the feasible space (what the drone's sphere can reach with its planner's clearance, swept, "
              "outside blocking hazards). Frontier left: frontier voxels of the drone's own map at the end, "
              "and in brackets how many of them border unknown feasible space by ground truth (frontier the drone "
-             "could have flown to and looked into). `(early)`: ended "
-             f"`explored` below {EARLY_COVERAGE} coverage or with reachable frontier left. Pacing: flights whose "
+             "could have flown to and looked into); reachable at turn: the same count when exploring ended and the "
+             "drone turned home, before the way home saw more (a dash where the store predates it). `(early)`: "
+             f"ended `explored` although, when it turned home, coverage was below {EARLY_COVERAGE} or reachable "
+             "frontier was left. Pacing: flights whose "
              "goal lies within 1 m of an earlier flight's goal and that gained under 0.5 m3 of known volume "
              "(re-plans towards the goal under way belong to its flight; the way home is not counted). Path / "
              "oracle: the flown path over the full-knowledge oracle's tour of the scene (docs/oracle.md). Longest "

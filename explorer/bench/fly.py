@@ -113,16 +113,11 @@ def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: SceneP
                 payload: dict[str, bytes] | None = None) -> MissionOutcome:
     """Fly `job` in `ref`'s scene with the shared `truth` and oracle; raises on failure (the backend
     retries once, then stores the failure)."""
-    from explorer.bench.corpus_bench import (
-        EARLY_COVERAGE,
-        flights_from_events,
-        hazards_entered,
-        pacing_count,
-        reachable_frontier_count,
-    )
+    from explorer.bench.corpus_bench import flights_from_events, hazards_entered, pacing_count
     from explorer.common.events import MapUpdateEvent, PlanEvent, StatusEvent
     from explorer.mission.config import MissionConfig
     from explorer.mission.mission import Mission
+    from explorer.mission.scoring import reachable_frontier_count
     from explorer.oracle import remember_oracle
 
     t0 = time.perf_counter()
@@ -148,7 +143,7 @@ def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: SceneP
     row.update(frontier_voxels_reachable=reachable, hazards_entered=hazards_entered(mission.trajectory, scene),
                flights=len(flights), pacing_count=pacing_count(flights),
                feasible_m3=float(truth.feasible_free_volume_m3),
-               explored_early=m.end_reason.startswith("explored") and (m.coverage < EARLY_COVERAGE or reachable > 0),
+               explored_early=m.explored_early,
                flights_json=json.dumps([[*f.goal, f.time_s, f.gain_m3] for f in flights]),
                budget_s=config.budget_s, scene_name=scene.name, status="ok", error="",
                task_wall_s=time.perf_counter() - t0, finished_at=time.time())

@@ -71,6 +71,7 @@ def to_corpus_row(row: dict, split: str, curve: dict | None = None) -> CorpusRow
                      end_reason=row["end_reason"], explored_early=bool(row["explored_early"]),
                      frontier_voxels_left=int(row["frontier_left_voxels"]),
                      frontier_voxels_reachable=int(row["frontier_voxels_reachable"]),
+                     frontier_voxels_reachable_at_turn=row.get("frontier_reachable_at_turn"),
                      returned_home=bool(row["returned_home"]), hazards_entered=int(row["hazards_entered"]),
                      entered_infeasible=bool(row["entered_hazard"]), path_length_m=row["path_length_m"],
                      exploration_time_s=row["exploration_time_s"], battery_left_s=row["battery_left_s"],

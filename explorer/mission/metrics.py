@@ -32,6 +32,7 @@ TABLE_COLUMNS = (
     ("time_over_oracle", "Time / oracle"),
 )
 RATIO_COLUMNS = ("coverage", "path_over_oracle", "time_over_oracle")  # shown with two decimals
+EARLY_COVERAGE = 0.95  # an `explored` end below this coverage (or with reachable frontier left) is early
 
 
 @dataclass
@@ -39,7 +40,10 @@ class Metrics:
     """What one mission measured. `coverage_curve`: [(time_s, coverage)] sampled as it flew.
     `sweeps`: flights to frontiers the strategy left (explorer/mission/completion.py);
     `frontier_left_voxels` / `frontier_left`: the frontier of the drone's map at the end, in all and by
-    why it was not taken (voxels per fate: small, unresolvable, no_fly, out_of_reach, not_planned, goal)."""
+    why it was not taken (voxels per fate: small, unresolvable, no_fly, out_of_reach, not_planned, goal).
+    `coverage_at_turn` / `frontier_reachable_at_turn`: the coverage, and the frontier voxels that border
+    unseen feasible space (`scoring.reachable_frontier_count`), when exploring ended and the drone
+    turned home (what the way home saw is not in them); scored by ground truth, never read by the drone."""
 
     scene: str = ""
     strategy: str = ""
@@ -75,6 +79,18 @@ class Metrics:
     coverage_curve: list[tuple[float, float]] = field(default_factory=list)
     path_over_oracle: float | None = None
     time_over_oracle: float | None = None
+    coverage_at_turn: float | None = None
+    frontier_reachable_at_turn: int | None = None
+
+    @property
+    def explored_early(self) -> bool:
+        """Ended `explored` although, when it turned home, coverage was under `EARLY_COVERAGE` or
+        frontier was left that borders unseen feasible space (scored at the turn, so that a frontier the
+        way home uncovered is not held against the decision)."""
+        if not self.end_reason.startswith("explored"):
+            return False
+        cov = self.coverage if self.coverage_at_turn is None else self.coverage_at_turn
+        return cov < EARLY_COVERAGE or (self.frontier_reachable_at_turn or 0) > 0
 
     @property
     def thinking_share(self) -> float:
@@ -91,6 +107,7 @@ class Metrics:
         out = asdict(self)
         out["coverage_curve"] = [[float(t), float(c)] for t, c in self.coverage_curve]
         out["thinking_share"] = self.thinking_share
+        out["explored_early"] = self.explored_early
         out["speedup_vs_real_time"] = self.speedup_vs_real_time
         return out
 

@@ -34,7 +34,13 @@ from explorer.mission.interventions import Interventions
 from explorer.mission.memory import ExplorationMemory, GoalMemory
 from explorer.mission.metrics import Metrics, time_to_coverage
 from explorer.mission.network import current_region
-from explorer.mission.scoring import coverage, coverage_target, entered_hazard, oracle_ratios
+from explorer.mission.scoring import (
+    coverage,
+    coverage_target,
+    entered_hazard,
+    oracle_ratios,
+    reachable_frontier_count,
+)
 from explorer.mission.strategies import strategy
 from explorer.planning import HazardAwareValidity, MotionPlanner, Robot
 from explorer.scene.model import Scene
@@ -126,6 +132,7 @@ class Mission:
         self._returned_home = False
         self._finished = False
         self._oracle_ratios: tuple[float | None, float | None] | None = None
+        self._at_turn: tuple[float, int] | None = None  # (coverage, reachable frontier voxels) when exploring ended
 
     # ---------------------------------------------------------------- operator requests
     def request_abort(self) -> None:
@@ -195,6 +202,7 @@ class Mission:
         except MissionStop as stop:
             stopped = stop.kind
             reason = _STOPPED[stop.kind]
+        self._score_turn()
         if stopped not in (StopKind.ABORT, StopKind.BATTERY):  # an aborted or a fallen drone stays where it is
             reasoner = self.reasoner if self.strategy.reasons_home else None
             try:
@@ -244,6 +252,14 @@ class Mission:
             self.coverage_curve.append((now, self._coverage))
             self._next_sample_s = now + COVERAGE_SAMPLE_S
 
+    def _score_turn(self) -> None:
+        """Score the map as it is when exploring ends, before the way home adds to it (scoring only)."""
+        if self._coverage_target is None:
+            self._coverage_target = coverage_target(self.truth)
+        now = coverage(self.world.vmap, self.truth, self._coverage_target)  # no curve sample: the curve keeps pace
+        idx = self.world.frontiers.frontier_voxel_indices()
+        self._at_turn = (now, reachable_frontier_count(self.world.vmap, idx, self.truth))
+
     # ---------------------------------------------------------------- metrics
     def metrics(self) -> Metrics:
         world, memory, robot = self.world, self.memory, self.robot
@@ -272,7 +288,9 @@ class Mission:
             end_reason=self._end_reason or "", wall_time_s=self._wall_s, coverage_curve=list(self.coverage_curve),
             sweeps=memory.sweeps, frontier_left_voxels=report.total_voxels if report else 0,
             frontier_left={f.value: n for f, n in report.voxels.items() if n} if report else {},
-            path_over_oracle=path_over_oracle, time_over_oracle=time_over_oracle)
+            path_over_oracle=path_over_oracle, time_over_oracle=time_over_oracle,
+            coverage_at_turn=self._at_turn[0] if self._at_turn else None,
+            frontier_reachable_at_turn=self._at_turn[1] if self._at_turn else None)
 
     def _region_counts(self) -> tuple[int, int]:
         """(explored, infeasible) regions of the graph. Infeasible is what the rules say (phi1 rejects

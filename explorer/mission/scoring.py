@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from explorer.log import get_logger
-from explorer.mapping import VoxelMap
+from explorer.mapping import UNKNOWN, VoxelMap
 from explorer.scene.model import Scene
 from explorer.sim.ground_truth import GroundTruth
 
@@ -74,3 +74,29 @@ def oracle_ratios(scene: Scene, truth: GroundTruth, path_length_m: float, explor
     if tour is None or tour.tour_m < 2.0 * scene.robot.radius_m:
         return None, None
     return float(path_length_m) / tour.tour_m, float(exploration_time_s) / tour.time_s
+
+
+def reachable_frontier_count(vmap: VoxelMap, frontier_idx: np.ndarray, truth: GroundTruth) -> int:
+    """How many of the (k, 3) frontier voxels of `vmap` border, on a face, an unknown voxel of the
+    coverage target (feasible free space, by ground truth: scoring only): frontier the drone could have
+    flown to and looked into. Frontier voxels against the walls' skin or the bounds border nothing of
+    the target, so they do not count."""
+    idx = np.asarray(frontier_idx, dtype=np.int64).reshape(-1, 3)
+    if not len(idx):
+        return 0
+    target = coverage_target(truth)
+    counts = np.zeros(len(idx), dtype=bool)
+    for axis in range(3):
+        for sign in (-1, 1):
+            nb = idx.copy()
+            nb[:, axis] += sign
+            unknown = np.asarray(vmap.states(nb)) == UNKNOWN
+            if not unknown.any():
+                continue
+            points = np.asarray(vmap.index_to_world(nb[unknown]), dtype=np.float64).reshape(-1, 3)
+            cells = np.floor((points - truth.origin) / truth.resolution_m).astype(np.int64)
+            ok = np.all((cells >= 0) & (cells < np.array(target.shape)), axis=1)
+            hit = np.zeros(len(points), dtype=bool)
+            hit[ok] = target[cells[ok, 0], cells[ok, 1], cells[ok, 2]]
+            counts[np.flatnonzero(unknown)[hit]] = True
+    return int(np.count_nonzero(counts))

@@ -98,6 +98,7 @@ def test_a_tiny_corpus_bench_writes_its_table(tmp_path: Path, monkeypatch, capsy
     assert int(rows[0]["hazards_entered"]) == 0 and int(rows[0]["flights"]) >= 1
     # frontier voxels stay at the portal and against the walls, but none borders unseen feasible space
     assert int(rows[0]["frontier_voxels_left"]) > 0 and int(rows[0]["frontier_voxels_reachable"]) == 0
+    assert rows[0]["frontier_voxels_reachable_at_turn"] == "0" and rows[0]["explored_early"] == "False"
     shutil.rmtree(out)
 
 

@@ -6,7 +6,13 @@ import pytest
 import trimesh
 
 from explorer.mapping import VoxelMap
-from explorer.mission.scoring import coverage, coverage_target, entered_hazard, oracle_ratios
+from explorer.mission.scoring import (
+    coverage,
+    coverage_target,
+    entered_hazard,
+    oracle_ratios,
+    reachable_frontier_count,
+)
 from explorer.scene import load_scene, scene_from_mesh
 from explorer.sim.ground_truth import compute_ground_truth
 from explorer.sim.sensor import ToFSensor
@@ -86,3 +92,43 @@ def test_a_scene_whose_oracle_tour_is_shorter_than_the_drone_has_no_ratio():
     mission read 268) says nothing."""
     scene = load_scene("tjunction")
     assert oracle_ratios(scene, compute_ground_truth(scene, 0.2), 46.0, 47.0) == (None, None)
+
+
+def test_reachable_frontier_is_frontier_next_to_unseen_feasible_space():
+    from explorer.mapping import FrontierTracker
+
+    scene = load_scene("corridor")
+    truth = compute_ground_truth(scene, 0.2)
+    vmap = VoxelMap(scene.bounds_min, scene.bounds_max)
+    frontiers = FrontierTracker(vmap)
+    frontiers.note(vmap.insert_scan(ToFSensor(scene, seed=0).scan(np.array([2.0, 0.0, 1.25]))))
+    frontiers.flush()
+    idx = frontiers.frontier_voxel_indices()
+    reachable = reachable_frontier_count(vmap, idx, truth)
+    assert 0 < reachable < len(idx)  # the corridor goes on beyond the scan; the walls' skin borders nothing
+    assert reachable_frontier_count(vmap, np.zeros((0, 3), np.int64), truth) == 0
+
+
+def test_an_explored_end_is_early_by_the_map_at_the_turn_home():
+    from explorer.mission.metrics import Metrics
+
+    def ended(reason: str, coverage: float, at_turn: float, reachable: int) -> Metrics:
+        return Metrics(end_reason=reason, coverage=coverage, coverage_at_turn=at_turn,
+                       frontier_reachable_at_turn=reachable)
+
+    done = ended("explored", 0.99, 0.97, 0)
+    assert not done.explored_early
+    assert ended("explored", 0.99, 0.9, 0).explored_early  # the way home raised the coverage, not exploring
+    assert ended("explored", 0.99, 0.99, 4).explored_early
+    assert not ended("budget", 0.5, 0.5, 9).explored_early
+    assert Metrics(end_reason="explored", coverage=0.9).explored_early  # no turn scored: the end's coverage
+    assert done.to_dict()["explored_early"] is False
+
+
+def test_a_mission_scores_its_map_when_it_turns_home(fly):
+    mission, events = fly("corridor")
+    m = mission.metrics()
+    assert m.end_reason.startswith("explored")
+    assert m.coverage_at_turn is not None and 0.9 < m.coverage_at_turn <= m.coverage + 1e-9
+    assert m.frontier_reachable_at_turn == 0 and not m.explored_early
+    assert events[-1].metrics["frontier_reachable_at_turn"] == 0
