@@ -115,6 +115,7 @@ class CorpusRow:
     frontier_voxels_left: int = 0
     frontier_voxels_reachable: int = 0  # of them, next to unknown feasible space (ground truth: scoring only)
     frontier_voxels_reachable_at_turn: int | None = None  # the same when exploring ended (before the way home)
+    frontier_reachable_by_fate: dict = field(default_factory=dict)  # reachable ones by why they were left
     returned_home: bool = False
     hazards_entered: int = 0  # blocking hazard boxes the trajectory passed through
     entered_infeasible: bool = False
@@ -186,6 +187,7 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     row.frontier_voxels_left, row.frontier_voxels_reachable = int(len(idx)), reachable
     row.explored_early = m.explored_early
     row.frontier_voxels_reachable_at_turn = m.frontier_reachable_at_turn
+    row.frontier_reachable_by_fate = m.frontier_reachable_left
     row.hazards_entered = hazards_entered(mission.trajectory, scene)
     row.entered_infeasible = m.entered_hazard
     row.path_length_m, row.exploration_time_s, row.battery_left_s = m.path_length_m, m.exploration_time_s, \

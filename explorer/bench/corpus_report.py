@@ -28,11 +28,19 @@ def _row_md(r: CorpusRow) -> str:
     end = r.end_reason + (" (early)" if r.explored_early else "")
     hazards = str(r.hazards_entered) + (" +infeasible" if r.entered_infeasible else "")
     return (f"| {r.scene} | {r.split} | {r.strategy} | {r.coverage:.3f} | {end} | {r.frontier_voxels_left} "
-            f"({r.frontier_voxels_reachable}) | {_optional(r.frontier_voxels_reachable_at_turn, 'd')} | "
+            f"({_reachable(r)}) | {_optional(r.frontier_voxels_reachable_at_turn, 'd')} | "
             f"{'yes' if r.returned_home else 'NO'} | {hazards} | "
             f"{r.path_length_m:.0f} | {_optional(r.path_over_oracle)} | {r.exploration_time_s:.0f} | "
             f"{_optional(r.longest_plateau_s, '.0f')} | {r.pacing_count} | "
             f"{r.flights} |")
+
+
+def _reachable(r: CorpusRow) -> str:
+    """The reachable frontier left, with the fates that left it when the store has them ("105: 80
+    no_fly, 25 out_of_reach")."""
+    fates = sorted(r.frontier_reachable_by_fate.items(), key=lambda kv: -kv[1])
+    by_fate = ", ".join(f"{n} {fate}" for fate, n in fates)
+    return f"{r.frontier_voxels_reachable}: {by_fate}" if by_fate else str(r.frontier_voxels_reachable)
 
 
 def _optional(value: float | int | None, spec: str = ".2f") -> str:
@@ -70,15 +78,16 @@ def table_markdown(rows: list[CorpusRow], title: str = "Corpus benchmark") -> st
              "No budget: each mission runs until its strategy ends it or the battery does. Coverage is of "
              "the feasible space (what the drone's sphere can reach with its planner's clearance, swept, "
              "outside blocking hazards). Frontier left: frontier voxels of the drone's own map at the end, "
-             "and in brackets how many of them border unknown feasible space by ground truth (frontier the drone "
-             "could have flown to and looked into); reachable at turn: the same count when exploring ended and the "
-             "drone turned home, before the way home saw more (a dash where the store predates it). `(early)`: "
-             f"ended `explored` although, when it turned home, coverage was below {EARLY_COVERAGE} or reachable "
-             "frontier was left. Pacing: flights whose "
-             "goal lies within 1 m of an earlier flight's goal and that gained under 0.5 m3 of known volume "
-             "(re-plans towards the goal under way belong to its flight; the way home is not counted). Path / "
-             "oracle: the flown path over the full-knowledge oracle's tour of the scene (docs/oracle.md). Longest "
-             "plateau: the longest stretch of the mission over which coverage rose by less than 0.005.",
+             "and in brackets how many of them border unknown feasible space by ground truth (frontier the "
+             "drone could have flown to and looked into), with the fates that left them (why the drone did "
+             "not take them). Reachable at turn: the same count when exploring ended and the drone turned "
+             "home, before the way home saw more (a dash where the store predates it). `(early)`: ended "
+             f"`explored` although, when it turned home, coverage was below {EARLY_COVERAGE} or reachable "
+             "frontier was left. Pacing: flights whose goal lies within 1 m of an earlier flight's goal and "
+             "that gained under 0.5 m3 of known volume (re-plans towards the goal under way belong to its "
+             "flight; the way home is not counted). Path / oracle: the flown path over the full-knowledge "
+             "oracle's tour of the scene (docs/oracle.md). Longest plateau: the longest stretch of the "
+             "mission over which coverage rose by less than 0.005.",
              "", "## Summary", "", *summary_lines(rows), "", "## Missions", "", _HEADER,
              "|" + "---|" * (_HEADER.count("|") - 1)]
     lines += [_row_md(r) for r in rows]

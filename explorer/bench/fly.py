@@ -137,6 +137,7 @@ def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: SceneP
     row = key_row(job, ref, backend)
     row.update({name: values[name] for name, _ in METRIC_COLUMNS if name in values})
     row["frontier_left"] = json.dumps(m.frontier_left)
+    row["frontier_reachable_left"] = json.dumps(m.frontier_reachable_left)
     idx = mission.world.frontiers.frontier_voxel_indices()
     reachable = reachable_frontier_count(mission.world.vmap, idx, truth)
     flights = flights_from_events(kept)

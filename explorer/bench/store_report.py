@@ -72,6 +72,7 @@ def to_corpus_row(row: dict, split: str, curve: dict | None = None) -> CorpusRow
                      frontier_voxels_left=int(row["frontier_left_voxels"]),
                      frontier_voxels_reachable=int(row["frontier_voxels_reachable"]),
                      frontier_voxels_reachable_at_turn=row.get("frontier_reachable_at_turn"),
+                     frontier_reachable_by_fate=json.loads(row.get("frontier_reachable_left") or "{}"),
                      returned_home=bool(row["returned_home"]), hazards_entered=int(row["hazards_entered"]),
                      entered_infeasible=bool(row["entered_hazard"]), path_length_m=row["path_length_m"],
                      exploration_time_s=row["exploration_time_s"], battery_left_s=row["battery_left_s"],

@@ -34,16 +34,24 @@ from explorer.world import WorldModel
 
 @dataclass
 class FrontierReport:
-    """Every frontier cluster of the map by fate: `voxels` and `clusters` per FrontierFate, and the
-    goals with their path length from the drone (metres), nearest first."""
+    """Every frontier cluster of the map by fate: `voxels` and `clusters` per FrontierFate, the
+    clusters themselves (`members`, for scoring what each fate left), and the goals with their path
+    length from the drone (metres), nearest first."""
 
     voxels: dict[FrontierFate, int] = field(default_factory=lambda: dict.fromkeys(FrontierFate, 0))
     clusters: dict[FrontierFate, int] = field(default_factory=lambda: dict.fromkeys(FrontierFate, 0))
     goals: list[tuple[FrontierCluster, float]] = field(default_factory=list)
+    members: dict[FrontierFate, list[FrontierCluster]] = field(default_factory=dict)
 
     def add(self, fate: FrontierFate, cluster: FrontierCluster) -> None:
         self.voxels[fate] += int(cluster.size)
         self.clusters[fate] += 1
+        self.members.setdefault(fate, []).append(cluster)
+
+    def voxels_of(self, fate: FrontierFate) -> np.ndarray:
+        """(k, 3) int64 map indices of the frontier voxels left with `fate`."""
+        parts = [np.asarray(c.voxels, np.int64).reshape(-1, 3) for c in self.members.get(fate, [])]
+        return np.concatenate(parts) if parts else np.zeros((0, 3), np.int64)
 
     @property
     def total_voxels(self) -> int:

@@ -40,7 +40,9 @@ class Metrics:
     """What one mission measured. `coverage_curve`: [(time_s, coverage)] sampled as it flew.
     `sweeps`: flights to frontiers the strategy left (explorer/mission/completion.py);
     `frontier_left_voxels` / `frontier_left`: the frontier of the drone's map at the end, in all and by
-    why it was not taken (voxels per fate: small, unresolvable, no_fly, out_of_reach, not_planned, goal).
+    why it was not taken (voxels per fate: small, unresolvable, no_fly, out_of_reach, not_planned, goal);
+    `frontier_reachable_left`: of those, the voxels that border unseen feasible space by ground truth,
+    per fate (scoring only: which judgement of the drone passed over real frontier).
     `coverage_at_turn` / `frontier_reachable_at_turn`: the coverage, and the frontier voxels that border
     unseen feasible space (`scoring.reachable_frontier_count`), when exploring ended and the drone
     turned home (what the way home saw is not in them); scored by ground truth, never read by the drone."""
@@ -76,6 +78,7 @@ class Metrics:
     sweeps: int = 0
     frontier_left_voxels: int = 0
     frontier_left: dict[str, int] = field(default_factory=dict)
+    frontier_reachable_left: dict[str, int] = field(default_factory=dict)
     coverage_curve: list[tuple[float, float]] = field(default_factory=list)
     path_over_oracle: float | None = None
     time_over_oracle: float | None = None

@@ -132,6 +132,7 @@ class Mission:
         self._returned_home = False
         self._finished = False
         self._oracle_ratios: tuple[float | None, float | None] | None = None
+        self._reachable_left_by_fate: dict[str, int] | None = None
         self._at_turn: tuple[float, int] | None = None  # (coverage, reachable frontier voxels) when exploring ended
 
     # ---------------------------------------------------------------- operator requests
@@ -288,9 +289,22 @@ class Mission:
             end_reason=self._end_reason or "", wall_time_s=self._wall_s, coverage_curve=list(self.coverage_curve),
             sweeps=memory.sweeps, frontier_left_voxels=report.total_voxels if report else 0,
             frontier_left={f.value: n for f, n in report.voxels.items() if n} if report else {},
+            frontier_reachable_left=self._reachable_left(),
             path_over_oracle=path_over_oracle, time_over_oracle=time_over_oracle,
             coverage_at_turn=self._at_turn[0] if self._at_turn else None,
             frontier_reachable_at_turn=self._at_turn[1] if self._at_turn else None)
+
+    def _reachable_left(self) -> dict[str, int]:
+        """Of the frontier left at the end, the voxels bordering unseen feasible space, by the fate that
+        left them (ground truth, scoring only): which of the drone's judgements passed over real frontier."""
+        report = self.frontier_report
+        if report is None:
+            return {}
+        if self._reachable_left_by_fate is None:  # scored once: the report does not change after the end
+            counts = {f.value: reachable_frontier_count(self.world.vmap, report.voxels_of(f), self.truth)
+                      for f in report.members}
+            self._reachable_left_by_fate = {k: n for k, n in counts.items() if n}
+        return dict(self._reachable_left_by_fate)
 
     def _region_counts(self) -> tuple[int, int]:
         """(explored, infeasible) regions of the graph. Infeasible is what the rules say (phi1 rejects

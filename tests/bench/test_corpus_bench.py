@@ -115,6 +115,17 @@ def test_the_corpus_summary_gives_the_path_over_the_oracles_tour() -> None:
     assert "| 1.20 |" in table_markdown(rows) and "| - |" in table_markdown(rows)  # no oracle: a dash
 
 
+def test_a_mission_row_names_the_fates_that_left_reachable_frontier() -> None:
+    row = CorpusRow("a", "report", "tour", coverage=0.99, end_reason="explored", explored_early=True,
+                    frontier_voxels_left=900, frontier_voxels_reachable=105, frontier_voxels_reachable_at_turn=100,
+                    frontier_reachable_by_fate={"out_of_reach": 25, "no_fly": 80}, returned_home=True)
+    table = table_markdown([row])
+    assert "| explored (early) | 900 (105: 80 no_fly, 25 out_of_reach) | 100 | yes |" in table
+    old = CorpusRow("b", "report", "tour", coverage=0.99, end_reason="explored", frontier_voxels_left=9,
+                    returned_home=True)  # a store from before the turn was scored
+    assert "| explored | 9 (0) | - | yes |" in table_markdown([old])
+
+
 def test_the_longest_plateau_is_the_longest_stretch_without_a_coverage_gain() -> None:
     curve = [(0, 0.0), (10, 0.3), (20, 0.302), (50, 0.304), (60, 0.5), (70, 0.9), (75, 0.9), (80, 0.901)]
     assert longest_plateau_s(curve) == 40.0  # 10 s to 50 s: +0.004

@@ -130,5 +130,13 @@ def test_a_mission_scores_its_map_when_it_turns_home(fly):
     m = mission.metrics()
     assert m.end_reason.startswith("explored")
     assert m.coverage_at_turn is not None and 0.9 < m.coverage_at_turn <= m.coverage + 1e-9
-    assert m.frontier_reachable_at_turn == 0 and not m.explored_early
+    assert m.frontier_reachable_at_turn == 0 and not m.explored_early and m.frontier_reachable_left == {}
     assert events[-1].metrics["frontier_reachable_at_turn"] == 0
+
+
+def test_the_frontier_a_budget_left_is_scored_by_its_fate(fly):
+    mission, _ = fly("corridor", budget_s=12.0)
+    m = mission.metrics()
+    assert m.end_reason.startswith("budget") and m.frontier_reachable_at_turn > 0
+    assert m.frontier_reachable_left and set(m.frontier_reachable_left) <= set(m.frontier_left)
+    assert all(0 < n <= m.frontier_left[fate] for fate, n in m.frontier_reachable_left.items())
