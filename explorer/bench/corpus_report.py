@@ -17,17 +17,16 @@ CSV_FIELDS = ("scene", "split", "strategy", "seed", "coverage", "end_reason", "e
               "returned_home", "hazards_entered",
               "entered_infeasible", "path_length_m", "exploration_time_s", "battery_left_s", "flights",
               "pacing_count", "feasible_m3", "wall_time_s", "path_over_oracle", "longest_plateau_s", "error")
-_HEADER = ("| scene | split | strategy | coverage | end | frontier left (reachable) | reachable at turn | home | "
-           "hazards | "
-           "path m | path / oracle | time s | longest plateau s | pacing | flights |")
+_HEADER = ("| scene | split | strategy | seed | coverage | end | frontier left (reachable) | reachable at turn | "
+           "home | hazards | path m | path / oracle | time s | longest plateau s | pacing | flights |")
 
 
 def _row_md(r: CorpusRow) -> str:
     if r.error:
-        return f"| {r.scene} | {r.split} | {r.strategy} | - | error: {r.error} |" + " - |" * 10
+        return f"| {r.scene} | {r.split} | {r.strategy} | {r.seed} | - | error: {r.error} |" + " - |" * 10
     end = r.end_reason + (" (early)" if r.explored_early else "")
     hazards = str(r.hazards_entered) + (" +infeasible" if r.entered_infeasible else "")
-    return (f"| {r.scene} | {r.split} | {r.strategy} | {r.coverage:.3f} | {end} | {r.frontier_voxels_left} "
+    return (f"| {r.scene} | {r.split} | {r.strategy} | {r.seed} | {r.coverage:.3f} | {end} | {r.frontier_voxels_left} "
             f"({_reachable(r)}) | {_optional(r.frontier_voxels_reachable_at_turn, 'd')} | "
             f"{'yes' if r.returned_home else 'NO'} | {hazards} | "
             f"{r.path_length_m:.0f} | {_optional(r.path_over_oracle)} | {r.exploration_time_s:.0f} | "

@@ -91,7 +91,7 @@ def test_a_tiny_corpus_bench_writes_its_table(tmp_path: Path, monkeypatch, capsy
     out = tmp_path / "out"
     assert main(["bench", "--corpus", "--split", "report", "--strategies", "frontier", "--out", str(out)]) == 0
     table = (out / "corpus_table.md").read_text()
-    assert "| tiny-corridor | report | frontier |" in table
+    assert "| tiny-corridor | report | frontier | 0 |" in table
     rows = list(csv.DictReader((out / "corpus_results.csv").open()))
     assert len(rows) == 1 and rows[0]["error"] == ""
     assert float(rows[0]["coverage"]) > 0.9 and rows[0]["returned_home"] == "True"
