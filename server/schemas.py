@@ -7,7 +7,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from explorer.mission.config import STRATEGIES
+from explorer.mission.config import DEFAULT_STRATEGY, STRATEGIES
 
 MissionLifecycle = Literal["running", "finished", "aborted", "failed", "interrupted"]
 RegionState = Literal["current", "explored", "unexplored", "infeasible"]
@@ -105,7 +105,7 @@ class MissionCreate(BaseModel):
                                                                   "budget_s": {"type": "number"}}}})
 
     scene: str = Field(pattern=NAME_PATTERN)
-    strategy: Strategy = "semantic"  # type: ignore[assignment]
+    strategy: Strategy = DEFAULT_STRATEGY  # type: ignore[assignment]
     preset: str | None = Field(None, pattern=NAME_PATTERN)
     budget_s: float | None = Field(None, ge=0.001, le=86400)
     speed: float | None = Field(None, json_schema_extra=_SPEED_SCHEMA)

@@ -12,7 +12,7 @@ from explorer.cli.args import int_in, number_in, output_file, output_folder, wri
 from explorer.common.events import EndEvent, StatusEvent
 from explorer.errors import UnknownNameError, UserError
 from explorer.export import write_record
-from explorer.mission import STRATEGIES, Mission, MissionConfig
+from explorer.mission import DEFAULT_STRATEGY, STRATEGIES, Mission, MissionConfig
 from explorer.mission.config import MAX_BUDGET_S, MAX_SEED
 from explorer.mission.metrics import table_header, table_row
 from explorer.scene import load_scene
@@ -22,7 +22,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run = subparsers.add_parser("run", help="fly one exploration mission headless")
     run.add_argument("scene", help="bundled scene name or path to a scene folder / scene.yaml")
     run.add_argument("--mission", dest="preset", help="a mission preset of the scene (e.g. problem-2)")
-    run.add_argument("--strategy", default="semantic", choices=STRATEGIES)
+    run.add_argument("--strategy", default=DEFAULT_STRATEGY, choices=STRATEGIES,
+                     help=f"how the drone chooses where to go (default {DEFAULT_STRATEGY}; semantic is the paper's)")
     run.add_argument("--budget", type=number_in(0, MAX_BUDGET_S, above=True, unit=" of seconds"),
                      help="flight-time budget in seconds (overrides the preset)")
     run.add_argument("--seed", type=int_in(0, MAX_SEED), default=0)

@@ -10,6 +10,8 @@ from explorer.errors import UnknownNameError, UserError
 from explorer.mission.policy import MissionPolicy
 
 STRATEGIES = ("semantic", "frontier", "nearest", "tour")
+# the console's and the CLI's: it won the report split on two seeds (docs/corpus.md); semantic is Table I's
+DEFAULT_STRATEGY = "tour"
 MAX_SEED = 2**32 - 1  # numpy's and OMPL's seeds are unsigned 32-bit
 MAX_BUDGET_S = 86_400.0
 
@@ -18,8 +20,8 @@ MAX_BUDGET_S = 86_400.0
 class MissionConfig:
     """One mission's choices.
 
-    strategy:     "semantic" (the paper's App1), "frontier" (App2), "nearest" (Yamauchi) or "tour" (clingo
-                  plans the order of every candidate region: beyond the paper).
+    strategy:     "tour" (the default: clingo plans the order of every candidate region, beyond the paper),
+                  "semantic" (the paper's App1), "frontier" (App2) or "nearest" (Yamauchi).
     budget_s:     flight-time limit in seconds (the paper's Problems 2-4); None = the battery only.
     seed:         seeds the sensor noise and the planner, so a seed gives the same mission.
     planner:      an OMPL geometric planner by name.
@@ -29,7 +31,7 @@ class MissionConfig:
     policy:       every tuned number, by policy (explorer.mission.policy).
     """
 
-    strategy: str = "semantic"
+    strategy: str = DEFAULT_STRATEGY
     budget_s: float | None = None
     seed: int = 0
     planner: str = "RRTConnect"

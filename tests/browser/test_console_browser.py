@@ -58,6 +58,7 @@ def test_console_start_watch_inspect_abort(console_url, new_page):  # noqa: F811
     expect(page.locator("#scene-facts")).to_contain_text("reachable free", timeout=30_000)
     expect(page.locator("#scene-preview")).to_be_visible(timeout=30_000)
 
+    expect(page.locator("#strategy")).to_have_value("tour")  # the default strategy
     page.select_option("#strategy", "semantic")
     page.select_option("#speed", "1")  # real time: slow enough to watch and click
     page.click("#start")

@@ -25,9 +25,10 @@ def test_a_battery_that_runs_out_on_a_segment_stops_the_drone_where_it_ran_out()
 
 def test_a_drone_whose_battery_runs_out_in_flight_comes_down_and_the_mission_says_so(fly):
     """With CheckPower off (nothing guards the battery) and a short budget, the drone flies until the
-    battery is empty: it stops there, does not fly on with an empty battery, and does not go home."""
+    battery is empty: it stops there, does not fly on with an empty battery, and does not go home.
+    `semantic`: `tour`'s orienteering keeps the battery in view by itself and would turn home."""
     navigation = dataclasses.replace(MissionPolicy().navigation, check_power=False)
-    mission, events = fly("tjunction", budget_s=25.0, policy=MissionPolicy(navigation=navigation))
+    mission, events = fly("tjunction", strategy="semantic", budget_s=25.0, policy=MissionPolicy(navigation=navigation))
     m = mission.metrics()
     assert m.end_reason == "battery_empty_not_home" and not m.returned_home
     assert mission.robot.drone.battery_remaining_s == 0.0

@@ -75,8 +75,10 @@ def test_a_budget_forces_an_early_safe_return(fly):
 
 
 def test_at_the_end_of_a_budget_the_drone_flies_what_the_battery_still_affords_and_keeps_its_reserve(fly):
+    # semantic: its reasoner asks for a region the battery no longer affords whole, and CheckPower flies
+    # the part it affords (tour's orienteering drops such a region before it asks)
     navigation = dataclasses.replace(MissionPolicy().navigation, reserve_s=5.0)
-    mission, events = fly("tjunction", budget_s=30.0, policy=MissionPolicy(navigation=navigation))
+    mission, events = fly("tjunction", strategy="semantic", budget_s=30.0, policy=MissionPolicy(navigation=navigation))
     m = mission.metrics()
     parts = [e for e in events if e.kind == "status" and e.message.startswith("battery left for")]
     assert len(parts) == 1  # the last goals were refused whole; part of one was flown, then home

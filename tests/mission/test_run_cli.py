@@ -14,7 +14,7 @@ def test_run_writes_metrics_and_a_record(tmp_path, capsys):
                  "--record", str(rec), "--quiet"])
     assert code == 0
     printed = capsys.readouterr().out
-    assert "| Mission |" in printed and "corridor/custom/semantic" in printed
+    assert "| Mission |" in printed and "corridor/custom/tour" in printed  # tour: the default strategy
     metrics = json.loads(out.read_text())
     for key in ("frontier_time_s", "planning_time_s", "execution_time_s", "regions_explored", "regions_infeasible",
                 "regions_discovered", "volume_free_m3", "volume_occupied_m3", "volume_total_m3",

@@ -51,6 +51,7 @@ def test_missions_list_newest_first(client):  # noqa: F811
     listed = client.get("/api/missions").json()
     assert [m["id"] for m in listed[:2]] == [second, first]
     assert listed[0]["strategy"] == "nearest"
+    assert listed[1]["strategy"] == "tour"  # a request without a strategy flies the default
 
 
 def test_only_one_mission_at_a_time(make_client):  # noqa: F811
