@@ -164,7 +164,6 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     from explorer.errors import UserError
     from explorer.mission.config import MissionConfig
     from explorer.mission.mission import Mission
-    from explorer.mission.scoring import reachable_frontier_count
     from explorer.scene import load_scene
 
     name, split, strategy, seed = job
@@ -178,13 +177,10 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     mission = Mission(scene, MissionConfig(strategy=strategy, budget_s=None, seed=seed))
     kept = list(_observe(mission.run()))
     m = mission.metrics()
-    truth = mission.truth
-    world = mission.world
-    idx = world.frontiers.frontier_voxel_indices()
-    reachable = reachable_frontier_count(world.vmap, idx, truth)
+    idx = mission.world.frontiers.frontier_voxel_indices()
     flights = flights_from_events(kept)
     row.coverage, row.end_reason, row.returned_home = m.coverage, m.end_reason, m.returned_home
-    row.frontier_voxels_left, row.frontier_voxels_reachable = int(len(idx)), reachable
+    row.frontier_voxels_left, row.frontier_voxels_reachable = int(len(idx)), mission.reachable_frontier(idx)
     row.explored_early = m.explored_early
     row.frontier_voxels_reachable_at_turn = m.frontier_reachable_at_turn
     row.frontier_reachable_by_fate = m.frontier_reachable_left
@@ -196,7 +192,7 @@ def fly_corpus_one(job: tuple[str, str, str, int]) -> CorpusRow:
     row.path_over_oracle = m.path_over_oracle
     row.longest_plateau_s = longest_plateau_s(m.coverage_curve)
     row.extra = {"flights": [[*f.goal, f.time_s, f.gain_m3] for f in flights]}
-    row.feasible_m3 = float(truth.feasible_free_volume_m3)
+    row.feasible_m3 = float(mission.truth.feasible_free_volume_m3)
     row.wall_time_s = time.perf_counter() - t0
     return row
 

@@ -117,7 +117,6 @@ def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: SceneP
     from explorer.common.events import MapUpdateEvent, PlanEvent, StatusEvent
     from explorer.mission.config import MissionConfig
     from explorer.mission.mission import Mission
-    from explorer.mission.scoring import reachable_frontier_count
     from explorer.oracle import remember_oracle
 
     t0 = time.perf_counter()
@@ -138,13 +137,11 @@ def fly_mission(job: MissionJob, ref: SceneRef, truth: GroundTruth, prep: SceneP
     row.update({name: values[name] for name, _ in METRIC_COLUMNS if name in values})
     row["frontier_left"] = json.dumps(m.frontier_left)
     row["frontier_reachable_left"] = json.dumps(m.frontier_reachable_left)
-    idx = mission.world.frontiers.frontier_voxel_indices()
-    reachable = reachable_frontier_count(mission.world.vmap, idx, truth)
     flights = flights_from_events(kept)
-    row.update(frontier_voxels_reachable=reachable, hazards_entered=hazards_entered(mission.trajectory, scene),
-               flights=len(flights), pacing_count=pacing_count(flights),
+    row.update(frontier_voxels_reachable=mission.reachable_frontier(),
+               hazards_entered=hazards_entered(mission.trajectory, scene), flights=len(flights),
+               pacing_count=pacing_count(flights),
                feasible_m3=float(truth.feasible_free_volume_m3),
-               explored_early=m.explored_early,
                flights_json=json.dumps([[*f.goal, f.time_s, f.gain_m3] for f in flights]),
                budget_s=config.budget_s, scene_name=scene.name, status="ok", error="",
                task_wall_s=time.perf_counter() - t0, finished_at=time.time())

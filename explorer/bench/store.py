@@ -48,9 +48,9 @@ METRIC_COLUMNS: tuple[tuple[str, pa.DataType], ...] = (
     ("exploration_time_s", _F64), ("coverage", _F64), ("t90_s", _F64), ("path_length_m", _F64),
     ("planner_calls", _I64), ("scans", _I64), ("returned_home", _BOOL), ("battery_left_s", _F64),
     ("entered_hazard", _BOOL), ("regions_explored_twice", _I64), ("end_reason", _STR), ("wall_time_s", _F64),
-    ("sweeps", _I64), ("frontier_left_voxels", _I64), ("frontier_left", _STR), ("path_over_oracle", _F64),
-    ("frontier_reachable_left", _STR),
-    ("time_over_oracle", _F64), ("coverage_at_turn", _F64), ("frontier_reachable_at_turn", _I64),
+    ("sweeps", _I64), ("frontier_left_voxels", _I64), ("frontier_left", _STR), ("frontier_reachable_left", _STR),
+    ("path_over_oracle", _F64), ("time_over_oracle", _F64), ("coverage_at_turn", _F64),
+    ("frontier_reachable_at_turn", _I64),
     # what the corpus table reads (explorer.bench.corpus_bench)
     ("frontier_voxels_reachable", _I64), ("hazards_entered", _I64), ("flights", _I64), ("pacing_count", _I64),
     ("feasible_m3", _F64), ("explored_early", _BOOL), ("flights_json", _STR),

@@ -247,19 +247,27 @@ class Mission:
     def _sample_coverage(self, force: bool = False) -> None:
         now = self.robot.clock.time_s
         if force or now >= self._next_sample_s:
-            if self._coverage_target is None:
-                self._coverage_target = coverage_target(self.truth)
-            self._coverage = coverage(self.world.vmap, self.truth, self._coverage_target)
+            self._coverage = coverage(self.world.vmap, self.truth, self.coverage_target)
             self.coverage_curve.append((now, self._coverage))
             self._next_sample_s = now + COVERAGE_SAMPLE_S
 
     def _score_turn(self) -> None:
         """Score the map as it is when exploring ends, before the way home adds to it (scoring only)."""
+        now = coverage(self.world.vmap, self.truth, self.coverage_target)  # no curve sample: the curve keeps pace
+        self._at_turn = (now, self.reachable_frontier())
+
+    @property
+    def coverage_target(self) -> np.ndarray:
+        """`scoring.coverage_target` of the scene's ground truth, computed once (scoring only)."""
         if self._coverage_target is None:
             self._coverage_target = coverage_target(self.truth)
-        now = coverage(self.world.vmap, self.truth, self._coverage_target)  # no curve sample: the curve keeps pace
-        idx = self.world.frontiers.frontier_voxel_indices()
-        self._at_turn = (now, reachable_frontier_count(self.world.vmap, idx, self.truth))
+        return self._coverage_target
+
+    def reachable_frontier(self, frontier_idx: np.ndarray | None = None) -> int:
+        """`scoring.reachable_frontier_count` of the map now, for the (k, 3) voxels `frontier_idx` (by
+        default the map's whole frontier); scoring only."""
+        idx = self.world.frontiers.frontier_voxel_indices() if frontier_idx is None else frontier_idx
+        return reachable_frontier_count(self.world.vmap, idx, self.truth, self.coverage_target)
 
     # ---------------------------------------------------------------- metrics
     def metrics(self) -> Metrics:
@@ -301,8 +309,7 @@ class Mission:
         if report is None:
             return {}
         if self._reachable_left_by_fate is None:  # scored once: the report does not change after the end
-            counts = {f.value: reachable_frontier_count(self.world.vmap, report.voxels_of(f), self.truth)
-                      for f in report.members}
+            counts = {f.value: self.reachable_frontier(report.voxels_of(f)) for f in report.members}
             self._reachable_left_by_fate = {k: n for k, n in counts.items() if n}
         return dict(self._reachable_left_by_fate)
 

@@ -76,15 +76,16 @@ def oracle_ratios(scene: Scene, truth: GroundTruth, path_length_m: float, explor
     return float(path_length_m) / tour.tour_m, float(exploration_time_s) / tour.time_s
 
 
-def reachable_frontier_count(vmap: VoxelMap, frontier_idx: np.ndarray, truth: GroundTruth) -> int:
+def reachable_frontier_count(vmap: VoxelMap, frontier_idx: np.ndarray, truth: GroundTruth,
+                             target: np.ndarray | None = None) -> int:
     """How many of the (k, 3) frontier voxels of `vmap` border, on a face, an unknown voxel of the
     coverage target (feasible free space, by ground truth: scoring only): frontier the drone could have
     flown to and looked into. Frontier voxels against the walls' skin or the bounds border nothing of
-    the target, so they do not count."""
+    the target, so they do not count. `target`: `coverage_target(truth)`, when the caller has it."""
     idx = np.asarray(frontier_idx, dtype=np.int64).reshape(-1, 3)
     if not len(idx):
         return 0
-    target = coverage_target(truth)
+    target = coverage_target(truth) if target is None else target
     counts = np.zeros(len(idx), dtype=bool)
     for axis in range(3):
         for sign in (-1, 1):
