@@ -42,7 +42,7 @@ from explorer.mission.scoring import (
     reachable_frontier_count,
 )
 from explorer.mission.strategies import strategy
-from explorer.planning import HazardAwareValidity, MotionPlanner, Robot
+from explorer.planning import HazardAwareValidity, MotionPlanner, Robot, ValidityChecker
 from explorer.scene.model import Scene
 from explorer.sim.drone import Drone
 from explorer.sim.ground_truth import GroundTruth, compute_ground_truth
@@ -95,6 +95,13 @@ def assemble(scene: Scene, config: MissionConfig) -> tuple[WorldModel, Explorati
                             time_limit_s=policy.navigation.planning_time_s or 0.5, seed=config.seed,
                             deterministic=config.think_time_s is not None)
     planner.validity = HazardAwareValidity(planner.validity, world.hazards, world.no_go)
+    nav = policy.navigation
+    if nav.roomy_margin_m > 0:
+        hard = planner.validity
+        roomy = ValidityChecker(vmap, hard.robot_radius_m, hard.safety_margin_m + nav.roomy_margin_m,
+                                hard.discretisation_allowance_m)
+        planner.prefer_room(HazardAwareValidity(roomy, world.hazards, world.no_go), nav.roomy_time_share,
+                            nav.roomy_endpoint_m)
     commands = OperatorCommands(max_steps=policy.explore.step_cap(spec.endurance_s))
     robot = Robot(drone=drone, sensor=sensor, clock=MissionClock(config.think_time_s), planner=planner, home=home,
                   params=policy.navigation, commands=commands)

@@ -128,7 +128,7 @@ def expand_map(world: WorldModel, robot: Robot, params: NavParams | None = None,
     clock = robot.clock
     scan = robot.sensor.scan(robot.drone.position, time_s=clock.time_s, next_origin=next_origin)
     update = world.vmap.insert_scan(scan)
-    robot.planner.validity.note_update(update)
+    robot.planner.note_update(update)
     stats.scans += 1
     returns = np.flatnonzero(scan.hit)  # scan.points[::step] without copying every return first
     step = max(1, len(returns) // max(params.display_points, 1))

@@ -6,6 +6,15 @@ the map's valid voxels (`validity.py`); OMPL checks motions every quarter voxel.
 simplified and smoothed by OMPL's simplifier, then re-checked at a quarter voxel against the same
 snapshot; if smoothing broke validity, the unsimplified path is kept instead.
 
+Roomy paths: a path planned at the required clearance runs along the walls wherever the way is
+shortest, and the next scan's noisy returns there narrow the clearance by a few centimetres, so the
+flight stops and re-plans (at a tight spot in gen-small-106 each re-plan moved the conflict a few
+centimetres on, and Navigate gave up after five). With `prefer_room`, a query is first planned in the
+space with more clearance (the start's and goal's own neighbourhoods excepted, where the drone is and
+must go), for a share of the time limit; only where that finds no path is it planned at the required
+clearance (the numbers are `NavParams.roomy_*`). Execution still checks the required clearance, so the
+extra margin is slack that noise eats before the path conflicts.
+
 Planners are chosen by name from `PLANNERS` (every OMPL geometric planner the bindings expose).
 
 Determinism: OMPL draws every sampler's seed from one process-wide generator, so seeding it once per
@@ -125,6 +134,23 @@ class MotionPlanner:
         self.deterministic = deterministic  # bound queries by validity checks, not seconds (see above)
         self.planner_calls = 0
         self.validity_checks = 0
+        self.roomy: ValidityChecker | None = None
+        self.roomy_time_share = 0.0
+        self.roomy_endpoint_m = 0.0
+        self.roomy_paths = 0  # queries answered in the roomy space / at the required clearance only
+        self.tight_paths = 0
+
+    def prefer_room(self, roomy: ValidityChecker, time_share: float, endpoint_m: float) -> None:
+        """Plan every query in `roomy` first (the required validity with more clearance and the same
+        extra conditions) for `time_share` of its time limit, with the required validity within
+        `endpoint_m` (a box's half-width, metres) of the start and the goal; fall back to `validity`."""
+        self.roomy, self.roomy_time_share, self.roomy_endpoint_m = roomy, float(time_share), float(endpoint_m)
+
+    def note_update(self, update) -> None:
+        """Tell the validity checkers what a map insertion changed (see `ValidityChecker.note_update`)."""
+        self.validity.note_update(update)
+        if self.roomy is not None:
+            self.roomy.note_update(update)
 
     @property
     def robot_radius_m(self) -> float:
@@ -169,19 +195,60 @@ class MotionPlanner:
         if not snap.is_valid(q.goal[None])[0]:
             return PlanResult(PlanStatus.INVALID_GOAL, message=f"goal {np.round(q.goal, 2).tolist()} "
                               "is not known free with enough clearance")
+        time_limit_s = q.time_limit_s
+        if self.roomy is not None:
+            share = self.roomy_time_share
+            roomy = self._solve_roomy(q, share * q.time_limit_s, counter)
+            if roomy.ok:
+                self.roomy_paths += 1
+                roomy.message += " (roomy)"
+                return roomy
+            self.tight_paths += 1
+            time_limit_s = (1.0 - share) * q.time_limit_s
+        return self._solve_in(snap, q, time_limit_s, counter, attempt=0)
+
+    def _solve_roomy(self, q: MPQuery, time_limit_s: float, counter: list[int]) -> PlanResult:
+        """The query in the roomy checker's snapshot, with the required validity around its start and goal
+        for the query's duration (patched in place and restored: a copy of a large world's snapshot per
+        query would cost more than the query)."""
+        assert self.roomy is not None
+        snap = self.roomy.snapshot()
+        reach = int(np.ceil(self.roomy_endpoint_m / snap.resolution_m))
+        patched = []
+        for point in (q.start, q.goal):
+            centre = np.floor((point - snap.corner) / snap.resolution_m).astype(np.int64)
+            a = np.maximum(centre - reach, 0)
+            b = np.minimum(centre + reach, snap.shape - 1)
+            if np.any(b < a):
+                continue
+            box = (slice(a[0], b[0] + 1), slice(a[1], b[1] + 1), slice(a[2], b[2] + 1))
+            patched.append((box, snap.mask[box].copy()))
+            snap.mask[box] |= self.validity.valid_box(a + snap.lo, b + snap.lo)  # inside the grid, as snap is
+        try:
+            return self._solve_in(snap, q, time_limit_s, counter, attempt=1)
+        finally:
+            for box, kept in reversed(patched):
+                snap.mask[box] = kept
+
+    def _solve_in(self, snap: ValiditySnapshot, q: MPQuery, time_limit_s: float, counter: list[int],
+                  attempt: int) -> PlanResult:
+        """The direct line or an OMPL path from q.start to q.goal valid in `snap`, within `time_limit_s`.
+        `attempt` numbers the tries of one query (0: at the required clearance), each with its own seed."""
+        if not snap.is_valid(np.stack([q.start, q.goal])).all():
+            return PlanResult(PlanStatus.INVALID_START, message="start or goal not valid in this space")
         direct = np.stack([q.start, q.goal])
         if self._dense_ok(snap, direct, counter):
             return PlanResult(PlanStatus.EXACT, direct, length_m=path_length(direct), message="direct")
         with _OMPL_RNG_LOCK:
-            _seed_ompl(query_seed(self.seed, self.planner_calls))
+            _seed_ompl(query_seed(self.seed, self.planner_calls, attempt))
             ss, space = self._setup(snap, q, counter)
-            status = ss.solve(self._termination(q.time_limit_s, counter))
+            status = ss.solve(self._termination(time_limit_s, counter))
             if not ss.haveExactSolutionPath():
                 timed_out = status.getStatus() in (ob.PlannerStatus.TIMEOUT,
                                                    ob.PlannerStatus.APPROXIMATE_SOLUTION)
                 return PlanResult(PlanStatus.TIMEOUT if timed_out else PlanStatus.NOT_FOUND,
                                   message=f"OMPL {self.planner_name}: {status.asString()} "
-                                  f"within {q.time_limit_s:.2f} s")
+                                  f"within {time_limit_s:.2f} s")
             raw = _path_array(ss.getSolutionPath())
             ss.simplifySolution(self._termination(q.simplify_time_s, counter))
             smooth = _path_array(ss.getSolutionPath())
@@ -231,10 +298,10 @@ class MotionPlanner:
         return bool(snap.is_valid(samples).all())
 
 
-def query_seed(seed: int, call: int) -> int:
-    """OMPL's seed for query number `call` of a planner seeded `seed`: positive (OMPL ignores 0),
-    different for neighbouring seeds and calls, the same in every process."""
-    return (int(seed) * 1_000_003 + int(call) * 7919) % 2_147_483_629 + 1
+def query_seed(seed: int, call: int, attempt: int = 0) -> int:
+    """OMPL's seed for try `attempt` of query number `call` of a planner seeded `seed`: positive (OMPL
+    ignores 0), different for neighbouring seeds, calls and tries, the same in every process."""
+    return (int(seed) * 1_000_003 + int(call) * 7919 + int(attempt) * 104_729) % 2_147_483_629 + 1
 
 
 def _seed_ompl(seed: int) -> None:

@@ -61,6 +61,13 @@ class NavParams:
     retrace_spacing_m:  the ways home along CheckPower's field and along the flown trajectory are thinned
                         to a waypoint every this (metres).
     home_tolerance_m:   the drone is home within this distance of its home point (metres).
+    roomy_margin_m:     every query is first planned with this much clearance beyond the required one
+                        (metres; 0 = off), so that the noise of the next scans along a wall narrows the
+                        path's slack before it conflicts (see `motion_planner.py`); where that finds no
+                        path, at the required clearance.
+    roomy_time_share:   the share of a query's time limit the roomy try may take.
+    roomy_endpoint_m:   the required clearance suffices within this (a box's half-width, metres) of the
+                        start and the goal: the drone may be stopped next to a wall, a goal may be narrow.
     """
 
     max_replans: int = 5
@@ -90,6 +97,9 @@ class NavParams:
     retry_excess_m: float = 1.0
     retrace_spacing_m: float = 3.0
     home_tolerance_m: float = 0.5
+    roomy_margin_m: float = 0.2
+    roomy_time_share: float = 0.25
+    roomy_endpoint_m: float = 0.6
 
     def power(self, battery_s: float, path_m: float, home_m: float, speed_mps: float) -> PowerEstimate:
         """CheckPower's estimate with these reserves: `path_m` then `home_m` at `speed_mps`."""

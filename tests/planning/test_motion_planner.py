@@ -134,3 +134,78 @@ def test_query_k_gives_the_same_path_in_any_process_history(corridor):
     again = two_paths(3)
     assert all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
     assert not np.array_equal(first[0], two_paths(4)[0])  # the seed matters
+
+
+def _room_with_pillar() -> GridMap:
+    """A 12 x 6 x 2.4 m room (0.2 m voxels) with a 2 m square pillar in its middle, all known."""
+    g = np.full((62, 32, 14), OCCUPIED, np.int8)
+    g[1:-1, 1:-1, 1:-1] = FREE
+    g[26:36, 11:21, :] = OCCUPIED
+    return GridMap(g)
+
+
+def _roomy_planner(vmap, extra_m: float = 0.2, endpoint_m: float = 0.6) -> MotionPlanner:
+    from explorer.planning import ValidityChecker
+
+    planner = MotionPlanner(vmap, RADIUS, seed=1)
+    hard = planner.validity
+    roomy = ValidityChecker(vmap, RADIUS, hard.safety_margin_m + extra_m, hard.discretisation_allowance_m)
+    planner.prefer_room(roomy, time_share=0.25, endpoint_m=endpoint_m)
+    return planner
+
+
+def test_roomy_planning_keeps_the_extra_clearance_away_from_the_ends():
+    """Past the pillar the roomy try keeps 0.2 m more clearance than required wherever it is more
+    than `endpoint_m` from the start and the goal; a plain planner's path grazes the pillar."""
+    vmap = _room_with_pillar()
+    start, goal = np.array([3.0, 3.2, 1.4]), np.array([9.4, 3.2, 1.4])
+    planner = _roomy_planner(vmap)
+    result = planner.plan(start, goal)
+    assert result.ok and "roomy" in result.message
+    assert (planner.roomy_paths, planner.tight_paths) == (1, 0)
+    samples = densify(result.path, 0.05)
+    away = np.all(np.abs(samples[:, None, :] - np.stack([start, goal])[None]).max(axis=2) > 0.6 + 0.2, axis=1)
+    clearance = vmap.clearance_at(samples[away])
+    assert clearance.min() >= planner.validity.required_clearance_m + 0.2 - 1e-3
+    plain = MotionPlanner(vmap, RADIUS, seed=1).plan(start, goal)
+    assert plain.ok and vmap.clearance_at(densify(plain.path, 0.05)).min() < clearance.min()
+
+
+def test_roomy_planning_falls_back_to_the_required_clearance_in_a_tight_passage():
+    """A slot wide enough for the required clearance and too narrow for the extra margin: the roomy try
+    finds nothing within its share of the time, and the plan at the required clearance goes through."""
+    g = np.full((62, 32, 14), OCCUPIED, np.int8)
+    g[1:-1, 1:-1, 1:-1] = FREE
+    g[30:32, :, :] = OCCUPIED  # a wall across the room ...
+    g[30:32, 12:18, 4:10] = FREE  # ... with a 1.2 m square slot
+    vmap = GridMap(g)
+    planner = _roomy_planner(vmap)
+    start, goal = np.array([3.0, 3.0, 1.4]), np.array([9.0, 3.0, 1.4])
+    result = planner.plan(start, goal)
+    assert result.ok and "roomy" not in result.message, result.message
+    assert (planner.roomy_paths, planner.tight_paths) == (0, 1)
+    assert planner.is_valid(densify(result.path, 0.05)).all()
+
+
+def test_roomy_planning_starts_next_to_a_wall():
+    """A drone stopped at the required clearance from a wall (invalid in the roomy space) still gets a
+    roomy plan: the required clearance suffices around the start."""
+    vmap = _room_with_pillar()
+    planner = _roomy_planner(vmap)
+    start = np.array([3.0, 0.2 + planner.validity.required_clearance_m + 0.05, 1.4])
+    assert planner.is_valid(start[None])[0] and not planner.roomy.is_valid(start[None])[0]
+    before = bytes(planner.roomy.snapshot().data)
+    result = planner.plan(start, np.array([3.0, 4.0, 1.4]))
+    assert result.ok and "roomy" in result.message
+    assert bytes(planner.roomy.snapshot().data) == before  # the start's box is patched for the query only
+
+
+def test_note_update_reaches_both_checkers(corridor):
+    _, vmap = corridor
+    planner = _roomy_planner(vmap)
+
+    class Update:
+        lo, hi, changed_voxels = np.array([3, 3, 3]), np.array([5, 5, 5]), 4
+
+    planner.note_update(Update())
+    assert planner.validity._dirty and planner.roomy._dirty
