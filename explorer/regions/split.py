@@ -46,11 +46,15 @@ def split_chambers(labels: np.ndarray, shapes: list[Shape], tile_vox: int, grid_
         if len(ids) < 2:
             continue
         order = ids[np.argsort(-counts, kind="stable")]
-        win = labels[sl]
+        relabel = np.zeros(int(ids.max()) + 1, np.int32)  # piece -> label: the largest keeps k
+        relabel[order[0]] = k
         for piece in order[1:]:
             shapes.append(Shape.CHAMBER)
-            win[pieces == piece] = len(shapes)
+            relabel[piece] = len(shapes)
             added += 1
+        win = labels[sl]
+        inside = pieces > 0
+        win[inside] = relabel[pieces[inside]]
     return added
 
 
@@ -76,7 +80,13 @@ def _tile_pieces(mask: np.ndarray, origin: np.ndarray, tile_vox: int) -> np.ndar
 
 def _absorb_slivers(pieces: np.ndarray, min_piece_vox: int) -> None:
     """Give each piece under `min_piece_vox` voxels to the neighbouring piece it touches most (26
-    neighbours), smallest first, until none is left that has a neighbour."""
+    neighbours), smallest first, until none is left that has a neighbour.
+
+    Each piece is looked at in its own bounding box grown by a voxel (where all its neighbours lie),
+    not in the whole chamber's: a lava tube's hall had dozens of slivers in a box of 10^5-10^6 voxels,
+    and dilating the whole box once per sliver took a third of its mission's compute. A piece that
+    absorbed another keeps the union of both boxes."""
+    boxes = {k + 1: sl for k, sl in enumerate(ndimage.find_objects(pieces)) if sl is not None}
     while True:
         ids, counts = np.unique(pieces[pieces > 0], return_counts=True)
         small = [(c, i) for i, c in zip(ids.tolist(), counts.tolist(), strict=True) if c < min_piece_vox]
@@ -84,11 +94,25 @@ def _absorb_slivers(pieces: np.ndarray, min_piece_vox: int) -> None:
             return
         moved = False
         for _, piece in sorted(small):
-            mask = pieces == piece
-            ring = ndimage.binary_dilation(mask, structure=_CONN26) & ~mask & (pieces > 0)
-            touching = pieces[ring]
+            window = _grown(boxes[piece], pieces.shape)
+            view = pieces[window]
+            mask = view == piece
+            ring = ndimage.binary_dilation(mask, structure=_CONN26) & ~mask & (view > 0)
+            touching = view[ring]
             if len(touching):
-                pieces[mask] = np.bincount(touching).argmax()
+                into = int(np.bincount(touching).argmax())
+                view[mask] = into
+                boxes[into] = _union(boxes[into], boxes.pop(piece))
                 moved = True
         if not moved:
             return
+
+
+def _grown(box: tuple[slice, ...], shape: tuple[int, ...]) -> tuple[slice, ...]:
+    """`box` grown by one voxel on every side, within `shape`."""
+    return tuple(slice(max(s.start - 1, 0), min(s.stop + 1, n)) for s, n in zip(box, shape, strict=True))
+
+
+def _union(a: tuple[slice, ...], b: tuple[slice, ...]) -> tuple[slice, ...]:
+    """The smallest box holding boxes `a` and `b`."""
+    return tuple(slice(min(x.start, y.start), max(x.stop, y.stop)) for x, y in zip(a, b, strict=True))

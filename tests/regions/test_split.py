@@ -73,3 +73,44 @@ def test_a_piece_keeps_its_id_as_the_hall_is_seen_further():
     vmap.states_grid = carve((48, 18, 7), RES, HALL)
     tracker.update(np.array([20.0, 9.0, 3.0]), [], 10.0)
     assert tracker.region_at(np.array([5.0, 9.0, 3.0])) == west
+
+
+def _absorb_in_whole_box(pieces: np.ndarray, min_piece_vox: int) -> None:
+    """The reference: `_absorb_slivers` with every dilation over the whole grid."""
+    from scipy import ndimage
+
+    conn = np.ones((3, 3, 3), bool)
+    while True:
+        ids, counts = np.unique(pieces[pieces > 0], return_counts=True)
+        small = [(c, i) for i, c in zip(ids.tolist(), counts.tolist(), strict=True) if c < min_piece_vox]
+        if not small or len(ids) < 2:
+            return
+        moved = False
+        for _, piece in sorted(small):
+            mask = pieces == piece
+            touching = pieces[ndimage.binary_dilation(mask, structure=conn) & ~mask & (pieces > 0)]
+            if len(touching):
+                pieces[mask] = np.bincount(touching).argmax()
+                moved = True
+        if not moved:
+            return
+
+
+def test_slivers_absorbed_in_their_own_boxes_as_in_the_whole_grid():
+    """Each sliver is looked at in its bounding box grown by a voxel (a piece that absorbed another
+    keeps both boxes): the same pieces as dilating the whole chamber's box every time."""
+    from scipy import ndimage
+
+    from explorer.regions.split import _absorb_slivers, _tile_pieces
+
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        shape = tuple(int(n) for n in rng.integers(4, 24, 3))
+        mask = ndimage.binary_opening(rng.random(shape) < rng.uniform(0.3, 0.9)) | (rng.random(shape) < 0.05)
+        tile = int(rng.integers(2, 7))
+        pieces = _tile_pieces(mask, rng.integers(0, 20, 3), tile)
+        min_vox = int(rng.integers(1, tile**3 + 5))
+        windowed, whole = pieces.copy(), pieces.copy()
+        _absorb_slivers(windowed, min_vox)
+        _absorb_in_whole_box(whole, min_vox)
+        assert np.array_equal(windowed, whole)
