@@ -225,6 +225,8 @@ class MotionPlanner:
             patched.append((box, snap.mask[box].copy()))
             snap.mask[box] |= self.validity.valid_box(a + snap.lo, b + snap.lo)  # inside the grid, as snap is
         try:
+            if not snap.is_valid(np.stack([q.start, q.goal])).all():  # outside the roomy snapshot's box
+                return PlanResult(PlanStatus.INVALID_START, message="start or goal outside the roomy space")
             return self._solve_in(snap, q, time_limit_s, counter, attempt=1)
         finally:
             for box, kept in reversed(patched):
@@ -234,8 +236,6 @@ class MotionPlanner:
                   attempt: int) -> PlanResult:
         """The direct line or an OMPL path from q.start to q.goal valid in `snap`, within `time_limit_s`.
         `attempt` numbers the tries of one query (0: at the required clearance), each with its own seed."""
-        if not snap.is_valid(np.stack([q.start, q.goal])).all():
-            return PlanResult(PlanStatus.INVALID_START, message="start or goal not valid in this space")
         direct = np.stack([q.start, q.goal])
         if self._dense_ok(snap, direct, counter):
             return PlanResult(PlanStatus.EXACT, direct, length_m=path_length(direct), message="direct")
